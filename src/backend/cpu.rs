@@ -1,0 +1,48 @@
+//! The CPU backend: rayon over placements, each through `link::evaluate` in f64.
+
+use rayon::prelude::*;
+
+use super::Evaluator;
+use crate::error::Result;
+use crate::gains::PhaseGains;
+use crate::kpi::PlacementKpis;
+use crate::layout::UAVS;
+use crate::link::{evaluate, Scratch};
+use crate::placement::Placements;
+
+/// Placements per progress report.
+const CHUNK: usize = 2048;
+
+/// The rayon evaluator.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CpuEvaluator;
+
+/// Global candidate indices of placement `i`.
+pub fn global_candidates(p: &Placements, i: usize) -> [usize; UAVS] {
+    let c = p.decode(i);
+    std::array::from_fn(|m| p.offset(m) + c[m])
+}
+
+impl Evaluator for CpuEvaluator {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn adapter(&self) -> String {
+        format!("rayon ({} threads)", rayon::current_num_threads())
+    }
+
+    fn evaluate_all(&self, g: &PhaseGains, p: &Placements, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PlacementKpis>> {
+        let n = p.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let mut out = vec![PlacementKpis::default(); n];
+        out.par_chunks_mut(CHUNK).enumerate().for_each_init(Scratch::default, |sc, (ci, chunk)| {
+            for (j, row) in chunk.iter_mut().enumerate() {
+                *row = evaluate(g, &global_candidates(p, ci * CHUNK + j), sc);
+            }
+            let d = done.fetch_add(chunk.len(), std::sync::atomic::Ordering::Relaxed) + chunk.len();
+            progress(d);
+        });
+        Ok(out)
+    }
+}

@@ -1,0 +1,279 @@
+//! Placement-independent quantities of one phase (SPEC.md 4-7), computed once so that the
+//! per-placement work (`link`) is only association and sums over ~27 cells per user.
+//!
+//! Layout: flat row-major slices, identical for the CPU path and the GPU buffers
+//! (`backend::gpu` casts them to f32). Index names: `u` user, `c` macro cell (position in
+//! `macro_ids`), `k` global UAV candidate (UAV1's first), `s` UAV sector.
+
+use glam::DVec3;
+
+use crate::antenna::{sector_gain_dbi, Sector};
+use crate::layout::{macro_cells, SECTORS};
+use crate::mobility::User;
+use crate::placement::Placements;
+use crate::propagation::{link_loss, shadow_sigma_db};
+use crate::rng::{standard_normal, stream};
+use crate::scenario::{Profile, RateModel, Scenario};
+
+/// dBm → mW.
+pub fn dbm_to_mw(dbm: f64) -> f64 {
+    10f64.powf(dbm / 10.0)
+}
+
+/// dB → linear.
+pub fn db_to_lin(db: f64) -> f64 {
+    10f64.powf(db / 10.0)
+}
+
+/// Scalars of the link model (SPEC.md 6-7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkConsts {
+    /// Macro / UAV sector transmit power [mW].
+    pub p_macro_mw: f64,
+    pub p_uav_mw: f64,
+    /// Range-expansion bias of UAV cells [linear].
+    pub bias: f64,
+    /// Noise over the full band [mW].
+    pub noise_mw: f64,
+    /// Υmin [linear].
+    pub drop_sinr: f64,
+    /// Time fractions DL1, DL2, UL1, UL2 [-].
+    pub tdd: [f64; 4],
+    /// W [Hz].
+    pub bandwidth_hz: f64,
+    /// Rate model: 0 Shannon, 1 truncated.
+    pub truncated: bool,
+    /// Truncated Shannon (DL, UL): attenuation [-], SINR floor [linear], cap [bit/s/Hz].
+    pub trunc_att: [f64; 2],
+    pub trunc_min_sinr: [f64; 2],
+    pub trunc_max: [f64; 2],
+}
+
+impl LinkConsts {
+    /// The constants of a scenario.
+    pub fn new(s: &Scenario) -> Self {
+        let noise_dbm =
+            s.layout.noise_psd_dbm_hz + 10.0 * s.layout.bandwidth_hz.log10() + s.layout.noise_figure_db;
+        LinkConsts {
+            p_macro_mw: dbm_to_mw(s.macro_bs.power_dbm),
+            p_uav_mw: dbm_to_mw(s.uav.power_dbm),
+            bias: db_to_lin(s.uav.range_expansion_bias_db),
+            noise_mw: dbm_to_mw(noise_dbm),
+            drop_sinr: db_to_lin(s.link.drop_threshold_db),
+            tdd: [s.tdd.dl1, s.tdd.dl2, s.tdd.ul1, s.tdd.ul2],
+            bandwidth_hz: s.layout.bandwidth_hz,
+            truncated: s.link.rate == RateModel::Truncated,
+            trunc_att: s.link.truncated_attenuation,
+            trunc_min_sinr: s.link.truncated_sinr_min_db.map(db_to_lin),
+            trunc_max: s.link.truncated_max_bps_hz,
+        }
+    }
+}
+
+/// Everything of a phase that does not depend on the placement.
+#[derive(Debug, Clone)]
+pub struct PhaseGains {
+    pub n_users: usize,
+    /// Global id (site·3 + sector) of each macro cell on air.
+    pub macro_ids: Vec<u32>,
+    /// Number of UAV candidates, all UAVs together (0 for the reference cases).
+    pub n_cand: usize,
+    pub consts: LinkConsts,
+    /// [u] MC region (0 = not MC).
+    pub region: Vec<u32>,
+    /// [u] strongest macro cell (the user's cell when it does not attach to a UAV).
+    pub best_macro: Vec<u32>,
+    /// [u] RSRP of the best macro [mW].
+    pub rsrp_macro_mw: Vec<f64>,
+    /// [u] DL power received from every other macro cell, all on air [mW].
+    pub dl_other_macro_mw: Vec<f64>,
+    /// [u] UL transmit power towards the best macro [mW].
+    pub p_ul_macro_mw: Vec<f64>,
+    /// [c][u] macro cell ↔ user channel gain [linear].
+    pub g_mu: Vec<f64>,
+    /// [c] UL power received at macro c from all users whose best macro is another cell, at
+    /// their macro UL power [mW].
+    pub ul_macro_users_mw: Vec<f64>,
+    /// [k][s][u] UAV sector ↔ user channel gain [linear].
+    pub g_au: Vec<f64>,
+    /// [k][u] the UAV sector with the highest gain to the user.
+    pub best_sector: Vec<u32>,
+    /// [k][u] UL transmit power towards that sector [mW].
+    pub p_ul_uav_mw: Vec<f64>,
+    /// [k] donor macro cell (index into `macro_ids`).
+    pub donor: Vec<u32>,
+    /// [k] UL backhaul transmit power [mW].
+    pub p_bh_ul_mw: Vec<f64>,
+    /// [k][c] gain between the UAV's donor-facing sector and macro cell c [linear].
+    pub g_bh: Vec<f64>,
+}
+
+/// Shadow fading of one link [dB], 0 unless enabled (profile `38901`).
+fn shadow_db(s: &Scenario, phase: usize, kind: u64, a: usize, b: usize, p_los: f64) -> f64 {
+    if !s.propagation.shadow_fading {
+        return 0.0;
+    }
+    let mut rng = stream(s.seed, "shadow", &[phase as u64, kind, a as u64, b as u64]);
+    let sigma = shadow_sigma_db(p_los, s.propagation.sigma_los_db, s.propagation.sigma_nlos_db);
+    sigma * standard_normal(&mut rng)
+}
+
+/// Channel gain between a BS sector and a 0 dBi end, or between two sectors (`rx_gain_dbi`)
+/// [linear]: 10^((G_tx + G_rx - PL - SF)/10) (SPEC.md 5).
+fn gain(s: &Scenario, tx_gain_dbi: f64, rx_gain_dbi: f64, a: DVec3, b: DVec3, sf: impl Fn(f64) -> f64) -> f64 {
+    let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, a, b);
+    db_to_lin(tx_gain_dbi + rx_gain_dbi - l.pl_db - sf(l.p_los))
+}
+
+/// UL power control P = min(P_max, P0 + α·CL), CL the coupling loss of gain `g` [mW].
+pub fn ul_power_mw(s: &Scenario, p_max_dbm: f64, g: f64) -> f64 {
+    let cl_db = -10.0 * g.log10();
+    dbm_to_mw(p_max_dbm.min(s.power_control.p0_dbm + s.power_control.alpha * cl_db))
+}
+
+impl PhaseGains {
+    /// The gains of `users` with the macro cells on air (`centre_on` for the "7 macro" case)
+    /// and, if given, the UAV candidates of `placements`.
+    pub fn new(s: &Scenario, phase: usize, users: &[User], centre_on: bool, placements: Option<&Placements>) -> Self {
+        let mech = s.antenna.mechanical_tilt && s.propagation.profile == Profile::Tr38901;
+        let cells = macro_cells(s, centre_on);
+        let n_users = users.len();
+        let mut g_mu = Vec::with_capacity(cells.len() * n_users);
+        for c in &cells {
+            let sector = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
+            for u in users {
+                let tx = sector_gain_dbi(&s.antenna, sector, c.pos, u.pos, mech);
+                g_mu.push(gain(s, tx, 0.0, c.pos, u.pos, |p| shadow_db(s, phase, 0, c.site, u.id, p)));
+            }
+        }
+        let cands = placements.map(Placements::all).unwrap_or_default();
+        let mut g = PhaseGains {
+            n_users,
+            macro_ids: cells.iter().map(|c| c.id).collect(),
+            n_cand: cands.len(),
+            consts: LinkConsts::new(s),
+            region: users.iter().map(|u| u.region).collect(),
+            best_macro: Vec::new(),
+            rsrp_macro_mw: Vec::new(),
+            dl_other_macro_mw: Vec::new(),
+            p_ul_macro_mw: Vec::new(),
+            g_mu,
+            ul_macro_users_mw: Vec::new(),
+            g_au: Vec::new(),
+            best_sector: Vec::new(),
+            p_ul_uav_mw: Vec::new(),
+            donor: Vec::new(),
+            p_bh_ul_mw: Vec::new(),
+            g_bh: Vec::new(),
+        };
+        g.fill_macro_users(s);
+        for (k, cand) in cands.iter().enumerate() {
+            g.push_candidate(s, phase, k, cand.pos, users, &cells, mech);
+        }
+        g
+    }
+
+    /// Number of macro cells on air.
+    pub fn n_macro(&self) -> usize {
+        self.macro_ids.len()
+    }
+
+    /// g_mu of macro `c` and user `u`.
+    #[inline]
+    pub fn g_mu(&self, c: usize, u: usize) -> f64 {
+        self.g_mu[c * self.n_users + u]
+    }
+
+    /// g_au of candidate `k`, sector `s`, user `u`.
+    #[inline]
+    pub fn g_au(&self, k: usize, s: usize, u: usize) -> f64 {
+        self.g_au[(k * SECTORS + s) * self.n_users + u]
+    }
+
+    /// g_bh of candidate `k` and macro `c`.
+    #[inline]
+    pub fn g_bh(&self, k: usize, c: usize) -> f64 {
+        self.g_bh[k * self.n_macro() + c]
+    }
+
+    fn fill_macro_users(&mut self, s: &Scenario) {
+        let (n, nc, pm) = (self.n_users, self.n_macro(), self.consts.p_macro_mw);
+        for u in 0..n {
+            let mut best = 0;
+            for c in 1..nc {
+                if self.g_mu(c, u) > self.g_mu(best, u) {
+                    best = c;
+                }
+            }
+            let other: f64 = (0..nc).filter(|c| *c != best).map(|c| pm * self.g_mu(c, u)).sum();
+            self.best_macro.push(best as u32);
+            self.rsrp_macro_mw.push(pm * self.g_mu(best, u));
+            self.dl_other_macro_mw.push(other);
+            self.p_ul_macro_mw.push(ul_power_mw(s, s.users.max_power_dbm, self.g_mu(best, u)));
+        }
+        self.ul_macro_users_mw = (0..nc)
+            .map(|v| {
+                (0..n)
+                    .filter(|u| self.best_macro[*u] as usize != v)
+                    .map(|u| self.p_ul_macro_mw[u] * self.g_mu(v, u))
+                    .sum()
+            })
+            .collect();
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn push_candidate(
+        &mut self,
+        s: &Scenario,
+        phase: usize,
+        k: usize,
+        pos: DVec3,
+        users: &[User],
+        cells: &[crate::layout::MacroCell],
+        mech: bool,
+    ) {
+        let sectors: Vec<Sector> = s
+            .layout
+            .sector_azimuths_deg
+            .iter()
+            .map(|az| Sector { azimuth_deg: *az, downtilt_deg: s.uav.downtilt_deg })
+            .collect();
+        let first = self.g_au.len();
+        for sec in &sectors {
+            for u in users {
+                let tx = sector_gain_dbi(&s.antenna, *sec, pos, u.pos, mech);
+                self.g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| shadow_db(s, phase, 1, k, u.id, p)));
+            }
+        }
+        let n = self.n_users;
+        for u in 0..n {
+            let gs = |sec: usize| self.g_au[first + sec * n + u];
+            let best = (1..SECTORS).fold(0, |b, sec| if gs(sec) > gs(b) { sec } else { b });
+            self.best_sector.push(best as u32);
+            self.p_ul_uav_mw.push(ul_power_mw(s, s.users.max_power_dbm, gs(best)));
+        }
+        // Backhaul: [c][s] gains; the donor maximises received power over cells and sectors.
+        let bh: Vec<[f64; SECTORS]> = cells
+            .iter()
+            .map(|c| {
+                let msec = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
+                let tx = sector_gain_dbi(&s.antenna, msec, c.pos, pos, mech);
+                std::array::from_fn(|i| {
+                    let rx = sector_gain_dbi(&s.antenna, sectors[i], pos, c.pos, mech);
+                    gain(s, tx, rx, c.pos, pos, |p| shadow_db(s, phase, 2, c.site, k, p))
+                })
+            })
+            .collect();
+        let (mut donor, mut dsec) = (0, 0);
+        for (c, row) in bh.iter().enumerate() {
+            for (i, v) in row.iter().enumerate() {
+                if *v > bh[donor][dsec] {
+                    (donor, dsec) = (c, i);
+                }
+            }
+        }
+        self.donor.push(donor as u32);
+        self.p_bh_ul_mw.push(ul_power_mw(s, s.uav.backhaul_max_power_dbm, bh[donor][dsec]));
+        self.g_bh.extend(bh.iter().map(|row| row[dsec]));
+    }
+}

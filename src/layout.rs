@@ -1,0 +1,159 @@
+//! Geometry of SPEC.md section 1 and 3: the seven hexagonal sites and their sectors, the UAV
+//! candidate ground points under the separation rule, the MC area and its regions, and the
+//! uniform user drop.
+
+use glam::{DVec2, DVec3};
+use rand::Rng;
+
+use crate::scenario::Scenario;
+
+/// Number of macro sites; site 0 is the failed centre site (SPEC.md 1).
+pub const SITES: usize = 7;
+/// Sectors per site, macro and UAV alike (SPEC.md 1).
+pub const SECTORS: usize = 3;
+/// Number of UAV base stations (SPEC.md 1).
+pub const UAVS: usize = 3;
+
+/// 2-D positions of the seven sites [m]: the centre, then ISD·(cos 60k°, sin 60k°).
+pub fn site_positions(s: &Scenario) -> [DVec2; SITES] {
+    let mut p = [DVec2::ZERO; SITES];
+    for (k, site) in p.iter_mut().enumerate().skip(1) {
+        let a = (60.0 * (k - 1) as f64).to_radians();
+        *site = s.layout.isd_m * DVec2::new(a.cos(), a.sin());
+    }
+    p
+}
+
+/// Kind of a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CellKind {
+    Macro,
+    Uav,
+}
+
+/// One sector (cell) of a macro site (SPEC.md 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MacroCell {
+    /// Global cell id: site·3 + sector (0..21); ids 0-2 belong to the failed centre site.
+    pub id: u32,
+    /// Site index (0 = centre).
+    pub site: usize,
+    /// Antenna position [m].
+    pub pos: DVec3,
+    /// Boresight azimuth [deg].
+    pub azimuth_deg: f64,
+}
+
+/// The macro cells on air: 18 in the disaster case, 21 with the centre site on.
+pub fn macro_cells(s: &Scenario, centre_on: bool) -> Vec<MacroCell> {
+    let sites = site_positions(s);
+    let first = if centre_on { 0 } else { 1 };
+    let mut cells = Vec::with_capacity(SITES * SECTORS);
+    for (site, p) in sites.iter().enumerate().skip(first) {
+        for (sector, az) in s.layout.sector_azimuths_deg.iter().enumerate() {
+            cells.push(MacroCell {
+                id: (site * SECTORS + sector) as u32,
+                site,
+                pos: p.extend(s.macro_bs.height_m),
+                azimuth_deg: *az,
+            });
+        }
+    }
+    cells
+}
+
+/// Ground points (x, y) [m] of UAV `m` that survive the separation rule, x slowest then y
+/// (SPEC.md 3), each with its grid indices (ix, iy).
+pub fn ground_points(s: &Scenario, m: usize) -> Vec<(usize, usize, DVec2)> {
+    let g = s.candidates.grid(m);
+    let sites = site_positions(s);
+    let sep = s.candidates.min_site_separation_m;
+    let mut out = Vec::new();
+    for (ix, x) in g.x_m.iter().enumerate() {
+        for (iy, y) in g.y_m.iter().enumerate() {
+            let p = DVec2::new(*x, *y);
+            // Surviving sites only: the centre site is the failed one.
+            let too_close = sites[1..].iter().any(|q| p.distance(*q) < sep);
+            if !too_close {
+                out.push((ix, iy, p));
+            }
+        }
+    }
+    out
+}
+
+/// Whether a 2-D point lies in the union of the seven hexagonal cells (SPEC.md 1): hexagons of
+/// inradius ISD/2 with vertices at 30° + 60k°, i.e. edge normals at 60k°.
+pub fn in_layout(s: &Scenario, p: DVec2) -> bool {
+    let r = s.layout.isd_m / 2.0;
+    site_positions(s).iter().any(|c| {
+        let d = p - *c;
+        (0..6).all(|k| {
+            let a = (60.0 * k as f64).to_radians();
+            d.dot(DVec2::new(a.cos(), a.sin())) <= r
+        })
+    })
+}
+
+/// MC region of a 2-D point (SPEC.md 1): 0 outside the MC disc, else 1, 2 or 3.
+/// R1 = {x >= 0, y <= 0}, R2 = {x < 0, y <= 0}, R3 = {y > 0}; the measure-zero half-line
+/// x = 0, y <= 0 that the spec leaves out goes to R1.
+pub fn mc_region(s: &Scenario, p: DVec2) -> u32 {
+    if p.length() > s.mc_area.radius_m {
+        0
+    } else if p.y > 0.0 {
+        3
+    } else if p.x >= 0.0 {
+        1
+    } else {
+        2
+    }
+}
+
+/// Whether a point keeps the minimum 2-D distance to all seven macro sites.
+pub fn clear_of_sites(s: &Scenario, p: DVec2) -> bool {
+    site_positions(s).iter().all(|q| p.distance(*q) >= s.users.min_site_distance_m)
+}
+
+/// One uniform draw over the layout, clear of the sites (rejection sampling).
+pub fn uniform_user_point(s: &Scenario, rng: &mut impl Rng) -> DVec2 {
+    let half = s.layout.isd_m * 1.6;
+    loop {
+        let p = DVec2::new(rng.random_range(-half..half), rng.random_range(-half..half));
+        if in_layout(s, p) && clear_of_sites(s, p) {
+            return p;
+        }
+    }
+}
+
+/// A uniform point in a disc of `radius` around `centre` [m].
+pub fn uniform_in_disc(rng: &mut impl Rng, centre: DVec2, radius: f64) -> DVec2 {
+    let r = radius * rng.random::<f64>().sqrt();
+    let a = rng.random::<f64>() * std::f64::consts::TAU;
+    centre + r * DVec2::new(a.cos(), a.sin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_ground_points_are_13_13_14() {
+        let s = Scenario::paper();
+        let n: Vec<usize> = (0..3).map(|m| ground_points(&s, m).len()).collect();
+        assert_eq!(n, vec![13, 13, 14]);
+    }
+
+    #[test]
+    fn hexagon_union_contains_centre_and_excludes_far_points() {
+        let s = Scenario::paper();
+        assert!(in_layout(&s, DVec2::ZERO));
+        // Vertex of the centre hexagon at 30° lies at circumradius ISD/√3 = 433 m.
+        assert!(in_layout(&s, DVec2::new(0.0, 420.0)));
+        assert!(!in_layout(&s, DVec2::new(0.0, 2000.0)));
+        // Outer edge of site 1 (at 750, 0) is at x = 750 + 375.
+        assert!(in_layout(&s, DVec2::new(1120.0, 0.0)));
+        assert!(!in_layout(&s, DVec2::new(1130.0, 0.0)));
+    }
+}

@@ -1,0 +1,95 @@
+//! The exhaustive oracle (SPEC.md 8-9): users of a phase → gains → every placement through a
+//! backend → rewards → the phase table with its Opt row and the reference cases.
+
+use std::time::Instant;
+
+use crate::backend::{cpu::CpuEvaluator, Evaluator};
+use crate::error::{Error, Result};
+use crate::gains::PhaseGains;
+use crate::kpi::PlacementKpis;
+use crate::link::{evaluate, Scratch};
+use crate::mobility::phase_users;
+use crate::placement::Placements;
+use crate::reward::{rewards, Normalisation};
+use crate::scenario::Scenario;
+use crate::table::{PhaseTable, ReferenceKpis, References, TableMeta, TableRow};
+
+/// Fails unless `phase` exists in the scenario.
+pub fn check_phase(s: &Scenario, phase: usize) -> Result<()> {
+    if phase >= s.phases.count {
+        return Err(Error::NoSuchPhase { phase, last: s.phases.count - 1 });
+    }
+    Ok(())
+}
+
+/// KPIs without any UAV (SPEC.md 9): all seven sites (`centre_on`) or the six survivors.
+pub fn reference_case(s: &Scenario, phase: usize, centre_on: bool) -> ReferenceKpis {
+    let users = phase_users(s, phase);
+    let g = PhaseGains::new(s, phase, &users, centre_on, None);
+    let k = evaluate(&g, &[], &mut Scratch::default());
+    ReferenceKpis { mc: k.mc, region: k.region, mean_dl_all: k.mean_dl_all, mean_ul_all: k.mean_ul_all }
+}
+
+/// The table rows of evaluated KPIs: positions, rewards and local metrics added.
+pub fn rows_from_kpis(s: &Scenario, p: &Placements, kpis: &[PlacementKpis]) -> (Vec<TableRow>, Normalisation) {
+    let norm = Normalisation::over(kpis);
+    let rows = kpis
+        .iter()
+        .enumerate()
+        .map(|(index, k)| {
+            let c = p.decode(index);
+            let pos = std::array::from_fn(|m| p.per_uav[m][c[m]].pos.to_array());
+            let (reward, m) = rewards(k, &norm, &s.reward);
+            TableRow { index, pos, kpi: *k, reward, m }
+        })
+        .collect();
+    (rows, norm)
+}
+
+/// Index of the highest reward (the first on ties).
+pub fn argmax_reward(rows: &[TableRow]) -> usize {
+    rows.iter().enumerate().fold(0, |b, (i, r)| if r.reward > rows[b].reward { i } else { b })
+}
+
+/// The table of one phase through `backend`; a failure of a GPU backend under `auto`
+/// (`fallback_to_cpu`) finishes the run on the CPU and records why.
+pub fn build_phase(
+    s: &Scenario,
+    phase: usize,
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<PhaseTable> {
+    check_phase(s, phase)?;
+    let placements = Placements::new(s);
+    let users = phase_users(s, phase);
+    let t0 = Instant::now();
+    let gains = PhaseGains::new(s, phase, &users, false, Some(&placements));
+    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&gains, &placements, progress) {
+        Ok(k) => (k, backend.name(), backend.adapter(), None),
+        Err(e) if fallback_to_cpu && backend.name() != "cpu" => {
+            let cpu = CpuEvaluator;
+            let k = cpu.evaluate_all(&gains, &placements, progress)?;
+            (k, cpu.name(), cpu.adapter(), Some(format!("{} failed ({e}); finished on the CPU", backend.adapter())))
+        }
+        Err(e) => return Err(e),
+    };
+    let eval_seconds = t0.elapsed().as_secs_f64();
+    let (rows, normalisation) = rows_from_kpis(s, &placements, &kpis);
+    let opt = rows[argmax_reward(&rows)].clone();
+    let meta = TableMeta {
+        skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario_name: s.name.clone(),
+        scenario_hash: s.model_hash(),
+        phase,
+        placements: rows.len(),
+        opt,
+        reference: References { seven_macro: reference_case(s, phase, true), six_macro: reference_case(s, phase, false) },
+        normalisation,
+        backend: name.to_string(),
+        adapter,
+        eval_seconds,
+        fallback,
+    };
+    Ok(PhaseTable { meta, rows })
+}

@@ -1,0 +1,108 @@
+//! Enumeration of placements and the stable placement index (SPEC.md 3).
+//!
+//! Each UAV has a list of candidates: its surviving ground points × heights, ordered x
+//! slowest, then y, then z fastest. A placement picks one candidate per UAV; its index
+//! enumerates UAV1 slowest and UAV3 fastest. The index is the table's key.
+
+use glam::DVec3;
+
+use crate::layout::{ground_points, UAVS};
+use crate::scenario::Scenario;
+
+/// One candidate position of one UAV (SPEC.md 3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// UAV (0-based).
+    pub uav: usize,
+    /// Grid indices into the UAV's x, y and the shared z axis.
+    pub ix: usize,
+    pub iy: usize,
+    pub iz: usize,
+    /// Position [m].
+    pub pos: DVec3,
+}
+
+/// All placements of a scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placements {
+    /// Candidates of each UAV, in index order.
+    pub per_uav: [Vec<Candidate>; UAVS],
+    /// Axis lengths (nx, ny, nz) of each UAV's full grid, before the separation rule.
+    pub grid_dims: [[usize; 3]; UAVS],
+}
+
+impl Placements {
+    /// The placements of a scenario.
+    pub fn new(s: &Scenario) -> Self {
+        let per_uav = std::array::from_fn(|m| {
+            let mut v = Vec::new();
+            for (ix, iy, p) in ground_points(s, m) {
+                for (iz, z) in s.candidates.z_m.iter().enumerate() {
+                    v.push(Candidate { uav: m, ix, iy, iz, pos: p.extend(*z) });
+                }
+            }
+            v
+        });
+        let grid_dims = std::array::from_fn(|m| {
+            let g = s.candidates.grid(m);
+            [g.x_m.len(), g.y_m.len(), s.candidates.z_m.len()]
+        });
+        Placements { per_uav, grid_dims }
+    }
+
+    /// Number of candidates of each UAV.
+    pub fn counts(&self) -> [usize; UAVS] {
+        std::array::from_fn(|m| self.per_uav[m].len())
+    }
+
+    /// Total number of placements.
+    pub fn len(&self) -> usize {
+        self.counts().iter().product()
+    }
+
+    /// Whether there is no placement (never for a validated scenario).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Placement index of per-UAV candidate indices.
+    pub fn index(&self, c: [usize; UAVS]) -> usize {
+        let n = self.counts();
+        (c[0] * n[1] + c[1]) * n[2] + c[2]
+    }
+
+    /// Per-UAV candidate indices of a placement index.
+    pub fn decode(&self, index: usize) -> [usize; UAVS] {
+        let n = self.counts();
+        [index / (n[1] * n[2]), (index / n[2]) % n[1], index % n[2]]
+    }
+
+    /// Offset of UAV `m`'s candidates in the concatenated candidate list (UAV1's first).
+    pub fn offset(&self, m: usize) -> usize {
+        self.per_uav[..m].iter().map(Vec::len).sum()
+    }
+
+    /// All candidates, UAV1's first; `offset(m) + c` is the global candidate index.
+    pub fn all(&self) -> Vec<Candidate> {
+        self.per_uav.iter().flatten().copied().collect()
+    }
+
+    /// Candidate index of UAV `m` at grid indices, or None if excluded or off the grid.
+    pub fn find(&self, m: usize, ix: usize, iy: usize, iz: usize) -> Option<usize> {
+        self.per_uav[m].iter().position(|c| c.ix == ix && c.iy == iy && c.iz == iz)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn index_orders_uav3_fastest_and_z_fastest() {
+        let p = Placements::new(&Scenario::paper());
+        assert_eq!(p.decode(1), [0, 0, 1]);
+        assert_eq!(p.per_uav[2][1].iz, 1);
+        assert_eq!(p.per_uav[2][0].iz, 0);
+        assert_eq!(p.decode(p.counts()[2]), [0, 1, 0]);
+    }
+}
