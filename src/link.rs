@@ -164,7 +164,12 @@ pub fn ul_interference(g: &PhaseGains, cand: &[usize], load: &Load, cell: &[u32]
                 continue;
             }
             let own_cell = (nc + own) as u32;
-            ui.i2_uav[own] = (0..g.n_users).filter(|u| cell[*u] != own_cell).map(|u| p_ul[u] * g.g_au(k, s, u)).sum();
+            let row = &g.g_au[(k * SECTORS + s) * g.n_users..][..g.n_users];
+            let mut sum = 0.0;
+            for ((gu, pu), cu) in row.iter().zip(&p_ul[..g.n_users]).zip(&cell[..g.n_users]) {
+                sum += if *cu != own_cell { pu * gu } else { 0.0 };
+            }
+            ui.i2_uav[own] = sum;
         }
     }
     ui
@@ -191,44 +196,88 @@ pub fn backhaul(g: &PhaseGains, load: &Load, ui: &UlInterference, m: usize, k: u
     }
 }
 
-/// DL power at user `u` from the macro cells on air in a slot: all, less the silent ones
-/// (`silent(c)`) [mW].
-#[inline]
-pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: impl Fn(usize) -> bool) -> f64 {
-    let pm = g.consts.p_macro_mw;
-    let mut p = g.dl_other_macro_mw[u] + if include_best { g.rsrp_macro_mw[u] } else { 0.0 };
-    let best = g.best_macro[u] as usize;
-    for c in 0..g.n_macro() {
-        if silent(c) && (include_best || c != best) {
-            p -= pm * g.g_mu(c, u);
-        }
-    }
-    p
+/// Cells that are silent in a slot of one placement, listed once so that the per-user sums
+/// touch only them (usually none).
+#[derive(Debug, Clone, Copy)]
+pub struct Silent {
+    /// Macro cells without users and without backhaul load (silent in DL1).
+    pub backhaul: [u32; MAX_MACRO],
+    pub n_backhaul: usize,
+    /// Macro cells without users (silent in DL2).
+    pub access: [u32; MAX_MACRO],
+    pub n_access: usize,
+    /// UAV sectors with users, as (candidate k, sector s, UAV cell j).
+    pub uav_on: [(u32, u32, u32); UAV_CELLS],
+    pub n_uav_on: usize,
 }
 
-/// DL2 power at user `u` from the UAV sectors on air, less `own` (a UAV cell index or none)
-/// [mW].
-#[inline]
-pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], load: &Load, u: usize, own: usize) -> f64 {
-    let mut p = 0.0;
+/// The silent macro cells and the UAV sectors on air of a placement.
+pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
+    let mut q = Silent {
+        backhaul: [0; MAX_MACRO],
+        n_backhaul: 0,
+        access: [0; MAX_MACRO],
+        n_access: 0,
+        uav_on: [(0, 0, 0); UAV_CELLS],
+        n_uav_on: 0,
+    };
+    for c in 0..g.n_macro() {
+        if !load.active_backhaul(c) {
+            q.backhaul[q.n_backhaul] = c as u32;
+            q.n_backhaul += 1;
+        }
+        if !load.active_access(c) {
+            q.access[q.n_access] = c as u32;
+            q.n_access += 1;
+        }
+    }
     for (m, &k) in cand.iter().enumerate() {
         for s in 0..SECTORS {
             let j = SECTORS * m + s;
-            if j != own && load.n_uav[j] > 0 {
-                p += g.consts.p_uav_mw * g.g_au(k, s, u);
+            if load.n_uav[j] > 0 {
+                q.uav_on[q.n_uav_on] = (k as u32, s as u32, j as u32);
+                q.n_uav_on += 1;
             }
+        }
+    }
+    q
+}
+
+/// DL power at user `u` from the macro cells on air in a slot: all of them (the best one
+/// only with `include_best`), less the `silent` ones [mW].
+#[inline]
+pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u32]) -> f64 {
+    let pm = g.consts.p_macro_mw;
+    let best = g.best_macro[u];
+    let mut p = g.dl_other_macro_mw[u] + if include_best { g.rsrp_macro_mw[u] } else { 0.0 };
+    for &c in silent {
+        if include_best || c != best {
+            p -= pm * g.g_mu(c as usize, u);
         }
     }
     p
 }
 
+/// DL2 power at user `u` from the UAV sectors on air, less UAV cell `own` (UAV_CELLS for
+/// none) [mW].
+#[inline]
+pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
+    let mut p = 0.0;
+    for &(k, s, j) in &q.uav_on[..q.n_uav_on] {
+        if j as usize != own {
+            p += g.g_au(k as usize, s as usize, u);
+        }
+    }
+    g.consts.p_uav_mw * p
+}
+
 /// DL and UL rate of a macro user on cell c [bit/s], None when dropped (SPEC.md 7).
-pub fn macro_user_rates(g: &PhaseGains, cand: &[usize], load: &Load, ui: &UlInterference, u: usize, c: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
+pub fn macro_user_rates(g: &PhaseGains, q: &Silent, load: &Load, ui: &UlInterference, u: usize, c: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
     let kc = &g.consts;
     let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
     let s = g.rsrp_macro_mw[u];
-    let i_dl1 = macro_dl_power(g, u, false, |j| !load.active_backhaul(j));
-    let i_dl2 = macro_dl_power(g, u, false, |j| !load.active_access(j)) + uav_dl_power(g, cand, load, u, UAV_CELLS);
+    let i_dl1 = macro_dl_power(g, u, false, &q.backhaul[..q.n_backhaul]);
+    let i_dl2 = macro_dl_power(g, u, false, &q.access[..q.n_access]) + uav_dl_power(g, q, u, UAV_CELLS);
     let (sinr1, sinr2) = (s / (i_dl1 + n0), s / (i_dl2 + n0));
     let share1 = 1.0 / (load.n_macro[c] + load.b_donor[c]) as f64;
     let share2 = 1.0 / load.n_macro[c] as f64;
@@ -247,13 +296,13 @@ pub fn macro_user_rates(g: &PhaseGains, cand: &[usize], load: &Load, ui: &UlInte
 /// DL and UL rate of a user on UAV m's sector s [bit/s]: min(access, backhaul per user), None
 /// when the access or the backhaul SINR is below Υmin (SPEC.md 7).
 #[allow(clippy::too_many_arguments)]
-pub fn uav_user_rates(g: &PhaseGains, cand: &[usize], load: &Load, ui: &UlInterference, bh: &Backhaul, u: usize, j: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
+pub fn uav_user_rates(g: &PhaseGains, cand: &[usize], q: &Silent, load: &Load, ui: &UlInterference, bh: &Backhaul, u: usize, j: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
     let kc = &g.consts;
     let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
     let (m, s) = (j / SECTORS, j % SECTORS);
     let k = cand[m];
     let gain = g.g_au(k, s, u);
-    let i_dl = macro_dl_power(g, u, true, |c| !load.active_access(c)) + uav_dl_power(g, cand, load, u, j);
+    let i_dl = macro_dl_power(g, u, true, &q.access[..q.n_access]) + uav_dl_power(g, q, u, j);
     let sinr_dl = kc.p_uav_mw * gain / (i_dl + n0);
     let share = 1.0 / load.n_uav[j] as f64;
     let per_user = load.b[m] as f64;
@@ -280,15 +329,16 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
     }
+    let q = silent_cells(g, cand, &load);
     sc.acc.iter_mut().for_each(KpiAccumulator::clear);
     let (mut sum_dl, mut sum_ul) = (0.0, 0.0);
     let nc = g.n_macro();
     for u in 0..n {
         let c = sc.cell[u] as usize;
         let (dl, ul) = if c < nc {
-            macro_user_rates(g, cand, &load, &ui, u, c, sc.p_ul[u])
+            macro_user_rates(g, &q, &load, &ui, u, c, sc.p_ul[u])
         } else {
-            uav_user_rates(g, cand, &load, &ui, &bh[(c - nc) / SECTORS], u, c - nc, sc.p_ul[u])
+            uav_user_rates(g, cand, &q, &load, &ui, &bh[(c - nc) / SECTORS], u, c - nc, sc.p_ul[u])
         };
         let (dl, ul) = (dl.map(|r| r / 1e6), ul.map(|r| r / 1e6));
         sum_dl += dl.unwrap_or(0.0);

@@ -1,12 +1,26 @@
 //! Learning agents against cached tables (SPEC.md 10). Owned by the agents work; see
-//! `AgentSettings` for every hyper-parameter.
+//! `AgentSettings` for every hyper-parameter and `README-section.md` for why each default.
+//!
+//! - `dqn`: MLP, Adam, replay buffer, target network, ε-greedy.
+//! - `env`: the environment over a scenario's phase tables (one step = one table lookup).
+//! - `decrl`: DecRL-AE&VAS and the retrained DecRL baseline (Algorithms 1-4).
+//! - `baselines`: CRL, IRL, hill climbing with restarts, simulated annealing.
+//! - `train`: methods × seeds × phases, curves and summaries.
+
+pub mod baselines;
+pub mod decrl;
+pub mod dqn;
+pub mod env;
+pub mod train;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-/// Every learning hyper-parameter (SPEC.md 10). Values the paper gives are marked; the others
-/// are our defaults, justified in the README.
+pub use train::{train, Method, TrainReport};
+
+/// Every learning hyper-parameter (SPEC.md 10). Values the paper gives are marked "paper";
+/// the others are our defaults, justified in the README section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AgentSettings {
@@ -16,10 +30,43 @@ pub struct AgentSettings {
     pub gamma: f64,
     /// ε decay per iteration [-] (paper: 0.995).
     pub epsilon_decay: f64,
+    /// ε after a reward drop, AE (paper, Algorithm 2: 0.1).
+    pub epsilon_restart: f64,
+    /// ε once the upper reward threshold is passed, AE (paper, Algorithm 2: 1e-4).
+    pub epsilon_end: f64,
+    /// Floor of the plain ε decay of the methods without AE [-].
+    pub epsilon_floor: f64,
     /// Iterations of phase 0 (paper: 1500).
     pub train_iterations: usize,
     /// Iterations of each validation phase (paper: 500).
     pub validation_iterations: usize,
+    /// Environment steps (moves, table lookups) per iteration (T of Algorithm 1).
+    pub steps_per_iteration: usize,
+    /// Hidden layer widths of every Q-network (paper: 16, 16).
+    pub hidden: Vec<usize>,
+    /// Replay buffer capacity N [transitions].
+    pub replay_capacity: usize,
+    /// Mini-batch size [transitions].
+    pub batch_size: usize,
+    /// Gradient steps per environment step.
+    pub gradient_steps: usize,
+    /// Gradient steps between target-network copies.
+    pub target_sync: usize,
+    /// Huber threshold on the TD error [reward units].
+    pub huber_delta: f64,
+    /// Weight-averaging period f of DecRL [iterations] (Algorithm 3).
+    pub averaging_period: usize,
+    /// AE drop threshold: a fall of the agent's reward by more than this in one step
+    /// restarts exploration [reward units, rewards are in [0, 1]].
+    pub ae_drop_threshold: f64,
+    /// AE upper threshold as a margin below the best reward the agent has seen within the
+    /// last `ae_memory` iterations [reward units].
+    pub ae_upper_margin: f64,
+    /// How long the agent remembers its best reward for the upper threshold [iterations].
+    pub ae_memory: usize,
+    /// Simulated annealing: start and end temperature of each phase [reward units].
+    pub anneal_t_start: f64,
+    pub anneal_t_end: f64,
 }
 
 impl Default for AgentSettings {
@@ -28,8 +75,24 @@ impl Default for AgentSettings {
             learning_rate: 5e-5,
             gamma: 0.99,
             epsilon_decay: 0.995,
+            epsilon_restart: 0.1,
+            epsilon_end: 1e-4,
+            epsilon_floor: 0.01,
             train_iterations: 1500,
             validation_iterations: 500,
+            steps_per_iteration: 1,
+            hidden: vec![16, 16],
+            replay_capacity: 1000,
+            batch_size: 32,
+            gradient_steps: 1,
+            target_sync: 100,
+            huber_delta: 1.0,
+            averaging_period: 25,
+            ae_drop_threshold: 0.1,
+            ae_upper_margin: 0.02,
+            ae_memory: 500,
+            anneal_t_start: 0.05,
+            anneal_t_end: 1e-3,
         }
     }
 }
@@ -37,19 +100,115 @@ impl Default for AgentSettings {
 impl AgentSettings {
     /// Checks every field; errors name the field as `agents.<name>`.
     pub fn validate(&self) -> Result<()> {
-        let bad = |f: &str, p: &str| Err(Error::Field { field: format!("agents.{f}"), problem: p.into() });
+        let bad = |f: &str, p: &str| {
+            Err(Error::Field {
+                field: format!("agents.{f}"),
+                problem: p.into(),
+            })
+        };
+        let prob = |x: f64| (0.0..=1.0).contains(&x);
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return bad("learning_rate", "must be > 0");
         }
-        if !(0.0..=1.0).contains(&self.gamma) {
-            return bad("gamma", "must be in [0, 1]");
+        if !(0.0..1.0).contains(&self.gamma) {
+            // γ = 1 would make the Q-values of a never-ending task unbounded.
+            return bad("gamma", "must be in [0, 1)");
         }
         if !(self.epsilon_decay > 0.0 && self.epsilon_decay <= 1.0) {
             return bad("epsilon_decay", "must be in (0, 1]");
         }
-        if self.train_iterations == 0 {
-            return bad("train_iterations", "must be at least 1");
+        for (f, v) in [
+            ("epsilon_restart", self.epsilon_restart),
+            ("epsilon_end", self.epsilon_end),
+            ("epsilon_floor", self.epsilon_floor),
+        ] {
+            if !prob(v) {
+                return bad(f, "must be in [0, 1]");
+            }
+        }
+        for (f, v) in [
+            ("train_iterations", self.train_iterations),
+            ("steps_per_iteration", self.steps_per_iteration),
+            ("replay_capacity", self.replay_capacity),
+            ("batch_size", self.batch_size),
+            ("target_sync", self.target_sync),
+            ("averaging_period", self.averaging_period),
+            ("ae_memory", self.ae_memory),
+        ] {
+            if v == 0 {
+                return bad(f, "must be at least 1");
+            }
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return bad("hidden", "must list at least one layer, each of width >= 1");
+        }
+        for (f, v) in [
+            ("huber_delta", self.huber_delta),
+            ("anneal_t_start", self.anneal_t_start),
+            ("anneal_t_end", self.anneal_t_end),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad(f, "must be > 0");
+            }
+        }
+        for (f, v) in [
+            ("ae_drop_threshold", self.ae_drop_threshold),
+            ("ae_upper_margin", self.ae_upper_margin),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return bad(f, "must be >= 0");
+            }
         }
         Ok(())
+    }
+
+    /// The DQN configuration for `inputs` state features and `branches` heads of 27 moves.
+    pub fn dqn_config(&self, inputs: usize, branches: usize) -> dqn::DqnConfig {
+        let mut sizes = vec![inputs];
+        sizes.extend(&self.hidden);
+        sizes.push(branches * env::MOVES);
+        dqn::DqnConfig {
+            sizes,
+            branches,
+            actions: env::MOVES,
+            learning_rate: self.learning_rate,
+            gamma: self.gamma,
+            replay_capacity: self.replay_capacity,
+            batch_size: self.batch_size,
+            target_sync: self.target_sync,
+            huber_delta: self.huber_delta,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_errors_name_the_field() {
+        assert!(AgentSettings::default().validate().is_ok());
+        let s = AgentSettings {
+            batch_size: 0,
+            ..AgentSettings::default()
+        };
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("agents.batch_size"), "{e}");
+        let s = AgentSettings {
+            gamma: 1.0,
+            ..AgentSettings::default()
+        };
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("agents.gamma"));
+    }
+
+    #[test]
+    fn partial_toml_takes_defaults() {
+        let s: AgentSettings = toml::from_str("averaging_period = 7").unwrap();
+        assert_eq!(s.averaging_period, 7);
+        assert_eq!(s.learning_rate, 5e-5);
     }
 }

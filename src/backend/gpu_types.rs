@@ -1,1 +1,149 @@
-//! `#[repr(C)]` Pod structs shared with the shaders (owned by the GPU work).
+//! `#[repr(C)]` Pod structs shared with the shaders.
+//!
+//! Kept in sync with shaders/types.wgsl: same names, same field order, same sizes (each
+//! struct has a size assertion here and a matching note there). Only 4-byte scalars and
+//! `[_; 4]` rows appear, so the Rust layout equals WGSL's storage layout without hidden
+//! padding; the uniform structs use 16-byte rows because WGSL uniform arrays need a 16-byte
+//! stride.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Uniform of the `evaluate` kernel: one dispatch's chunk and the phase constants.
+/// Kept in sync with shaders/types.wgsl `Params`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct Params {
+    pub n_users: u32,
+    pub n_macro: u32,
+    pub n_cand: u32,
+    /// Placements in this dispatch.
+    pub n_placements: u32,
+    /// Placement index of the dispatch's first invocation.
+    pub first: u32,
+    /// f32 slots of scratch per invocation: served DL rates then served UL rates of MC users.
+    pub scratch_stride: u32,
+    /// Number of MC users (all regions).
+    pub n_mc: u32,
+    /// Rate model: 0 Shannon, 1 truncated.
+    pub truncated: u32,
+    /// Candidates per UAV (w unused).
+    pub counts: [u32; 4],
+    /// Offset of each UAV's candidates in the global candidate list (w unused).
+    pub offsets: [u32; 4],
+    /// Start of region R1..R3's segment in each half of an invocation's scratch (w unused).
+    pub seg_start: [u32; 4],
+    /// MC users of R1..R3 (w = all MC users).
+    pub seg_len: [u32; 4],
+    /// p_macro_mw, p_uav_mw, noise_mw, drop_sinr.
+    pub power: [f32; 4],
+    /// Time fractions DL1, DL2, UL1, UL2.
+    pub tdd: [f32; 4],
+    /// bandwidth_hz, 0, 0, 0.
+    pub band: [f32; 4],
+    /// Truncated Shannon: attenuation DL, UL, SINR floor DL, UL [linear].
+    pub trunc_att_min: [f32; 4],
+    /// Truncated Shannon: cap DL, UL, 0, 0.
+    pub trunc_max: [f32; 4],
+    /// ul_macro_users_mw[c] at row c/4, lane c%4.
+    pub ul_macro_users: [[f32; 4]; 6],
+    /// Global id of macro cell c at row c/4, lane c%4.
+    pub macro_ids: [[u32; 4]; 6],
+}
+const _: () = assert!(size_of::<Params>() == 368);
+
+/// Per-user, placement-independent data. Kept in sync with shaders/types.wgsl `GpuUser`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuUser {
+    pub rsrp_macro_mw: f32,
+    pub dl_other_macro_mw: f32,
+    pub p_ul_macro_mw: f32,
+    pub best_macro: u32,
+    pub region: u32,
+}
+const _: () = assert!(size_of::<GpuUser>() == 20);
+
+/// One (candidate, user) pair: the three sector gains together so that one load serves the
+/// association, the UL2 interference and the DL2 interference.
+/// Kept in sync with shaders/types.wgsl `GpuCandUser`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuCandUser {
+    pub g_au: [f32; 3],
+    pub p_ul_uav_mw: f32,
+    /// Biased RSRP of the best sector, computed in f64 on the host exactly like
+    /// `link::associate` so that the association compares the same rounded numbers.
+    pub rsrp_uav_mw: f32,
+    pub best_sector: u32,
+}
+const _: () = assert!(size_of::<GpuCandUser>() == 24);
+
+/// One UAV candidate. Kept in sync with shaders/types.wgsl `GpuCand`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuCand {
+    pub donor: u32,
+    pub p_bh_ul_mw: f32,
+}
+const _: () = assert!(size_of::<GpuCand>() == 8);
+
+/// Every column of `PlacementKpis` of one placement, in f32 (Kpis in `Kpis::NAMES` order).
+/// Kept in sync with shaders/types.wgsl `GpuKpis`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuKpis {
+    pub mc: [f32; 6],
+    pub region: [[f32; 6]; 3],
+    pub bh_dl: [f32; 3],
+    pub bh_ul: [f32; 3],
+    pub donor: [u32; 3],
+    pub mean_dl_all: f32,
+    pub mean_ul_all: f32,
+    pub _pad: u32,
+}
+const _: () = assert!(size_of::<GpuKpis>() == 144);
+
+/// Uniform of the `links` kernel. Kept in sync with shaders/types.wgsl `LinkParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LinkParams {
+    /// 0 `paper`, 1 `38901`.
+    pub profile: u32,
+    /// Mechanical tilt (profile `38901` option).
+    pub mechanical: u32,
+    pub n: u32,
+    pub _pad: u32,
+    pub fc_ghz: f32,
+    pub max_gain_dbi: f32,
+    pub beamwidth_deg: f32,
+    pub max_attenuation_db: f32,
+}
+const _: () = assert!(size_of::<LinkParams>() == 32);
+
+/// One link: transmitter sector at `from`, receiver at `to`.
+/// Kept in sync with shaders/types.wgsl `GpuLinkQuery`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuLinkQuery {
+    pub from: [f32; 3],
+    pub azimuth_deg: f32,
+    pub to: [f32; 3],
+    pub downtilt_deg: f32,
+}
+const _: () = assert!(size_of::<GpuLinkQuery>() == 32);
+
+/// `LinkLoss` of one link and the sector gain towards the receiver.
+/// Kept in sync with shaders/types.wgsl `GpuLinkResult`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuLinkResult {
+    pub d2d: f32,
+    pub d3d: f32,
+    pub p_los: f32,
+    pub pl_los_db: f32,
+    pub pl_nlos_db: f32,
+    pub pl_db: f32,
+    pub gain_dbi: f32,
+    pub _pad: f32,
+}
+const _: () = assert!(size_of::<GpuLinkResult>() == 32);

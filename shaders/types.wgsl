@@ -1,0 +1,109 @@
+// Structs shared with the host. Kept in sync with src/backend/gpu_types.rs: same names, same
+// field order, same sizes (the Rust side asserts each size). WGSL has no #include: the host
+// prepends this file to every module (src/backend/gpu.rs, `shaders`).
+
+const SECTORS: u32 = 3u;
+const UAVS: u32 = 3u;
+const UAV_CELLS: u32 = 9u;
+const MAX_MACRO: u32 = 21u;
+
+// Kept in sync with src/backend/gpu_types.rs `Params` (368 bytes).
+struct Params {
+    n_users: u32,
+    n_macro: u32,
+    n_cand: u32,
+    n_placements: u32,
+    first: u32,
+    scratch_stride: u32,
+    n_mc: u32,
+    truncated: u32,
+    counts: vec4<u32>,
+    offsets: vec4<u32>,
+    seg_start: vec4<u32>,
+    seg_len: vec4<u32>,
+    // p_macro_mw, p_uav_mw, noise_mw, drop_sinr
+    power: vec4<f32>,
+    // DL1, DL2, UL1, UL2
+    tdd: vec4<f32>,
+    // bandwidth_hz, -, -, -
+    band: vec4<f32>,
+    // attenuation DL, UL, SINR floor DL, UL
+    trunc_att_min: vec4<f32>,
+    // cap DL, UL, -, -
+    trunc_max: vec4<f32>,
+    ul_macro_users: array<vec4<f32>, 6>,
+    macro_ids: array<vec4<u32>, 6>,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuUser` (20 bytes).
+struct GpuUser {
+    rsrp_macro_mw: f32,
+    dl_other_macro_mw: f32,
+    p_ul_macro_mw: f32,
+    best_macro: u32,
+    region: u32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuCandUser` (24 bytes).
+struct GpuCandUser {
+    g_au: array<f32, 3>,
+    p_ul_uav_mw: f32,
+    rsrp_uav_mw: f32,
+    best_sector: u32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuCand` (8 bytes).
+struct GpuCand {
+    donor: u32,
+    p_bh_ul_mw: f32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuKpis` (144 bytes). Kpis in the order
+// drop_dl, drop_ul, dl_p5, ul_p5, dl_p50, ul_p50.
+struct GpuKpis {
+    mc: array<f32, 6>,
+    region: array<array<f32, 6>, 3>,
+    bh_dl: array<f32, 3>,
+    bh_ul: array<f32, 3>,
+    donor: array<u32, 3>,
+    mean_dl_all: f32,
+    mean_ul_all: f32,
+    _pad: u32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `LinkParams` (32 bytes).
+struct LinkParams {
+    profile: u32,
+    mechanical: u32,
+    n: u32,
+    _pad: u32,
+    fc_ghz: f32,
+    max_gain_dbi: f32,
+    beamwidth_deg: f32,
+    max_attenuation_db: f32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuLinkQuery` (32 bytes). Scalars, not vec3,
+// because a vec3 member would be 16-byte aligned.
+struct GpuLinkQuery {
+    from_x: f32,
+    from_y: f32,
+    from_z: f32,
+    azimuth_deg: f32,
+    to_x: f32,
+    to_y: f32,
+    to_z: f32,
+    downtilt_deg: f32,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuLinkResult` (32 bytes).
+struct GpuLinkResult {
+    d2d: f32,
+    d3d: f32,
+    p_los: f32,
+    pl_los_db: f32,
+    pl_nlos_db: f32,
+    pl_db: f32,
+    gain_dbi: f32,
+    _pad: f32,
+}

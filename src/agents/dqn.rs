@@ -1,0 +1,503 @@
+//! A small hand-written DQN (SPEC.md 10): a ReLU MLP with a linear output, Adam, a replay
+//! buffer, a target network and ε-greedy helpers. Everything is f64 and allocation-light;
+//! the networks are tiny (7-16-16-27), so clarity beats SIMD here.
+//!
+//! The Q-network may have several *branches* of `actions` outputs each (the "action
+//! branching" of Tavakoli et al., 2018): branch `b` holds Q_b(s, a_b). A per-UAV agent has one
+//! branch; the central CRL agent has one branch per UAV (see `baselines.rs`).
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// A fully connected network: ReLU on hidden layers, linear output. Parameters live in one
+/// flat vector (layer by layer: weights row-major `out × in`, then biases), which makes Adam
+/// and the weight averaging of Algorithm 3 plain element-wise loops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mlp {
+    sizes: Vec<usize>,
+    params: Vec<f64>,
+}
+
+impl Mlp {
+    /// A network of layer widths `sizes` (input first, output last), He-initialised from
+    /// `rng`: uniform weights of variance 2/fan_in keep ReLU activations at unit scale; the
+    /// output layer uses 1/fan_in so the initial Q-values are small; biases start at 0.
+    pub fn new(sizes: &[usize], rng: &mut ChaCha8Rng) -> Self {
+        let n = (0..sizes.len() - 1)
+            .map(|l| (sizes[l] + 1) * sizes[l + 1])
+            .sum();
+        let mut params = Vec::with_capacity(n);
+        for l in 0..sizes.len() - 1 {
+            let (fan_in, fan_out) = (sizes[l], sizes[l + 1]);
+            let gain = if l + 2 == sizes.len() { 1.0 } else { 2.0 };
+            let bound = (3.0 * gain / fan_in as f64).sqrt();
+            params.extend((0..fan_in * fan_out).map(|_| rng.random_range(-bound..bound)));
+            params.extend(std::iter::repeat_n(0.0, fan_out));
+        }
+        Mlp {
+            sizes: sizes.to_vec(),
+            params,
+        }
+    }
+
+    /// Input width.
+    pub fn inputs(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Output width.
+    pub fn outputs(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// All parameters, flat.
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// All parameters, flat and writable (weight averaging, tests).
+    pub fn params_mut(&mut self) -> &mut [f64] {
+        &mut self.params
+    }
+
+    /// The network's output for one input.
+    pub fn forward(&self, x: &[f64]) -> Vec<f64> {
+        let mut acts = Vec::new();
+        self.forward_cached(x, &mut acts);
+        acts.pop().unwrap_or_default()
+    }
+
+    /// Forward pass keeping every layer's output: `acts[0]` is the input, `acts[l + 1]` the
+    /// output of layer `l` (after ReLU except for the last).
+    pub fn forward_cached(&self, x: &[f64], acts: &mut Vec<Vec<f64>>) {
+        debug_assert_eq!(x.len(), self.inputs());
+        acts.clear();
+        acts.push(x.to_vec());
+        let mut off = 0;
+        let layers = self.sizes.len() - 1;
+        for l in 0..layers {
+            let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
+            let w = &self.params[off..off + n_in * n_out];
+            let b = &self.params[off + n_in * n_out..off + (n_in + 1) * n_out];
+            let input = &acts[l];
+            let out: Vec<f64> = (0..n_out)
+                .map(|i| {
+                    let z = b[i] + dot(&w[i * n_in..(i + 1) * n_in], input);
+                    if l + 1 < layers {
+                        z.max(0.0)
+                    } else {
+                        z
+                    }
+                })
+                .collect();
+            acts.push(out);
+            off += (n_in + 1) * n_out;
+        }
+    }
+
+    /// Adds to `grad` the gradient of a loss with respect to the parameters, given the
+    /// activations of `forward_cached` and the loss's gradient `dout` w.r.t. the output.
+    pub fn backward(&self, acts: &[Vec<f64>], dout: &[f64], grad: &mut [f64]) {
+        let layers = self.sizes.len() - 1;
+        let mut offsets = Vec::with_capacity(layers);
+        let mut off = 0;
+        for l in 0..layers {
+            offsets.push(off);
+            off += (self.sizes[l] + 1) * self.sizes[l + 1];
+        }
+        let mut delta = dout.to_vec();
+        for l in (0..layers).rev() {
+            let (n_in, n_out, off) = (self.sizes[l], self.sizes[l + 1], offsets[l]);
+            let input = &acts[l];
+            for i in 0..n_out {
+                let row = &mut grad[off + i * n_in..off + (i + 1) * n_in];
+                for (g, x) in row.iter_mut().zip(input) {
+                    *g += delta[i] * x;
+                }
+                grad[off + n_in * n_out + i] += delta[i];
+            }
+            if l > 0 {
+                let w = &self.params[off..off + n_in * n_out];
+                // ReLU'(z) = 1 where the activation is positive (its output is max(z, 0)).
+                delta = (0..n_in)
+                    .map(|j| {
+                        if input[j] > 0.0 {
+                            (0..n_out).map(|i| w[i * n_in + j] * delta[i]).sum()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Adam (Kingma & Ba, 2015) with the usual β1 = 0.9, β2 = 0.999, ε = 1e-8; `lr` is the
+/// step size (SPEC.md 10: 5e-5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adam {
+    lr: f64,
+    m: Vec<f64>,
+    v: Vec<f64>,
+    t: i32,
+}
+
+impl Adam {
+    const B1: f64 = 0.9;
+    const B2: f64 = 0.999;
+    const EPS: f64 = 1e-8;
+
+    /// An optimiser for `n` parameters.
+    pub fn new(n: usize, lr: f64) -> Self {
+        Adam {
+            lr,
+            m: vec![0.0; n],
+            v: vec![0.0; n],
+            t: 0,
+        }
+    }
+
+    /// One descent step of `params` along `grad`.
+    pub fn step(&mut self, params: &mut [f64], grad: &[f64]) {
+        self.t += 1;
+        let c1 = 1.0 - Self::B1.powi(self.t);
+        let c2 = 1.0 - Self::B2.powi(self.t);
+        for i in 0..params.len() {
+            self.m[i] = Self::B1 * self.m[i] + (1.0 - Self::B1) * grad[i];
+            self.v[i] = Self::B2 * self.v[i] + (1.0 - Self::B2) * grad[i] * grad[i];
+            params[i] -= self.lr * (self.m[i] / c1) / ((self.v[i] / c2).sqrt() + Self::EPS);
+        }
+    }
+}
+
+/// One stored transition (s, a, r, s'). `a` holds one action per branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transition {
+    pub s: Vec<f64>,
+    pub a: Vec<usize>,
+    /// Reward [-] (eq. 10 or a local metric, in [0, 1]).
+    pub r: f64,
+    pub s2: Vec<f64>,
+}
+
+/// A ring buffer of the last `capacity` transitions, sampled uniformly with replacement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replay {
+    capacity: usize,
+    items: Vec<Transition>,
+    next: usize,
+}
+
+impl Replay {
+    /// An empty buffer holding at most `capacity` (>= 1) transitions.
+    pub fn new(capacity: usize) -> Self {
+        Replay {
+            capacity: capacity.max(1),
+            items: Vec::new(),
+            next: 0,
+        }
+    }
+
+    /// Stores `t`, overwriting the oldest transition when full.
+    pub fn push(&mut self, t: Transition) {
+        if self.items.len() < self.capacity {
+            self.items.push(t);
+        } else {
+            self.items[self.next] = t;
+        }
+        self.next = (self.next + 1) % self.capacity;
+    }
+
+    /// Number of stored transitions.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Whether nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// Forgets everything (retrained baseline).
+    pub fn clear(&mut self) {
+        self.items.clear();
+        self.next = 0;
+    }
+
+    fn sample<'a>(&'a self, rng: &mut ChaCha8Rng) -> &'a Transition {
+        &self.items[rng.random_range(0..self.items.len())]
+    }
+}
+
+/// Hyper-parameters of one DQN (a view of `AgentSettings`, SPEC.md 10).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DqnConfig {
+    /// Layer widths, input first; the last is `branches · actions`.
+    pub sizes: Vec<usize>,
+    pub branches: usize,
+    pub actions: usize,
+    pub learning_rate: f64,
+    /// Discount γ [-].
+    pub gamma: f64,
+    pub replay_capacity: usize,
+    pub batch_size: usize,
+    /// Gradient steps between copies of the online weights into the target network.
+    pub target_sync: usize,
+    /// Huber loss threshold δ on the TD error (Mnih et al. 2015 clip the error at 1).
+    pub huber_delta: f64,
+}
+
+/// An online network, its target copy, Adam and the replay buffer (Algorithm 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dqn {
+    cfg: DqnConfig,
+    pub online: Mlp,
+    pub target: Mlp,
+    adam: Adam,
+    pub replay: Replay,
+    updates: usize,
+}
+
+impl Dqn {
+    /// Fresh random weights (target = online) from `rng`.
+    pub fn new(cfg: DqnConfig, rng: &mut ChaCha8Rng) -> Self {
+        let online = Mlp::new(&cfg.sizes, rng);
+        let adam = Adam::new(online.params().len(), cfg.learning_rate);
+        Dqn {
+            target: online.clone(),
+            online,
+            adam,
+            replay: Replay::new(cfg.replay_capacity),
+            updates: 0,
+            cfg,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DqnConfig {
+        &self.cfg
+    }
+
+    /// Re-draws the weights and forgets the buffer and the optimiser state.
+    pub fn reset(&mut self, rng: &mut ChaCha8Rng) {
+        *self = Dqn::new(self.cfg.clone(), rng);
+    }
+
+    /// Q-values of state `s`, branch after branch.
+    pub fn q_values(&self, s: &[f64]) -> Vec<f64> {
+        self.online.forward(s)
+    }
+
+    /// The greedy action of each branch.
+    pub fn greedy(&self, s: &[f64]) -> Vec<usize> {
+        let q = self.q_values(s);
+        q.chunks(self.cfg.actions).map(argmax).collect()
+    }
+
+    /// Stores a transition.
+    pub fn remember(&mut self, t: Transition) {
+        self.replay.push(t);
+    }
+
+    /// One gradient step on a uniformly sampled mini-batch against the target
+    /// y = r + γ·max_a' Q_target(s', a') per branch (no terminal states: placement never
+    /// ends). Waits until the buffer holds one batch. Returns the mean Huber loss.
+    pub fn learn(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
+        if self.replay.len() < self.cfg.batch_size {
+            return None;
+        }
+        let (na, nb) = (self.cfg.actions, self.cfg.branches);
+        let mut grad = vec![0.0; self.online.params().len()];
+        let mut acts = Vec::new();
+        let mut loss = 0.0;
+        let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
+        for _ in 0..self.cfg.batch_size {
+            let t = self.replay.sample(rng);
+            let next = self.target.forward(&t.s2);
+            self.online.forward_cached(&t.s, &mut acts);
+            let q = &acts[acts.len() - 1];
+            let mut dout = vec![0.0; na * nb];
+            for b in 0..nb {
+                let best_next = next[b * na..(b + 1) * na]
+                    .iter()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let y = t.r + self.cfg.gamma * best_next;
+                let k = b * na + t.a[b];
+                let (l, g) = huber(q[k] - y, self.cfg.huber_delta);
+                loss += l * scale;
+                dout[k] = g * scale;
+            }
+            self.online.backward(&acts, &dout, &mut grad);
+        }
+        self.adam.step(self.online.params_mut(), &grad);
+        self.updates += 1;
+        if self.updates % self.cfg.target_sync.max(1) == 0 {
+            self.target = self.online.clone();
+        }
+        Some(loss)
+    }
+}
+
+/// Huber loss and its derivative at error `e`.
+fn huber(e: f64, delta: f64) -> (f64, f64) {
+    if e.abs() <= delta {
+        (0.5 * e * e, e)
+    } else {
+        (delta * (e.abs() - 0.5 * delta), delta * e.signum())
+    }
+}
+
+/// Index of the largest value (the first on ties).
+pub fn argmax(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// ε-greedy: with probability `epsilon` a uniform action of `0..n`, else `greedy`.
+pub fn epsilon_greedy(greedy: usize, n: usize, epsilon: f64, rng: &mut ChaCha8Rng) -> usize {
+    if rng.random::<f64>() < epsilon {
+        rng.random_range(0..n)
+    } else {
+        greedy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+
+    fn loss_of(net: &Mlp, x: &[f64], target: &[f64]) -> f64 {
+        net.forward(x)
+            .iter()
+            .zip(target)
+            .map(|(o, t)| 0.5 * (o - t) * (o - t))
+            .sum()
+    }
+
+    #[test]
+    fn backprop_matches_finite_differences() {
+        let mut rng = stream(1, "test-mlp", &[]);
+        let mut net = Mlp::new(&[5, 16, 16, 27], &mut rng);
+        // Non-zero biases so that the check also covers them.
+        for p in net.params_mut().iter_mut() {
+            *p += rng.random_range(-0.1..0.1);
+        }
+        let x: Vec<f64> = (0..5).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let target: Vec<f64> = (0..27).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut acts = Vec::new();
+        net.forward_cached(&x, &mut acts);
+        let out = acts.last().cloned().unwrap();
+        let dout: Vec<f64> = out.iter().zip(&target).map(|(o, t)| o - t).collect();
+        let mut grad = vec![0.0; net.params().len()];
+        net.backward(&acts, &dout, &mut grad);
+        let h = 1e-6;
+        let mut worst: f64 = 0.0;
+        for i in 0..net.params().len() {
+            let p0 = net.params()[i];
+            net.params_mut()[i] = p0 + h;
+            let up = loss_of(&net, &x, &target);
+            net.params_mut()[i] = p0 - h;
+            let down = loss_of(&net, &x, &target);
+            net.params_mut()[i] = p0;
+            let numeric = (up - down) / (2.0 * h);
+            let rel = (numeric - grad[i]).abs() / numeric.abs().max(grad[i].abs()).max(1e-8);
+            worst = worst.max(rel);
+        }
+        assert!(worst < 1e-4, "worst relative gradient error {worst}");
+    }
+
+    #[test]
+    fn adam_minimises_a_quadratic() {
+        let mut p = vec![3.0, -2.0];
+        let mut adam = Adam::new(2, 0.05);
+        for _ in 0..2000 {
+            let g = vec![2.0 * (p[0] - 1.0), 2.0 * (p[1] + 0.5)];
+            adam.step(&mut p, &g);
+        }
+        assert!(
+            (p[0] - 1.0).abs() < 1e-3 && (p[1] + 0.5).abs() < 1e-3,
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn replay_keeps_the_latest() {
+        let mut r = Replay::new(3);
+        for i in 0..5 {
+            r.push(Transition {
+                s: vec![i as f64],
+                a: vec![0],
+                r: 0.0,
+                s2: vec![],
+            });
+        }
+        let mut kept: Vec<f64> = r.items.iter().map(|t| t.s[0]).collect();
+        kept.sort_by(f64::total_cmp);
+        assert_eq!(kept, vec![2.0, 3.0, 4.0]);
+    }
+
+    /// A 6-state chain: action 1 moves right, action 0 left; reward 1 only on arriving at (or
+    /// staying in) the right end. With γ = 0.9 the optimal policy is "right" everywhere, and
+    /// Q*(s, right) = 1/(1 - γ) · γ^(steps to the end - 1) is known in closed form.
+    #[test]
+    fn dqn_learns_a_chain() {
+        const N: usize = 6;
+        let one_hot =
+            |s: usize| -> Vec<f64> { (0..N).map(|i| if i == s { 1.0 } else { 0.0 }).collect() };
+        let cfg = DqnConfig {
+            sizes: vec![N, 16, 16, 2],
+            branches: 1,
+            actions: 2,
+            learning_rate: 1e-3,
+            gamma: 0.9,
+            replay_capacity: 2000,
+            batch_size: 32,
+            target_sync: 50,
+            huber_delta: 1.0,
+        };
+        let mut rng = stream(7, "test-chain", &[]);
+        let mut dqn = Dqn::new(cfg, &mut rng);
+        let mut s = 0;
+        for step in 0..6000 {
+            let eps = (1.0 - step as f64 / 3000.0).max(0.1);
+            let a = epsilon_greedy(dqn.greedy(&one_hot(s))[0], 2, eps, &mut rng);
+            let s2 = if a == 1 {
+                (s + 1).min(N - 1)
+            } else {
+                s.saturating_sub(1)
+            };
+            let r = if s2 == N - 1 { 1.0 } else { 0.0 };
+            dqn.remember(Transition {
+                s: one_hot(s),
+                a: vec![a],
+                r,
+                s2: one_hot(s2),
+            });
+            dqn.learn(&mut rng);
+            s = if step % 40 == 39 { 0 } else { s2 };
+        }
+        for s in 0..N {
+            let q = dqn.q_values(&one_hot(s));
+            assert!(q[1] > q[0], "state {s}: Q = {q:?}");
+            let steps = (N - 1 - s).max(1) as i32;
+            let exact = 0.9f64.powi(steps - 1) / (1.0 - 0.9);
+            assert!(
+                (q[1] - exact).abs() / exact < 0.15,
+                "state {s}: Q(right) = {} vs {exact}",
+                q[1]
+            );
+        }
+    }
+}

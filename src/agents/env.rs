@@ -1,0 +1,432 @@
+//! The environment over a scenario's cached phase tables (SPEC.md 10): the state is the three
+//! UAVs' candidate indices; one step applies every UAV's move and looks up the new
+//! placement's row. No re-simulation, no access to anything but the visited row.
+//!
+//! Move rule (SPEC.md 10: "a move off the grid or onto an excluded candidate keeps that
+//! coordinate"): the coordinates are tried one after another, x, then y, then z. Each step
+//! of a coordinate is kept only if the grid point it leads to (with the coordinates already
+//! decided) is a candidate; otherwise that coordinate keeps its old index. So a diagonal move
+//! around an excluded corner still makes the part of it that is allowed.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::{Error, Result};
+use crate::layout::UAVS;
+use crate::placement::Placements;
+use crate::scenario::Scenario;
+use crate::table::PhaseTable;
+
+/// Number of moves of one UAV: (dx, dy, dz) ∈ {-1, 0, 1}³ (SPEC.md 10).
+pub const MOVES: usize = 27;
+/// The move (0, 0, 0).
+pub const STAY: usize = 13;
+
+/// The grid step (dx, dy, dz) of move `a`, in the paper's list order
+/// [(-1,-1,-1), (-1,-1,0), (-1,-1,1), (-1,0,-1), …, (1,1,1)].
+pub fn move_vector(a: usize) -> [i32; 3] {
+    [
+        (a / 9) as i32 - 1,
+        ((a / 3) % 3) as i32 - 1,
+        (a % 3) as i32 - 1,
+    ]
+}
+
+/// What an agent sees after a step: the row of the placement it is in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Placement index (SPEC.md 3).
+    pub index: usize,
+    /// Global reward R (eq. 9) [-]. Used for scoring; agents learn from `m`.
+    pub reward: f64,
+    /// Local metrics M1..M3 [-].
+    pub m: [f64; UAVS],
+}
+
+/// The environment: phase tables, the move graph and the UAVs' current candidates.
+#[derive(Debug, Clone)]
+pub struct Env<'t> {
+    tables: &'t [PhaseTable],
+    placements: Placements,
+    /// `next[m][c][a]`: UAV m's candidate after move `a` from candidate `c`.
+    next: [Vec<[usize; MOVES]>; UAVS],
+    phase: usize,
+    cand: [usize; UAVS],
+}
+
+impl<'t> Env<'t> {
+    /// The environment of `scenario` over `tables` (phase `p` at position `p`), starting in
+    /// phase 0 with every UAV at its first candidate. Refuses a table of another scenario
+    /// (model hash), of the wrong size, or out of phase order.
+    pub fn new(scenario: &Scenario, tables: &'t [PhaseTable]) -> Result<Self> {
+        if tables.is_empty() {
+            return Err(Error::Invalid(
+                "training needs at least the table of phase 0".into(),
+            ));
+        }
+        let placements = Placements::new(scenario);
+        let hash = scenario.model_hash();
+        for (p, t) in tables.iter().enumerate() {
+            check_table(t, p, &hash, placements.len())?;
+        }
+        let next = std::array::from_fn(|m| move_graph(&placements, m));
+        Ok(Env {
+            tables,
+            placements,
+            next,
+            phase: 0,
+            cand: [0; UAVS],
+        })
+    }
+
+    /// Number of phases.
+    pub fn phases(&self) -> usize {
+        self.tables.len()
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> usize {
+        self.phase
+    }
+
+    /// The table of phase `p` (for scoring only: agents never read it).
+    pub fn table(&self, p: usize) -> &PhaseTable {
+        &self.tables[p]
+    }
+
+    /// Switches to phase `p`'s table; the UAVs stay where they are.
+    pub fn set_phase(&mut self, p: usize) -> Result<()> {
+        if p >= self.tables.len() {
+            return Err(Error::NoSuchPhase {
+                phase: p,
+                last: self.tables.len() - 1,
+            });
+        }
+        self.phase = p;
+        Ok(())
+    }
+
+    /// The placements.
+    pub fn placements(&self) -> &Placements {
+        &self.placements
+    }
+
+    /// Number of candidates of each UAV.
+    pub fn counts(&self) -> [usize; UAVS] {
+        self.placements.counts()
+    }
+
+    /// Current per-UAV candidate indices.
+    pub fn candidates(&self) -> [usize; UAVS] {
+        self.cand
+    }
+
+    /// Puts the UAVs at `cand` (a start, or a restart of a search baseline) and returns the
+    /// row there.
+    pub fn place(&mut self, cand: [usize; UAVS]) -> Observation {
+        self.cand = cand;
+        self.observe()
+    }
+
+    /// Uniformly random per-UAV candidates.
+    pub fn random_candidates(&self, rng: &mut ChaCha8Rng) -> [usize; UAVS] {
+        let n = self.counts();
+        std::array::from_fn(|m| rng.random_range(0..n[m]))
+    }
+
+    /// The row of the current placement in the current phase.
+    pub fn observe(&self) -> Observation {
+        let index = self.placements.index(self.cand);
+        let row = &self.tables[self.phase].rows[index];
+        Observation {
+            index,
+            reward: row.reward,
+            m: row.m,
+        }
+    }
+
+    /// UAV `m`'s candidate after move `a` from candidate `c` (the move rule above).
+    pub fn moved(&self, m: usize, c: usize, a: usize) -> usize {
+        self.next[m][c][a]
+    }
+
+    /// Applies move `moves[m]` to every UAV m at once and returns the new row.
+    pub fn step(&mut self, moves: [usize; UAVS]) -> Observation {
+        self.cand = std::array::from_fn(|m| self.next[m][self.cand[m]][moves[m]]);
+        self.observe()
+    }
+
+    /// UAV `m`'s normalised grid position (x, y, z): index / (n - 1), 0 on a one-point axis.
+    pub fn normalised(&self, m: usize) -> [f64; 3] {
+        let c = &self.placements.per_uav[m][self.cand[m]];
+        let d = self.placements.grid_dims[m];
+        let f = |i: usize, n: usize| {
+            if n > 1 {
+                i as f64 / (n - 1) as f64
+            } else {
+                0.0
+            }
+        };
+        [f(c.ix, d[0]), f(c.iy, d[1]), f(c.iz, d[2])]
+    }
+
+    /// Agent `m`'s state (Algorithm 3): its own normalised (x, y, z), then — with
+    /// `neighbours` — every other UAV's normalised (x, y) in UAV order. 3 + 2·2 = 7 values
+    /// with neighbours, 3 without (IRL).
+    pub fn agent_state(&self, m: usize, neighbours: bool) -> Vec<f64> {
+        let mut s = self.normalised(m).to_vec();
+        if neighbours {
+            for c in (0..UAVS).filter(|c| *c != m) {
+                s.extend_from_slice(&self.normalised(c)[..2]);
+            }
+        }
+        s
+    }
+
+    /// The joint state of CRL: every UAV's normalised (x, y, z), 9 values.
+    pub fn joint_state(&self) -> Vec<f64> {
+        (0..UAVS).flat_map(|m| self.normalised(m)).collect()
+    }
+}
+
+fn check_table(t: &PhaseTable, p: usize, hash: &str, placements: usize) -> Result<()> {
+    if t.meta.scenario_hash != hash {
+        return Err(Error::Invalid(format!(
+            "the table of phase {p} was made from another scenario (hash {} , this scenario has {}); \
+             rebuild the tables with `skyhaul table` for this scenario",
+            &t.meta.scenario_hash[..t.meta.scenario_hash.len().min(12)],
+            &hash[..hash.len().min(12)]
+        )));
+    }
+    if t.meta.phase != p {
+        return Err(Error::Invalid(format!(
+            "table number {p} holds phase {}; pass phases in order",
+            t.meta.phase
+        )));
+    }
+    if t.rows.len() != placements {
+        return Err(Error::Invalid(format!(
+            "the table of phase {p} has {} rows, the scenario has {placements} placements",
+            t.rows.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Every candidate's successor under every move, per the coordinate-by-coordinate rule.
+fn move_graph(p: &Placements, m: usize) -> Vec<[usize; MOVES]> {
+    let dims = p.grid_dims[m];
+    p.per_uav[m]
+        .iter()
+        .enumerate()
+        .map(|(ci, c)| {
+            std::array::from_fn(|a| {
+                let d = move_vector(a);
+                let mut g = [c.ix, c.iy, c.iz];
+                for axis in 0..3 {
+                    let to = g[axis] as i64 + d[axis] as i64;
+                    if to < 0 || to >= dims[axis] as i64 {
+                        continue;
+                    }
+                    let mut trial = g;
+                    trial[axis] = to as usize;
+                    if p.find(m, trial[0], trial[1], trial[2]).is_some() {
+                        g = trial;
+                    }
+                }
+                p.find(m, g[0], g[1], g[2]).unwrap_or(ci)
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::kpi::PlacementKpis;
+    use crate::reward::Normalisation;
+    use crate::table::{ReferenceKpis, References, TableMeta, TableRow};
+
+    /// A synthetic table of `scenario` for phase `phase`: row rewards from `f(index, cand)`
+    /// (returning R and M1..M3); dummy KPIs and metadata.
+    pub(crate) fn synthetic_table(
+        scenario: &Scenario,
+        phase: usize,
+        f: impl Fn([usize; UAVS]) -> (f64, [f64; UAVS]),
+    ) -> PhaseTable {
+        let p = Placements::new(scenario);
+        let rows: Vec<TableRow> = (0..p.len())
+            .map(|index| {
+                let (reward, m) = f(p.decode(index));
+                TableRow {
+                    index,
+                    pos: [[0.0; 3]; UAVS],
+                    kpi: PlacementKpis::default(),
+                    reward,
+                    m,
+                }
+            })
+            .collect();
+        let opt = rows
+            .iter()
+            .max_by(|a, b| a.reward.total_cmp(&b.reward))
+            .cloned()
+            .unwrap();
+        let reference = ReferenceKpis {
+            mc: Default::default(),
+            region: Default::default(),
+            mean_dl_all: 0.0,
+            mean_ul_all: 0.0,
+        };
+        let meta = TableMeta {
+            skyhaul_version: "test".into(),
+            scenario_name: scenario.name.clone(),
+            scenario_hash: scenario.model_hash(),
+            phase,
+            placements: rows.len(),
+            opt,
+            reference: References {
+                seven_macro: reference.clone(),
+                six_macro: reference,
+            },
+            normalisation: Normalisation::over(&[PlacementKpis::default()]),
+            backend: "cpu".into(),
+            adapter: "synthetic".into(),
+            eval_seconds: 0.0,
+            fallback: None,
+        };
+        PhaseTable { meta, rows }
+    }
+
+    /// Rewards that identify the placement: R = index, M_m = candidate of UAV m.
+    fn identity_tables(s: &Scenario, phases: usize) -> Vec<PhaseTable> {
+        (0..phases)
+            .map(|ph| {
+                let p = Placements::new(s);
+                synthetic_table(s, ph, |c| {
+                    (p.index(c) as f64 + ph as f64 * 1e6, c.map(|x| x as f64))
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn moves_follow_the_grid_and_keep_blocked_coordinates() {
+        let s = Scenario::paper();
+        let tables = identity_tables(&s, 1);
+        let env = Env::new(&s, &tables).unwrap();
+        let p = env.placements();
+        for m in 0..UAVS {
+            let dims = p.grid_dims[m];
+            for (ci, c) in p.per_uav[m].iter().enumerate() {
+                assert_eq!(env.moved(m, ci, STAY), ci);
+                for a in 0..MOVES {
+                    let d = move_vector(a);
+                    let to = &p.per_uav[m][env.moved(m, ci, a)];
+                    // Each coordinate either made its step or kept its value.
+                    for (axis, (old, new)) in [(c.ix, to.ix), (c.iy, to.iy), (c.iz, to.iz)]
+                        .into_iter()
+                        .enumerate()
+                    {
+                        let stepped = old as i64 + d[axis] as i64;
+                        assert!(
+                            new as i64 == stepped || new == old,
+                            "uav {m} cand {ci} move {a}"
+                        );
+                        assert!(new < dims[axis]);
+                    }
+                }
+            }
+        }
+        // z is never blocked by the separation rule: the z-only moves always work.
+        let c0 = &p.per_uav[0][0];
+        assert_eq!(c0.iz, 0);
+        assert_eq!(p.per_uav[0][env.moved(0, 0, 14)].iz, 1); // (0, 0, +1)
+        assert_eq!(env.moved(0, 0, 12), 0); // (0, 0, -1) off the grid
+    }
+
+    #[test]
+    fn a_diagonal_into_an_excluded_point_keeps_only_that_coordinate() {
+        let s = Scenario::paper();
+        let tables = identity_tables(&s, 1);
+        let env = Env::new(&s, &tables).unwrap();
+        let p = env.placements();
+        // Candidates whose +x neighbour on the grid is excluded while +y is allowed: the move
+        // (+1, +1, 0) keeps x and makes the y step.
+        let mut checked = 0;
+        for m in 0..UAVS {
+            for (ci, c) in p.per_uav[m].iter().enumerate() {
+                let x_ok = p.find(m, c.ix + 1, c.iy, c.iz).is_some();
+                let y_ok = p.find(m, c.ix, c.iy + 1, c.iz).is_some();
+                if !x_ok && y_ok && c.ix + 1 < p.grid_dims[m][0] {
+                    // x is tried first, from the old y: blocked, so x stays; then y steps.
+                    let to = &p.per_uav[m][env.moved(m, ci, 9 * 2 + 3 * 2 + 1)];
+                    assert_eq!(
+                        (to.ix, to.iy, to.iz),
+                        (c.ix, c.iy + 1, c.iz),
+                        "uav {m} cand {ci}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked > 0,
+            "the paper grid has excluded points next to allowed ones"
+        );
+    }
+
+    #[test]
+    fn steps_look_up_the_moved_placement_and_phases_keep_positions() {
+        let s = Scenario::paper();
+        let tables = identity_tables(&s, 2);
+        let mut env = Env::new(&s, &tables).unwrap();
+        let start = [3, 5, 7];
+        env.place(start);
+        let moves = [14, 12, 22];
+        let o = env.step(moves);
+        let want: [usize; UAVS] = std::array::from_fn(|m| env.moved(m, start[m], moves[m]));
+        assert_eq!(env.candidates(), want);
+        assert_eq!(o.index, env.placements().index(want));
+        assert_eq!(o.reward, o.index as f64);
+        assert_eq!(o.m, want.map(|x| x as f64));
+        env.set_phase(1).unwrap();
+        assert_eq!(env.candidates(), want);
+        assert_eq!(env.observe().reward, o.index as f64 + 1e6);
+    }
+
+    #[test]
+    fn refuses_a_table_of_another_scenario() {
+        let s = Scenario::paper();
+        let mut other = Scenario::paper();
+        other.seed += 1;
+        let tables = identity_tables(&other, 1);
+        let e = Env::new(&s, &tables).unwrap_err().to_string();
+        assert!(e.contains("another scenario"), "{e}");
+    }
+
+    #[test]
+    fn agent_states_are_normalised_grid_positions() {
+        let s = Scenario::paper();
+        let tables = identity_tables(&s, 1);
+        let mut env = Env::new(&s, &tables).unwrap();
+        let n = env.counts();
+        env.place([n[0] - 1, 0, n[2] - 1]);
+        let p = env.placements();
+        let last = p.per_uav[2][n[2] - 1];
+        let d = p.grid_dims[2];
+        let s0 = env.agent_state(0, true);
+        assert_eq!(s0.len(), 7);
+        assert_eq!(s0[2], 1.0); // UAV1's last candidate is at the top height
+        assert_eq!(
+            &s0[5..7],
+            &[
+                last.ix as f64 / (d[0] - 1) as f64,
+                last.iy as f64 / (d[1] - 1) as f64
+            ]
+        );
+        assert_eq!(env.agent_state(1, false).len(), 3);
+        assert_eq!(env.joint_state().len(), 9);
+        assert!(env.joint_state().iter().all(|x| (0.0..=1.0).contains(x)));
+    }
+}

@@ -1,0 +1,524 @@
+//! Training runs: methods × seeds × phases against the cached tables (SPEC.md 10), with the
+//! curves and per-phase summaries of issue 4 item 5. Opt and the table maximum enter only
+//! here, after the runs, to score them.
+//!
+//! Files written into `out` (each atomically):
+//! - `<method>-curves.csv`: seed, phase, iteration, reward, agent1_reward..agent3_reward,
+//!   epsilon (empty for the non-learning baselines), placement;
+//! - `<method>-summary.csv`: one row per phase (see `PhaseSummary`);
+//! - `train-report.json`: the `TrainReport`.
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::baselines::{irl, Annealing, Crl, HillClimb};
+use super::decrl::{DecRl, Variant};
+use super::env::{Env, Observation};
+use crate::error::{Error, Result};
+use crate::layout::UAVS;
+use crate::rng::stream;
+use crate::scenario::Scenario;
+use crate::table::{write_atomic, PhaseTable};
+
+/// A training method (SPEC.md 10; the last two are beyond the paper).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum Method {
+    /// The paper's DecRL with adaptive exploration and value-based action selection.
+    DecrlAeVas,
+    /// One central DQN over the joint state.
+    Crl,
+    /// Independent per-UAV DQNs, own local reward.
+    Irl,
+    /// DecRL without AE/VAS, reset at every phase.
+    DecrlRetrained,
+    /// Hill climbing with random restarts.
+    HillClimb,
+    /// Simulated annealing.
+    Annealing,
+}
+
+impl Method {
+    /// Every method, in report order.
+    pub fn all() -> [Method; 6] {
+        use Method::*;
+        [DecrlAeVas, Crl, Irl, DecrlRetrained, HillClimb, Annealing]
+    }
+
+    /// The CLI name (`--method`), also the file prefix.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::DecrlAeVas => "decrl-ae-vas",
+            Method::Crl => "crl",
+            Method::Irl => "irl",
+            Method::DecrlRetrained => "decrl-retrained",
+            Method::HillClimb => "hill-climb",
+            Method::Annealing => "annealing",
+        }
+    }
+
+    /// Whether the method learns (has an ε).
+    pub fn learns(&self) -> bool {
+        !matches!(self, Method::HillClimb | Method::Annealing)
+    }
+
+    /// Parses a `--method` value: one method name or `all`.
+    pub fn parse_list(s: &str) -> Result<Vec<Method>> {
+        if s == "all" {
+            Ok(Method::all().to_vec())
+        } else {
+            Ok(vec![s.parse()?])
+        }
+    }
+
+    fn runner(&self, scenario: &Scenario, seed: usize) -> Box<dyn Runner> {
+        let rng = stream(
+            scenario.seed,
+            &format!("agents/{}", self.name()),
+            &[seed as u64],
+        );
+        let s = &scenario.agents;
+        match self {
+            Method::DecrlAeVas => Box::new(DecRl::new(Variant::DECRL_AE_VAS, s, rng)),
+            Method::DecrlRetrained => Box::new(DecRl::new(Variant::DECRL_RETRAINED, s, rng)),
+            Method::Irl => Box::new(irl(s, rng)),
+            Method::Crl => Box::new(Crl::new(s, rng)),
+            Method::HillClimb => Box::new(HillClimb::new(s, rng)),
+            Method::Annealing => Box::new(Annealing::new(s, rng)),
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        Method::all()
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Method::all().iter().map(Method::name).collect();
+                Error::Invalid(format!(
+                    "unknown method {s:?}: expected one of {} or all",
+                    names.join(", ")
+                ))
+            })
+    }
+}
+
+/// What a method reports after one iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    /// The placement the method holds after the iteration: where the UAVs are for the
+    /// learners, the best placement visited in the phase for the searches.
+    pub obs: Observation,
+    /// The reward each agent learned from (eq. 10, or M_m for IRL).
+    pub agent_rewards: [f64; UAVS],
+    /// Mean ε over the agents; NaN for the non-learning baselines.
+    pub epsilon: f64,
+}
+
+/// A method driven phase by phase.
+pub trait Runner: Send {
+    /// Called after the environment switched to `phase` (phase 0 included), which will last
+    /// `iterations` iterations. Only the retrained baseline and the searches use it; the
+    /// DecRL-AE&VAS agents are not told of the change.
+    fn start_phase(&mut self, env: &mut Env, phase: usize, iterations: usize);
+    /// One iteration.
+    fn iterate(&mut self, env: &mut Env) -> Record;
+}
+
+/// One line of a curves file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveRow {
+    pub seed: usize,
+    pub phase: usize,
+    /// Iteration within the phase, from 0.
+    pub iteration: usize,
+    pub record: Record,
+}
+
+/// Summary of one method in one phase over the seeds (issue 4 item 5). Intervals are 95 %
+/// Student-t intervals of the mean over seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseSummary {
+    pub phase: usize,
+    /// Opt reward of the phase's table (global R).
+    pub opt_reward: f64,
+    /// Global R at the last iteration of the phase.
+    pub final_mean: f64,
+    pub final_lo: f64,
+    pub final_hi: f64,
+    /// `final_mean / opt_reward`.
+    pub final_ratio: f64,
+    /// Mean of R over the phase's iterations.
+    pub average_mean: f64,
+    pub average_lo: f64,
+    pub average_hi: f64,
+    /// Iterations until R first reaches 95 % of Opt (counting the first iteration as 1),
+    /// mean over the seeds that reached it; NaN if none did.
+    pub iterations_to_95_mean: f64,
+    /// Seeds that never reached 95 % of Opt in the phase.
+    pub never_reached_95: usize,
+    pub seeds: usize,
+}
+
+/// Mean curve of one phase across seeds, with its 95 % band.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseCurve {
+    pub phase: usize,
+    pub mean: Vec<f64>,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    /// Mean ε; NaN for the non-learning baselines.
+    pub epsilon: Vec<f64>,
+}
+
+/// Everything one method produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodReport {
+    pub method: String,
+    pub phases: Vec<PhaseSummary>,
+    pub curves: Vec<PhaseCurve>,
+    /// Wall time of all this method's seeds [s] (they ran in parallel with other methods').
+    pub seconds: f64,
+}
+
+/// The result of `train`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainReport {
+    pub scenario_name: String,
+    pub seeds: usize,
+    /// Iterations of each phase.
+    pub iterations: Vec<usize>,
+    pub opt_reward: Vec<f64>,
+    pub methods: Vec<MethodReport>,
+    /// Wall time of the whole training [s].
+    pub wall_seconds: f64,
+}
+
+/// Iterations of phase `p` (SPEC.md 10: 1500 in phase 0, 500 in each validation phase).
+pub fn phase_iterations(scenario: &Scenario, p: usize) -> usize {
+    if p == 0 {
+        scenario.agents.train_iterations
+    } else {
+        scenario.agents.validation_iterations
+    }
+}
+
+/// The starting placement of seed `seed`: uniform, and the same for every method so that
+/// they are compared from the same start.
+pub fn start_of(env: &Env, scenario: &Scenario, seed: usize) -> [usize; UAVS] {
+    env.random_candidates(&mut stream(scenario.seed, "agents/start", &[seed as u64]))
+}
+
+/// Runs `method` with seed number `seed` through every phase of `env`.
+pub fn run(env: &Env, scenario: &Scenario, method: Method, seed: usize) -> Vec<CurveRow> {
+    let mut env = env.clone();
+    let mut runner = method.runner(scenario, seed);
+    env.place(start_of(&env, scenario, seed));
+    let mut rows = Vec::new();
+    for phase in 0..env.phases() {
+        // `phase` < `phases()`, so switching cannot fail.
+        let _ = env.set_phase(phase);
+        let n = phase_iterations(scenario, phase);
+        runner.start_phase(&mut env, phase, n);
+        for iteration in 0..n {
+            rows.push(CurveRow {
+                seed,
+                phase,
+                iteration,
+                record: runner.iterate(&mut env),
+            });
+        }
+    }
+    rows
+}
+
+/// Trains `methods` for `seeds` seeds (0..seeds) on `tables` (phase p at position p) and
+/// writes the curves, summaries and report into `out`. Seeds run in parallel; each is
+/// deterministic, so the same scenario seed and seed number give the same curve.
+pub fn train(
+    scenario: &Scenario,
+    tables: &[PhaseTable],
+    methods: &[Method],
+    seeds: usize,
+    out: &Path,
+) -> Result<TrainReport> {
+    if seeds == 0 {
+        return Err(Error::Invalid("--seeds must be at least 1".into()));
+    }
+    if methods.is_empty() {
+        return Err(Error::Invalid("no method to train".into()));
+    }
+    scenario.agents.validate()?;
+    let env = Env::new(scenario, tables)?;
+    let started = Instant::now();
+    let jobs: Vec<(Method, usize)> = methods
+        .iter()
+        .flat_map(|m| (0..seeds).map(move |s| (*m, s)))
+        .collect();
+    let runs: Vec<(Method, Vec<CurveRow>, f64)> = jobs
+        .par_iter()
+        .map(|(m, s)| {
+            let t = Instant::now();
+            let rows = run(&env, scenario, *m, *s);
+            (*m, rows, t.elapsed().as_secs_f64())
+        })
+        .collect();
+    let iterations: Vec<usize> = (0..tables.len())
+        .map(|p| phase_iterations(scenario, p))
+        .collect();
+    let opt: Vec<f64> = tables.iter().map(|t| t.meta.opt.reward).collect();
+    let mut reports = Vec::new();
+    for m in methods {
+        let mine: Vec<&Vec<CurveRow>> = runs.iter().filter(|r| r.0 == *m).map(|r| &r.1).collect();
+        let seconds = runs.iter().filter(|r| r.0 == *m).map(|r| r.2).sum();
+        write_curves(&out.join(format!("{}-curves.csv", m.name())), &mine)?;
+        let report = summarise(*m, &mine, &iterations, &opt, seconds);
+        write_summary(
+            &out.join(format!("{}-summary.csv", m.name())),
+            &report.phases,
+        )?;
+        reports.push(report);
+    }
+    let report = TrainReport {
+        scenario_name: scenario.name.clone(),
+        seeds,
+        iterations,
+        opt_reward: opt,
+        methods: reports,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    };
+    write_atomic(&out.join("train-report.json"), |w| {
+        serde_json::to_writer(&mut *w, &report)?;
+        writeln!(w)
+    })?;
+    Ok(report)
+}
+
+/// Rewards R of seed run `rows` in `phase`, in iteration order.
+fn phase_rewards(rows: &[CurveRow], phase: usize) -> Vec<f64> {
+    rows.iter()
+        .filter(|r| r.phase == phase)
+        .map(|r| r.record.obs.reward)
+        .collect()
+}
+
+fn summarise(
+    method: Method,
+    runs: &[&Vec<CurveRow>],
+    iterations: &[usize],
+    opt: &[f64],
+    seconds: f64,
+) -> MethodReport {
+    let mut phases = Vec::new();
+    let mut curves = Vec::new();
+    for (p, &n) in iterations.iter().enumerate() {
+        let per_seed: Vec<Vec<f64>> = runs.iter().map(|r| phase_rewards(r, p)).collect();
+        let finals: Vec<f64> = per_seed.iter().filter_map(|v| v.last().copied()).collect();
+        let averages: Vec<f64> = per_seed.iter().map(|v| mean(v)).collect();
+        let reach: Vec<Option<usize>> = per_seed
+            .iter()
+            .map(|v| v.iter().position(|r| *r >= 0.95 * opt[p]).map(|i| i + 1))
+            .collect();
+        let reached: Vec<f64> = reach.iter().flatten().map(|i| *i as f64).collect();
+        let (f_lo, f_hi) = interval(&finals);
+        let (a_lo, a_hi) = interval(&averages);
+        phases.push(PhaseSummary {
+            phase: p,
+            opt_reward: opt[p],
+            final_mean: mean(&finals),
+            final_lo: f_lo,
+            final_hi: f_hi,
+            final_ratio: mean(&finals) / opt[p],
+            average_mean: mean(&averages),
+            average_lo: a_lo,
+            average_hi: a_hi,
+            iterations_to_95_mean: if reached.is_empty() {
+                f64::NAN
+            } else {
+                mean(&reached)
+            },
+            never_reached_95: reach.iter().filter(|r| r.is_none()).count(),
+            seeds: runs.len(),
+        });
+        curves.push(phase_curve(
+            method,
+            runs,
+            p,
+            iterations[..p].iter().sum(),
+            n,
+        ));
+    }
+    MethodReport {
+        method: method.name().to_string(),
+        phases,
+        curves,
+        seconds,
+    }
+}
+
+/// Mean curve of phase `p`, which starts at row `offset` of every run and lasts `n`.
+fn phase_curve(
+    method: Method,
+    runs: &[&Vec<CurveRow>],
+    p: usize,
+    offset: usize,
+    n: usize,
+) -> PhaseCurve {
+    let mut c = PhaseCurve {
+        phase: p,
+        mean: Vec::new(),
+        lo: Vec::new(),
+        hi: Vec::new(),
+        epsilon: Vec::new(),
+    };
+    for i in 0..n {
+        let recs: Vec<&Record> = runs
+            .iter()
+            .filter_map(|r| r.get(offset + i))
+            .map(|c| &c.record)
+            .collect();
+        let v: Vec<f64> = recs.iter().map(|r| r.obs.reward).collect();
+        let (lo, hi) = interval(&v);
+        c.mean.push(mean(&v));
+        c.lo.push(lo);
+        c.hi.push(hi);
+        let eps: Vec<f64> = recs.iter().map(|r| r.epsilon).collect();
+        c.epsilon.push(if method.learns() {
+            mean(&eps)
+        } else {
+            f64::NAN
+        });
+    }
+    c
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// 95 % Student-t interval of the mean of `v`; a single value is its own interval.
+pub fn interval(v: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    let m = mean(v);
+    if n < 2 {
+        return (m, m);
+    }
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    let h = t975(n - 1) * (var / n as f64).sqrt();
+    (m - h, m + h)
+}
+
+/// The 97.5 % quantile of Student's t with `df` degrees of freedom (table to 30, then the
+/// normal limit's slow approach, within 0.3 % of the exact value).
+fn t975(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    if df == 0 {
+        f64::NAN
+    } else if df <= 30 {
+        T[df - 1]
+    } else {
+        1.960 + 2.4 / df as f64
+    }
+}
+
+fn fmt_opt(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        x.to_string()
+    }
+}
+
+fn write_curves(path: &Path, runs: &[&Vec<CurveRow>]) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record([
+            "seed",
+            "phase",
+            "iteration",
+            "reward",
+            "agent1_reward",
+            "agent2_reward",
+            "agent3_reward",
+            "epsilon",
+            "placement",
+        ])?;
+        for row in runs.iter().flat_map(|r| r.iter()) {
+            let r = &row.record;
+            let mut rec = vec![
+                row.seed.to_string(),
+                row.phase.to_string(),
+                row.iteration.to_string(),
+            ];
+            rec.push(r.obs.reward.to_string());
+            rec.extend(r.agent_rewards.iter().map(|x| x.to_string()));
+            rec.push(fmt_opt(r.epsilon));
+            rec.push(r.obs.index.to_string());
+            c.write_record(rec)?;
+        }
+        c.flush()
+    })
+}
+
+fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record([
+            "phase",
+            "opt_reward",
+            "final_mean",
+            "final_lo",
+            "final_hi",
+            "final_ratio",
+            "average_mean",
+            "average_lo",
+            "average_hi",
+            "iterations_to_95_mean",
+            "never_reached_95",
+            "seeds",
+        ])?;
+        for s in phases {
+            let mut rec = vec![s.phase.to_string()];
+            rec.extend(
+                [
+                    s.opt_reward,
+                    s.final_mean,
+                    s.final_lo,
+                    s.final_hi,
+                    s.final_ratio,
+                    s.average_mean,
+                    s.average_lo,
+                    s.average_hi,
+                    s.iterations_to_95_mean,
+                ]
+                .iter()
+                .map(|x| fmt_opt(*x)),
+            );
+            rec.push(s.never_reached_95.to_string());
+            rec.push(s.seeds.to_string());
+            c.write_record(rec)?;
+        }
+        c.flush()
+    })
+}

@@ -1,0 +1,337 @@
+//! Command-line interface: clap arguments → validated options → calls into the library.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::backend::{self, BackendChoice, Evaluator};
+use crate::oracle::{build_phase, check_phase};
+use crate::scenario::Scenario;
+use crate::table::PhaseTable;
+
+/// UAV base-station placement over a disaster area: exhaustive IAB network evaluation and
+/// learning agents ("5G Network on Wings").
+#[derive(Debug, Parser)]
+#[command(name = "skyhaul", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Show, check or export scenarios.
+    #[command(subcommand)]
+    Scenario(ScenarioCmd),
+    /// Path loss, LOS probability and antenna gain of arbitrary links (CSV in, CSV out).
+    Links(LinksArgs),
+    /// Evaluate every placement of one or all phases and write the tables.
+    Table(TableArgs),
+    /// List the GPU adapters wgpu finds and which backend `auto` would use.
+    Info,
+    /// Time the table of a phase per backend and print placements per second.
+    Bench(BenchArgs),
+    /// Train agents against cached tables.
+    Train(TrainArgs),
+    /// Build every table, train every method and write figures and a report.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ScenarioCmd {
+    /// Print the resolved scenario as TOML.
+    Show {
+        /// `paper` or a TOML file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+    },
+    /// Validate a scenario file.
+    Check {
+        /// The TOML file.
+        file: PathBuf,
+    },
+    /// Write users.csv, cells.csv and candidates.csv of one phase.
+    Export {
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        #[arg(long, default_value_t = 0)]
+        phase: usize,
+        #[arg(long)]
+        dir: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct LinksArgs {
+    /// Path-loss profile: paper or 38901.
+    #[arg(long, default_value = "paper")]
+    pub profile: String,
+    /// Scenario giving carrier and antenna settings.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// Input CSV: bs_x,bs_y,bs_h,ut_x,ut_y,ut_h[,az_deg,downtilt_deg].
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct TableArgs {
+    /// `paper` or a TOML file.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// One phase.
+    #[arg(long, conflicts_with = "all_phases")]
+    pub phase: Option<usize>,
+    /// Every phase of the scenario.
+    #[arg(long)]
+    pub all_phases: bool,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// auto, gpu or cpu.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// gpu, cpu or all.
+    #[arg(long, default_value = "all")]
+    pub backend: String,
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    #[arg(long, default_value_t = 0)]
+    pub phase: usize,
+    /// Timed runs per backend (after one warm-up).
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+}
+
+/// Parses the command line and runs it.
+pub fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Scenario(c) => scenario_cmd(c),
+        Command::Links(a) => links_cmd(a),
+        Command::Table(a) => table_cmd(a),
+        Command::Info => info_cmd(),
+        Command::Bench(a) => bench_cmd(a),
+        Command::Train(a) => train_cmd(a),
+        Command::Reproduce(a) => reproduce_cmd(a),
+    }
+}
+
+/// A scenario from `paper` or a file, with context on failure.
+pub fn load_scenario(spec: &str) -> Result<Scenario> {
+    Scenario::resolve(spec).with_context(|| format!("cannot use scenario {spec:?}"))
+}
+
+/// A progress bar on stderr, hidden when stderr is not a terminal.
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+    }
+    let pb = ProgressBar::new(len);
+    let style = ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} {elapsed}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    pb.set_style(style);
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
+    match c {
+        ScenarioCmd::Show { scenario } => {
+            print!("{}", load_scenario(&scenario)?.to_toml());
+        }
+        ScenarioCmd::Check { file } => {
+            let s = Scenario::from_file(&file)?;
+            let n = crate::placement::Placements::new(&s).len();
+            println!("{}: ok ({} placements, {} phases, hash {})", file.display(), n, s.phases.count, &s.model_hash()[..12]);
+        }
+        ScenarioCmd::Export { scenario, phase, dir } => {
+            let s = load_scenario(&scenario)?;
+            check_phase(&s, phase)?;
+            let files = crate::export::export(&s, phase, &dir)?;
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn links_cmd(a: LinksArgs) -> Result<()> {
+    let mut s = load_scenario(&a.scenario)?;
+    s.propagation.profile = match a.profile.as_str() {
+        "paper" => crate::scenario::Profile::Paper,
+        "38901" => crate::scenario::Profile::Tr38901,
+        p => bail!("unknown --profile {p:?}: expected paper or 38901"),
+    };
+    let n = crate::export::links(&s, &a.input, &a.out)?;
+    println!("wrote {} ({n} links)", a.out.display());
+    Ok(())
+}
+
+fn parse_backend(s: &str) -> Result<BackendChoice> {
+    Ok(s.parse::<BackendChoice>()?)
+}
+
+/// Builds and writes the tables of `phases`; returns them.
+pub fn build_tables(s: &Scenario, phases: &[usize], backend: &dyn Evaluator, auto: bool, out: &Path) -> Result<Vec<PhaseTable>> {
+    let n = crate::placement::Placements::new(s).len() as u64;
+    let pb = progress_bar(n * phases.len() as u64, "tables");
+    let mut tables = Vec::new();
+    for (i, &p) in phases.iter().enumerate() {
+        let base = i as u64 * n;
+        let t = build_phase(s, p, backend, auto, &|d| pb.set_position(base + d as u64))?;
+        t.write(out)?;
+        tables.push(t);
+    }
+    pb.finish_and_clear();
+    Ok(tables)
+}
+
+fn table_cmd(a: TableArgs) -> Result<()> {
+    let s = load_scenario(&a.scenario)?;
+    let choice = parse_backend(&a.backend)?;
+    let phases: Vec<usize> = match (a.phase, a.all_phases) {
+        (Some(p), _) => vec![p],
+        (None, true) => (0..s.phases.count).collect(),
+        (None, false) => vec![0],
+    };
+    for &p in &phases {
+        check_phase(&s, p)?;
+    }
+    let backend = backend::select(choice)?;
+    let tables = build_tables(&s, &phases, backend.as_ref(), choice == BackendChoice::Auto, &a.out)?;
+    for t in &tables {
+        let m = &t.meta;
+        let o = &m.opt;
+        println!(
+            "phase {}: {} placements in {:.3} s on {} ({}); Opt #{} reward {:.4} at ({}), ({}), ({})",
+            m.phase,
+            m.placements,
+            m.eval_seconds,
+            m.backend,
+            m.adapter,
+            o.index,
+            o.reward,
+            fmt_pos(o.pos[0]),
+            fmt_pos(o.pos[1]),
+            fmt_pos(o.pos[2])
+        );
+        if let Some(f) = &m.fallback {
+            println!("  note: {f}");
+        }
+        println!(
+            "  wrote {} and {}",
+            crate::table::csv_path(&a.out, m.phase).display(),
+            crate::table::json_path(&a.out, m.phase).display()
+        );
+    }
+    Ok(())
+}
+
+fn fmt_pos(p: [f64; 3]) -> String {
+    format!("{}, {}, {}", p[0], p[1], p[2])
+}
+
+fn info_cmd() -> Result<()> {
+    println!("cpu: rayon with {} threads", rayon::current_num_threads());
+    Ok(())
+}
+
+fn bench_cmd(a: BenchArgs) -> Result<()> {
+    let s = load_scenario(&a.scenario)?;
+    check_phase(&s, a.phase)?;
+    if a.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let choices: Vec<BackendChoice> = match a.backend.as_str() {
+        "all" => vec![BackendChoice::Cpu, BackendChoice::Gpu],
+        "cpu" => vec![BackendChoice::Cpu],
+        "gpu" => vec![BackendChoice::Gpu],
+        b => bail!("unknown --backend {b:?}: expected gpu, cpu or all"),
+    };
+    let p = crate::placement::Placements::new(&s);
+    let users = crate::mobility::phase_users(&s, a.phase);
+    let g = crate::gains::PhaseGains::new(&s, a.phase, &users, false, Some(&p));
+    println!("scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs", s.name, a.phase, p.len(), users.len(), a.runs);
+    for c in choices {
+        let e = match backend::select(c) {
+            Ok(e) => e,
+            Err(err) if a.backend == "all" => {
+                println!("{c:?}: skipped ({err})");
+                continue;
+            }
+            Err(err) => return Err(err.into()),
+        };
+        e.evaluate_all(&g, &p, &|_| {})?;
+        let mut times = Vec::new();
+        for _ in 0..a.runs {
+            let t0 = Instant::now();
+            e.evaluate_all(&g, &p, &|_| {})?;
+            times.push(t0.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        let med = times[times.len() / 2];
+        println!(
+            "{:>4}: median {:8.2} ms  (min {:.2}, max {:.2})  {:>12.0} placements/s  [{}]",
+            e.name(),
+            med * 1e3,
+            times[0] * 1e3,
+            times[times.len() - 1] * 1e3,
+            p.len() as f64 / med,
+            e.adapter()
+        );
+    }
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// Folder with the phase tables (`skyhaul table --all-phases`).
+    #[arg(long)]
+    pub tables: PathBuf,
+    /// decrl-ae-vas, crl, irl, decrl-retrained, hill-climb, annealing or all.
+    #[arg(long, default_value = "all")]
+    pub method: String,
+    /// Number of seeds.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: usize,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    #[arg(long, default_value_t = 10)]
+    pub seeds: usize,
+    /// auto, gpu or cpu.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+}
+
+fn train_cmd(_a: TrainArgs) -> Result<()> {
+    bail!("train: not wired yet")
+}
+
+fn reproduce_cmd(_a: ReproduceArgs) -> Result<()> {
+    bail!("reproduce: not wired yet")
+}

@@ -1,0 +1,8 @@
+//! The one integration-test binary: real CLI runs in temp dirs, hand-computed golden cases,
+//! CPU/GPU parity, shader validation, bad inputs.
+
+mod cli;
+mod golden;
+mod gpu;
+mod properties;
+mod reproduce;
