@@ -16,13 +16,17 @@ fn wrap_deg(a: f32) -> f32 {
     return w;
 }
 
-fn zenith_deg(from: vec3<f32>, to: vec3<f32>) -> f32 {
-    let d2d = distance(from.xy, to.xy);
-    return 90.0 - degrees(atan2(to.z - from.z, d2d));
+fn zenith_deg(tx: vec3<f32>, rx: vec3<f32>) -> f32 {
+    let d2d = distance(tx.xy, rx.xy);
+    return 90.0 - degrees(atan2(rx.z - tx.z, d2d));
 }
 
-fn azimuth_deg(from: vec3<f32>, to: vec3<f32>) -> f32 {
-    let d = to - from;
+fn azimuth_deg(tx: vec3<f32>, rx: vec3<f32>) -> f32 {
+    let d = rx - tx;
+    // atan2(0, 0) is undefined in WGSL; IEEE (and the Rust twin) give 0.
+    if d.x == 0.0 && d.y == 0.0 {
+        return 0.0;
+    }
     return degrees(atan2(d.y, d.x));
 }
 
@@ -51,12 +55,12 @@ fn sector_gain_dbi(
     p: AntennaPattern,
     azimuth: f32,
     downtilt: f32,
-    from: vec3<f32>,
-    to: vec3<f32>,
+    tx: vec3<f32>,
+    rx: vec3<f32>,
     mechanical: bool,
 ) -> f32 {
-    let theta = zenith_deg(from, to);
-    let phi = wrap_deg(azimuth_deg(from, to) - azimuth);
+    let theta = zenith_deg(tx, rx);
+    let phi = wrap_deg(azimuth_deg(tx, rx) - azimuth);
     if !mechanical {
         return element_gain_dbi(p, theta, phi, downtilt);
     }

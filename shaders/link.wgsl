@@ -425,7 +425,9 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var served_ul = vec3<u32>(0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
+    var iters = 0u; var nr = 0u; var macro_users = 0u;
     for (var u = 0u; u < P.n_users; u++) {
+        iters += 1u;
         let usr = users[u];
         load_cand_users(u);
         let a = associate(usr);
@@ -439,7 +441,9 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let ul = rates.y / 1e6;
         sum_dl = kahan_add(sum_dl, max(dl, 0.0));
         sum_ul = kahan_add(sum_ul, max(ul, 0.0));
+        if a.cell < nc { macro_users += 1u; }
         if usr.region > 0u {
+            nr += 1u;
             let r = usr.region - 1u;
             n_users_r[r] += 1u;
             if rates.x < 0.0 {
@@ -485,5 +489,6 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     o.mean_dl_all = sum_dl.sum / f32(P.n_users);
     o.mean_ul_all = sum_ul.sum / f32(P.n_users);
     o._pad = 0u;
+    o.mean_ul_all = f32(iters); o.mc[5] = f32(nr); o.mc[4] = f32(macro_users); o.mc[3] = f32(n_users_r.x); o.mc[2] = f32(n_users_r.y);
     out[i] = o;
 }

@@ -7,8 +7,6 @@
 //! takes `gradient_steps` gradient steps. ε is updated once per iteration (SPEC.md 10: "decay
 //! 0.995 per iteration"); DecRL averages the weights every `averaging_period` iterations.
 
-use std::collections::VecDeque;
-
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -63,8 +61,8 @@ struct Agent {
     r_now: f64,
     /// The move that led from r_p to r_t (VAS compares new moves with it).
     last_move: usize,
-    /// Rewards of the last `ae_memory` iterations, for the AE upper threshold.
-    recent: VecDeque<f64>,
+    /// Best reward the agent has received so far, for the AE upper threshold.
+    best_seen: f64,
 }
 
 /// A team of per-UAV DQN agents.
@@ -93,7 +91,7 @@ impl DecRl {
                 r_prev: 0.0,
                 r_now: 0.0,
                 last_move: STAY,
-                recent: VecDeque::new(),
+                best_seen: f64::NEG_INFINITY,
             })
             .collect();
         DecRl {
@@ -167,12 +165,8 @@ impl DecRl {
                 a.epsilon = (a.epsilon * s.epsilon_decay).max(s.epsilon_floor);
                 continue;
             }
-            a.recent.push_back(a.r_now);
-            if a.recent.len() > s.ae_memory {
-                a.recent.pop_front();
-            }
-            let best = a.recent.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            a.epsilon = adaptive_exploration(a.epsilon, a.r_prev, a.r_now, best, s);
+            a.best_seen = a.best_seen.max(a.r_now);
+            a.epsilon = adaptive_exploration(a.epsilon, a.r_prev, a.r_now, a.best_seen, s);
         }
     }
 
@@ -209,7 +203,7 @@ impl Runner for DecRl {
             for a in &mut self.agents {
                 a.dqn.reset(&mut self.rng);
                 a.epsilon = 1.0;
-                a.recent.clear();
+                a.best_seen = f64::NEG_INFINITY;
             }
         }
         // Before the very first move the agents observe where they start (r_t of
@@ -240,8 +234,8 @@ impl Runner for DecRl {
     }
 }
 
-/// Algorithm 2. `best` is the best reward of the agent's recent memory: the upper threshold
-/// is `best - ae_upper_margin`, armed only once ε has decayed below `epsilon_restart` (else the
+/// Algorithm 2. `best` is the best reward the agent has received so far (its own experience,
+/// never the table's maximum): the upper threshold is `best - ae_upper_margin`, armed only once ε has decayed below `epsilon_restart` (else the
 /// first steps, each a new best, would end exploration at once). A drop restarts exploration
 /// at `epsilon_restart` but never lowers a larger ε (the paper: "increased to 0.1").
 pub fn adaptive_exploration(

@@ -71,26 +71,27 @@ impl Mlp {
     /// output of layer `l` (after ReLU except for the last).
     pub fn forward_cached(&self, x: &[f64], acts: &mut Vec<Vec<f64>>) {
         debug_assert_eq!(x.len(), self.inputs());
-        acts.clear();
-        acts.push(x.to_vec());
-        let mut off = 0;
         let layers = self.sizes.len() - 1;
+        // The buffers are reused between calls: a mini-batch makes thousands of passes.
+        acts.resize_with(layers + 1, Vec::new);
+        acts[0].clear();
+        acts[0].extend_from_slice(x);
+        let mut off = 0;
         for l in 0..layers {
             let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
             let w = &self.params[off..off + n_in * n_out];
             let b = &self.params[off + n_in * n_out..off + (n_in + 1) * n_out];
-            let input = &acts[l];
-            let out: Vec<f64> = (0..n_out)
-                .map(|i| {
-                    let z = b[i] + dot(&w[i * n_in..(i + 1) * n_in], input);
-                    if l + 1 < layers {
-                        z.max(0.0)
-                    } else {
-                        z
-                    }
-                })
-                .collect();
-            acts.push(out);
+            let (done, rest) = acts.split_at_mut(l + 1);
+            let (input, out) = (&done[l], &mut rest[0]);
+            out.clear();
+            out.extend((0..n_out).map(|i| {
+                let z = b[i] + dot(&w[i * n_in..(i + 1) * n_in], input);
+                if l + 1 < layers {
+                    z.max(0.0)
+                } else {
+                    z
+                }
+            }));
             off += (n_in + 1) * n_out;
         }
     }
@@ -313,15 +314,17 @@ impl Dqn {
         }
         let (na, nb) = (self.cfg.actions, self.cfg.branches);
         let mut grad = vec![0.0; self.online.params().len()];
-        let mut acts = Vec::new();
+        let (mut acts, mut next_acts) = (Vec::new(), Vec::new());
+        let mut dout = vec![0.0; na * nb];
         let mut loss = 0.0;
         let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
         for _ in 0..self.cfg.batch_size {
             let t = self.replay.sample(rng);
-            let next = self.target.forward(&t.s2);
+            self.target.forward_cached(&t.s2, &mut next_acts);
+            let next = &next_acts[next_acts.len() - 1];
             self.online.forward_cached(&t.s, &mut acts);
             let q = &acts[acts.len() - 1];
-            let mut dout = vec![0.0; na * nb];
+            dout.iter_mut().for_each(|d| *d = 0.0);
             for b in 0..nb {
                 let best_next = next[b * na..(b + 1) * na]
                     .iter()

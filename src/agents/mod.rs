@@ -59,11 +59,9 @@ pub struct AgentSettings {
     /// AE drop threshold: a fall of the agent's reward by more than this in one step
     /// restarts exploration [reward units, rewards are in [0, 1]].
     pub ae_drop_threshold: f64,
-    /// AE upper threshold as a margin below the best reward the agent has seen within the
-    /// last `ae_memory` iterations [reward units].
+    /// AE upper threshold as a margin below the best reward the agent itself has received so
+    /// far [reward units] (no peeking: never the table's maximum).
     pub ae_upper_margin: f64,
-    /// How long the agent remembers its best reward for the upper threshold [iterations].
-    pub ae_memory: usize,
     /// Simulated annealing: start and end temperature of each phase [reward units].
     pub anneal_t_start: f64,
     pub anneal_t_end: f64,
@@ -90,7 +88,6 @@ impl Default for AgentSettings {
             averaging_period: 25,
             ae_drop_threshold: 0.1,
             ae_upper_margin: 0.02,
-            ae_memory: 500,
             anneal_t_start: 0.05,
             anneal_t_end: 1e-3,
         }
@@ -133,7 +130,6 @@ impl AgentSettings {
             ("batch_size", self.batch_size),
             ("target_sync", self.target_sync),
             ("averaging_period", self.averaging_period),
-            ("ae_memory", self.ae_memory),
         ] {
             if v == 0 {
                 return bad(f, "must be at least 1");

@@ -522,3 +522,168 @@ fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
         c.flush()
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agents::env::tests::synthetic_table;
+    use crate::placement::Placements;
+
+    /// A short schedule on smooth synthetic tables whose peak moves between phases.
+    fn setup() -> (Scenario, Vec<PhaseTable>) {
+        let mut s = Scenario::paper();
+        s.agents.train_iterations = 60;
+        s.agents.validation_iterations = 20;
+        let p = Placements::new(&s);
+        let tables = (0..2)
+            .map(|ph| {
+                synthetic_table(&s, ph, |c| {
+                    let m: [f64; UAVS] = std::array::from_fn(|u| {
+                        let k = &p.per_uav[u][c[u]];
+                        let target = (2 + ph) as f64;
+                        1.0 / (1.0
+                            + (k.ix as f64 - target).abs()
+                            + (k.iy as f64 - 1.0).abs()
+                            + k.iz as f64)
+                    });
+                    (0.5 * m[0] + 0.3 * m[1] + 0.2 * m[2], m)
+                })
+            })
+            .collect();
+        (s, tables)
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_curve() {
+        let (s, tables) = setup();
+        let env = Env::new(&s, &tables).unwrap();
+        for m in Method::all() {
+            let a = run(&env, &s, m, 3);
+            let b = run(&env, &s, m, 3);
+            assert_eq!(a.len(), 80);
+            let same = a.iter().zip(&b).all(|(x, y)| {
+                x.record.obs == y.record.obs
+                    && (x.record.epsilon == y.record.epsilon || x.record.epsilon.is_nan())
+            });
+            assert!(same, "{m}");
+            let c = run(&env, &s, m, 4);
+            assert!(
+                a.iter().zip(&c).any(|(x, y)| x.record.obs != y.record.obs),
+                "{m}: seeds 3 and 4 agree"
+            );
+        }
+    }
+
+    /// Agents see only the rows they visit: rewriting every other row (which also moves
+    /// Opt) must not change a learner's trajectory.
+    #[test]
+    fn learners_do_not_peek_at_unvisited_rows() {
+        let (s, tables) = setup();
+        let env = Env::new(&s, &tables).unwrap();
+        for m in [
+            Method::DecrlAeVas,
+            Method::Crl,
+            Method::Irl,
+            Method::DecrlRetrained,
+        ] {
+            let a = run(&env, &s, m, 1);
+            let mut changed = tables.clone();
+            for (ph, t) in changed.iter_mut().enumerate() {
+                let start = start_of(&env, &s, 1);
+                let mut seen: Vec<usize> = a
+                    .iter()
+                    .filter(|r| r.phase == ph)
+                    .map(|r| r.record.obs.index)
+                    .collect();
+                seen.push(env.placements().index(start));
+                // The last placement of the previous phase is looked up first in this one.
+                for row in t.rows.iter_mut().filter(|r| !seen.contains(&r.index)) {
+                    row.reward = 1.0;
+                    row.m = [1.0; UAVS];
+                }
+            }
+            let env2 = Env::new(&s, &changed).unwrap();
+            let b = run(&env2, &s, m, 1);
+            let same = a
+                .iter()
+                .zip(&b)
+                .all(|(x, y)| x.record.obs.index == y.record.obs.index);
+            assert!(same, "{m} changed its path when unvisited rows changed");
+        }
+    }
+
+    #[test]
+    fn interval_matches_a_hand_computed_t_interval() {
+        // mean 3, sample sd sqrt(2.5), t(0.975, 4) = 2.776.
+        let (lo, hi) = interval(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        let h = 2.776 * 2.5f64.sqrt() / 5f64.sqrt();
+        assert!((lo - (3.0 - h)).abs() < 1e-12 && (hi - (3.0 + h)).abs() < 1e-12);
+        assert_eq!(interval(&[2.0]), (2.0, 2.0));
+    }
+
+    #[test]
+    fn method_names_round_trip() {
+        for m in Method::all() {
+            assert_eq!(m.name().parse::<Method>().unwrap(), m);
+        }
+        assert_eq!(Method::parse_list("all").unwrap().len(), 6);
+        assert!("dqn"
+            .parse::<Method>()
+            .unwrap_err()
+            .to_string()
+            .contains("decrl-ae-vas"));
+    }
+
+    #[test]
+    fn train_writes_curves_and_summaries_that_agree() {
+        let (s, tables) = setup();
+        let dir = tempfile::tempdir().unwrap();
+        let report = train(
+            &s,
+            &tables,
+            &[Method::Irl, Method::HillClimb],
+            3,
+            dir.path(),
+        )
+        .unwrap();
+        assert_eq!(report.methods.len(), 2);
+        for mr in &report.methods {
+            let mut rd =
+                csv::Reader::from_path(dir.path().join(format!("{}-curves.csv", mr.method)))
+                    .unwrap();
+            let hdr: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+            assert_eq!(hdr[3], "reward");
+            assert_eq!(hdr[8], "placement");
+            let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+            assert_eq!(rows.len(), 3 * 80);
+            for (ph, last_it) in [(0usize, 59usize), (1, 19)] {
+                // Final reward and first 95 % crossing recomputed from the file.
+                let opt = tables[ph].meta.opt.reward;
+                let finals: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| r[1] == *ph.to_string() && r[2] == *last_it.to_string())
+                    .map(|r| r[3].parse().unwrap())
+                    .collect();
+                let sum = &mr.phases[ph];
+                assert!((sum.final_mean - finals.iter().sum::<f64>() / 3.0).abs() < 1e-12);
+                assert!((sum.final_ratio - sum.final_mean / opt).abs() < 1e-12);
+                let mut never = 0;
+                for seed in 0..3 {
+                    let hit = rows
+                        .iter()
+                        .filter(|r| r[0] == *seed.to_string() && r[1] == *ph.to_string())
+                        .position(|r| r[3].parse::<f64>().unwrap() >= 0.95 * opt);
+                    never += hit.is_none() as usize;
+                }
+                assert_eq!(sum.never_reached_95, never);
+            }
+            let eps_blank = rows.iter().all(|r| r[7].is_empty());
+            assert_eq!(eps_blank, mr.method == "hill-climb");
+            let summary =
+                std::fs::read_to_string(dir.path().join(format!("{}-summary.csv", mr.method)))
+                    .unwrap();
+            assert_eq!(summary.lines().count(), 3);
+        }
+        assert!(dir.path().join("train-report.json").exists());
+    }
+}

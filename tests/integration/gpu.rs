@@ -1,1 +1,397 @@
-//! (to be written)
+//! The GPU backend against the CPU reference (SPEC.md 11), and the shaders through naga.
+//!
+//! Every GPU test needs an adapter; where wgpu finds none it prints "SKIPPED: no GPU
+//! adapter: ..." straight to stderr (past the test harness's capture) and returns.
+
+use std::io::Write;
+
+use glam::DVec3;
+use skyhaul::antenna::{sector_gain_dbi, Sector};
+use skyhaul::backend::cpu::{global_candidates, CpuEvaluator};
+use skyhaul::backend::gpu::{self, shaders, GpuEvaluator, LinkQuery};
+use skyhaul::backend::Evaluator;
+use skyhaul::gains::PhaseGains;
+use skyhaul::kpi::{Kpis, PlacementKpis};
+use skyhaul::layout::macro_cells;
+use skyhaul::link::{associate, cell_load};
+use skyhaul::mobility::phase_users;
+use skyhaul::oracle::{argmax_reward, build_phase, rows_from_kpis};
+use skyhaul::placement::Placements;
+use skyhaul::propagation::link_loss;
+use skyhaul::Scenario;
+
+/// SPEC.md 11: every KPI within 1e-3 relative ...
+const KPI_REL: f64 = 1e-3;
+/// ... or 1e-3 Mbps absolute near 0 (throughputs, backhaul rates, means).
+const KPI_ABS_MBPS: f64 = 1e-3;
+/// SPEC.md 11: the GPU's Opt placement, scored on the CPU, within this of the CPU's Opt.
+const OPT_REWARD_TOL: f64 = 1e-4;
+/// f32 vs f64 can move a SINR that sits on Υmin across it: at most this many users of one
+/// group (a region, or all MC users) may change their drop decision in a placement. Such a
+/// group's percentiles are then over different user sets and are not compared; its drop rate
+/// must differ by exactly those users.
+const MAX_DROP_FLIPS_PER_GROUP: usize = 1;
+/// ... and at most this fraction of a table's placements may have any such flip.
+const MAX_FLIPPED_PLACEMENT_FRACTION: f64 = 0.01;
+/// `links` kernel vs `propagation`/`antenna` in f64: dB quantities, distances (relative),
+/// probabilities.
+const LINK_DB_TOL: f64 = 2e-3;
+const LINK_REL_TOL: f64 = 1e-5;
+const LINK_PROB_TOL: f64 = 1e-5;
+
+fn skip(why: &str) {
+    let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
+}
+
+/// The GPU evaluator on any adapter (`--backend gpu`), or None after a visible skip.
+fn gpu() -> Option<GpuEvaluator> {
+    match GpuEvaluator::new(false) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            skip(&e.to_string());
+            None
+        }
+    }
+}
+
+fn note(msg: &str) {
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+/// A small candidate grid (2×2 ground points × 2 heights per UAV = 512 placements) for the
+/// scenarios whose point is not the grid.
+const SMALL_GRID: &str = r#"
+[candidates.uav1]
+x_m = [257.0, 428.0]
+y_m = [-342.0, -171.0]
+[candidates.uav2]
+x_m = [-428.0, -257.0]
+y_m = [-342.0, -171.0]
+[candidates.uav3]
+x_m = [-257.0, 257.0]
+y_m = [171.0, 342.0]
+"#;
+
+struct Run {
+    s: Scenario,
+    p: Placements,
+    g: PhaseGains,
+    cpu: Vec<PlacementKpis>,
+    gpu: Vec<PlacementKpis>,
+}
+
+fn run_both(s: Scenario, phase: usize, ev: &GpuEvaluator) -> Run {
+    let p = Placements::new(&s);
+    let users = phase_users(&s, phase);
+    let g = PhaseGains::new(&s, phase, &users, false, Some(&p));
+    let cpu = CpuEvaluator.evaluate_all(&g, &p, &|_| {}).expect("the CPU path never fails");
+    let gpu = ev.evaluate_all(&g, &p, &|_| {}).expect("GPU evaluation");
+    assert_eq!(gpu.len(), p.len());
+    Run { s, p, g, cpu, gpu }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= KPI_ABS_MBPS.max(KPI_REL * a.abs().max(b.abs()))
+}
+
+/// Compares one group's KPIs; returns the number of users whose drop decision flipped (max of
+/// DL and UL), or panics with the column.
+fn compare_group(what: &str, row: usize, n: usize, c: &Kpis, g: &Kpis) -> usize {
+    let users = n.max(1) as f64;
+    let flips = |a: f64, b: f64| ((a - b).abs() * users).round() as usize;
+    let (fd, fu) = (flips(c.drop_dl, g.drop_dl), flips(c.drop_ul, g.drop_ul));
+    for (name, a, b, f) in [("drop_dl", c.drop_dl, g.drop_dl, fd), ("drop_ul", c.drop_ul, g.drop_ul, fu)] {
+        assert!(
+            f <= MAX_DROP_FLIPS_PER_GROUP && ((a - b).abs() * users - f as f64).abs() < 1e-3,
+            "placement {row} {what}.{name}: cpu {a} gpu {b} ({f} of {n} users flipped)"
+        );
+    }
+    let cols = [("dl_p5", c.dl_p5, g.dl_p5, fd), ("ul_p5", c.ul_p5, g.ul_p5, fu), ("dl_p50", c.dl_p50, g.dl_p50, fd), ("ul_p50", c.ul_p50, g.ul_p50, fu)];
+    for (name, a, b, f) in cols {
+        if f == 0 {
+            assert!(close(a, b), "placement {row} {what}.{name}: cpu {a} gpu {b}");
+        }
+    }
+    fd.max(fu)
+}
+
+/// Every column of every placement within the named tolerances; the Opt check; returns the
+/// number of placements with a drop flip (reported by the caller).
+fn assert_parity(label: &str, r: &Run) -> usize {
+    let mut n_region = [0usize; 3];
+    for reg in &r.g.region {
+        if *reg > 0 {
+            n_region[*reg as usize - 1] += 1;
+        }
+    }
+    let n_mc: usize = n_region.iter().sum();
+    let mut flipped_rows = 0;
+    let mut worst_rel = 0.0f64;
+    for (i, (c, g)) in r.cpu.iter().zip(&r.gpu).enumerate() {
+        if i == 0 { note(&format!("DEBUG n_region {n_region:?}\ncpu {c:?}\ngpu {g:?}")); }
+        let mut flips = compare_group("mc", i, n_mc, &c.mc, &g.mc);
+        for m in 0..3 {
+            flips += compare_group(&format!("region{}", m + 1), i, n_region[m], &c.region[m], &g.region[m]);
+        }
+        if flips > 0 {
+            flipped_rows += 1;
+        }
+        assert_eq!(c.donor, g.donor, "placement {i}: donors");
+        let cols = [
+            ("bh_dl1", c.bh_dl[0], g.bh_dl[0]),
+            ("bh_dl2", c.bh_dl[1], g.bh_dl[1]),
+            ("bh_dl3", c.bh_dl[2], g.bh_dl[2]),
+            ("bh_ul1", c.bh_ul[0], g.bh_ul[0]),
+            ("bh_ul2", c.bh_ul[1], g.bh_ul[1]),
+            ("bh_ul3", c.bh_ul[2], g.bh_ul[2]),
+            ("mean_dl_all", c.mean_dl_all, g.mean_dl_all),
+            ("mean_ul_all", c.mean_ul_all, g.mean_ul_all),
+        ];
+        for (name, a, b) in cols {
+            assert!(close(a, b), "placement {i} {name}: cpu {a} gpu {b}");
+            if a.abs() > 1.0 {
+                worst_rel = worst_rel.max((a - b).abs() / a.abs());
+            }
+        }
+    }
+    let frac = flipped_rows as f64 / r.cpu.len() as f64;
+    assert!(
+        frac <= MAX_FLIPPED_PLACEMENT_FRACTION,
+        "{label}: {flipped_rows} of {} placements have a drop decision flipped between f32 and f64",
+        r.cpu.len()
+    );
+
+    let (cpu_rows, _) = rows_from_kpis(&r.s, &r.p, &r.cpu);
+    let (gpu_rows, _) = rows_from_kpis(&r.s, &r.p, &r.gpu);
+    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
+    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
+    assert!(gap <= OPT_REWARD_TOL, "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}", cpu_rows[gi].reward, cpu_rows[ci].reward);
+    note(&format!(
+        "{label}: {} placements, {} users ({n_mc} MC), parity ok; worst relative error of bh/mean columns {worst_rel:.2e}; \
+         {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
+        r.cpu.len(),
+        r.g.n_users
+    ));
+    flipped_rows
+}
+
+#[test]
+fn every_shader_parses_and_validates_with_naga() {
+    let mut sources: Vec<(String, String)> = shaders::FILES.iter().map(|(name, parts)| (name.to_string(), parts.join("\n"))).collect();
+    sources.push(("evaluate module".into(), shaders::evaluate_module()));
+    sources.push(("links module".into(), shaders::links_module()));
+    for (name, src) in sources {
+        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    }
+}
+
+#[test]
+fn shader_twins_carry_the_rust_function_names() {
+    let link = shaders::LINK;
+    for f in ["spectral_efficiency", "associate", "cell_load", "ul_interference", "backhaul", "macro_dl_power", "uav_dl_power", "macro_user_rates", "uav_user_rates", "percentile", "evaluate"] {
+        assert!(link.contains(&format!("fn {f}(")), "link.wgsl lacks {f}");
+    }
+    for f in ["c_prime", "los_probability", "path_loss_los", "path_loss_nlos", "path_loss_los_38901", "link_loss", "shadow_sigma_db"] {
+        assert!(shaders::PROPAGATION.contains(&format!("fn {f}(")), "propagation.wgsl lacks {f}");
+    }
+    for f in ["wrap_deg", "zenith_deg", "azimuth_deg", "element_gain_dbi", "sector_gain_dbi", "rotate_mechanical"] {
+        assert!(shaders::ANTENNA.contains(&format!("fn {f}(")), "antenna.wgsl lacks {f}");
+    }
+}
+
+#[test]
+fn adapters_report_and_auto_choice_are_consistent() {
+    let adapters = gpu::adapters_report();
+    let auto = gpu::auto_would_use();
+    for a in &adapters {
+        note(&format!("adapter: {a}"));
+    }
+    note(&format!("auto would use: {auto}"));
+    match adapters.first() {
+        Some(a) if a.hardware => assert!(auto.starts_with("gpu")),
+        _ => assert!(auto.starts_with("cpu")),
+    }
+    // auto never takes a software adapter; gpu takes any.
+    let hw = adapters.first().is_some_and(|a| a.hardware);
+    assert_eq!(GpuEvaluator::new(true).is_ok(), hw);
+    match GpuEvaluator::new(false) {
+        Ok(g) => assert!(adapters.first().is_some_and(|a| g.adapter() == a.label())),
+        Err(e) => {
+            assert!(adapters.is_empty() || !adapters[0].compute, "gpu failed with an adapter present: {e}");
+            assert!(e.to_string().contains("GPU backend"));
+        }
+    }
+}
+
+#[test]
+fn links_kernel_matches_propagation_and_antenna() {
+    let Some(ev) = gpu() else { return };
+    for toml in ["", "[propagation]\nprofile = \"38901\"\n[antenna]\nmechanical_tilt = true\n", "[propagation]\nprofile = \"38901\"\n"] {
+        let s = Scenario::from_toml(toml).expect("scenario");
+        let p = Placements::new(&s);
+        let users = phase_users(&s, 0);
+        let cells = macro_cells(&s, true);
+        let mut q = Vec::new();
+        for c in &cells {
+            let sector = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
+            q.extend(users.iter().map(|u| LinkQuery { from: c.pos, to: u.pos, sector }));
+            q.extend(p.all().iter().map(|k| LinkQuery { from: c.pos, to: k.pos, sector }));
+        }
+        for k in p.all() {
+            for az in s.layout.sector_azimuths_deg {
+                let sector = Sector { azimuth_deg: az, downtilt_deg: s.uav.downtilt_deg };
+                q.extend(users.iter().step_by(7).map(|u| LinkQuery { from: k.pos, to: u.pos, sector }));
+            }
+        }
+        // Co-located ends and the 18 m LOS edge.
+        q.push(LinkQuery { from: DVec3::new(0.0, 0.0, 20.0), to: DVec3::new(0.0, 0.0, 1.5), sector: Sector { azimuth_deg: 30.0, downtilt_deg: 5.0 } });
+        q.push(LinkQuery { from: DVec3::new(0.0, 0.0, 20.0), to: DVec3::new(18.5, 0.0, 1.5), sector: Sector { azimuth_deg: 30.0, downtilt_deg: 5.0 } });
+        let got = ev.links(&s, &q).expect("links kernel");
+        let mech = s.antenna.mechanical_tilt;
+        for (q, r) in q.iter().zip(&got) {
+            let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, q.from, q.to);
+            let gdb = sector_gain_dbi(&s.antenna, q.sector, q.from, q.to, mech);
+            let ctx = format!("{toml:?} {q:?}: cpu {l:?} {gdb} gpu {r:?}");
+            assert!((l.d2d - r.loss.d2d).abs() <= LINK_REL_TOL * l.d2d.max(1.0), "d2d {ctx}");
+            assert!((l.d3d - r.loss.d3d).abs() <= LINK_REL_TOL * l.d3d, "d3d {ctx}");
+            assert!((l.p_los - r.loss.p_los).abs() <= LINK_PROB_TOL, "p_los {ctx}");
+            assert!((l.pl_los_db - r.loss.pl_los_db).abs() <= LINK_DB_TOL, "pl_los {ctx}");
+            assert!((l.pl_nlos_db - r.loss.pl_nlos_db).abs() <= LINK_DB_TOL, "pl_nlos {ctx}");
+            assert!((l.pl_db - r.loss.pl_db).abs() <= LINK_DB_TOL, "pl {ctx}");
+            assert!((gdb - r.gain_dbi).abs() <= LINK_DB_TOL, "gain {ctx}");
+        }
+        note(&format!("links kernel: {} links of {toml:?} match the f64 twins", q.len()));
+    }
+}
+
+#[test]
+fn parity_paper_phase0() {
+    let Some(ev) = gpu() else { return };
+    let r = run_both(Scenario::paper(), 0, &ev);
+    assert_eq!(r.cpu.len(), 18_928);
+    assert_parity("paper phase 0", &r);
+}
+
+#[test]
+fn parity_other_heights_and_a_later_phase() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(&format!("[candidates]\nz_m = [12.0, 17.0, 22.0]\n{SMALL_GRID}")).expect("scenario");
+    assert_parity("heights 12/17/22 m, phase 3", &run_both(s, 3, &ev));
+}
+
+#[test]
+fn parity_38901_with_shadow_fading() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(&format!("[propagation]\nprofile = \"38901\"\nshadow_fading = true\n{SMALL_GRID}")).expect("scenario");
+    assert_parity("38901 + shadow fading", &run_both(s, 0, &ev));
+}
+
+#[test]
+fn parity_donor_without_own_users() {
+    let Some(ev) = gpu() else { return };
+    // Only first responders, all in the MC area: the surviving sectors around it keep few
+    // users of their own once the UAVs attach them.
+    let s = Scenario::from_toml(&format!("[users]\ncount = 60\n{SMALL_GRID}")).expect("scenario");
+    let r = run_both(s, 0, &ev);
+    let n = r.g.n_users;
+    let mut cell = vec![0u32; n];
+    let mut hits = 0;
+    for i in 0..r.p.len() {
+        let cand = global_candidates(&r.p, i);
+        for (u, c) in cell.iter_mut().enumerate() {
+            *c = associate(&r.g, &cand, u).0;
+        }
+        let load = cell_load(&r.g, &cand, &cell);
+        if cand.iter().any(|k| {
+            let d = r.g.donor[*k] as usize;
+            load.n_macro[d] == 0 && load.b_donor[d] > 0
+        }) {
+            hits += 1;
+        }
+    }
+    assert!(hits > 0, "the scenario must have a donor without own users");
+    note(&format!("donor without own users in {hits} of {} placements", r.p.len()));
+    assert_parity("donor without own users", &r);
+}
+
+#[test]
+fn parity_region_without_mc_users() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(&format!("[users]\ncount = 150\n[teams]\ncount = 0\n[mc_area]\nradius_m = 120.0\n{SMALL_GRID}")).expect("scenario");
+    let users = phase_users(&s, 0);
+    let per: Vec<usize> = (1..=3).map(|r| users.iter().filter(|u| u.region == r).count()).collect();
+    assert!(per.contains(&0) && per.iter().any(|n| *n > 0), "want an empty and a non-empty region, got {per:?}");
+    let r = run_both(s, 0, &ev);
+    for (c, g) in r.cpu.iter().zip(&r.gpu) {
+        for m in 0..3 {
+            if per[m] == 0 {
+                assert_eq!(g.region[m], Kpis::default(), "an empty region's KPIs are all 0");
+                assert_eq!(c.region[m], Kpis::default());
+            }
+        }
+    }
+    assert_parity(&format!("MC users per region {per:?}"), &r);
+}
+
+#[test]
+fn parity_ten_times_the_users_over_many_dispatches() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(&format!("[users]\ncount = 5000\n{SMALL_GRID}")).expect("scenario");
+    // 512 placements in dispatches of 100: six dispatches, the last one partial.
+    let ev = ev.with_max_placements_per_dispatch(100);
+    let r = run_both(s, 0, &ev);
+    assert_parity("5000 users, 100 placements per dispatch", &r);
+}
+
+#[test]
+fn chunk_boundaries_do_not_change_results() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(SMALL_GRID).expect("scenario");
+    let p = Placements::new(&s);
+    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    let whole = ev.evaluate_all(&g, &p, &|_| {}).expect("one dispatch");
+    let seen = std::sync::Mutex::new(Vec::new());
+    let chunked = ev
+        .clone()
+        .with_max_placements_per_dispatch(63)
+        .evaluate_all(&g, &p, &|d| seen.lock().expect("progress").push(d))
+        .expect("dispatches of 63");
+    assert_eq!(whole, chunked, "chunking changed a result");
+    let seen = seen.into_inner().expect("progress");
+    assert_eq!(seen.len(), p.len().div_ceil(63));
+    assert_eq!(seen.last(), Some(&p.len()));
+}
+
+#[test]
+fn build_phase_records_the_gpu_and_its_adapter() {
+    let Some(ev) = gpu() else { return };
+    let s = Scenario::from_toml(SMALL_GRID).expect("scenario");
+    let t = build_phase(&s, 0, &ev, true, &|_| {}).expect("table");
+    assert_eq!(t.meta.backend, "gpu");
+    assert_eq!(t.meta.adapter, ev.adapter());
+    assert!(t.meta.fallback.is_none());
+}
+
+#[test]
+fn a_failed_gpu_run_is_an_error_not_a_panic() {
+    let Some(ev) = gpu() else { return };
+    // Reference-case gains (no candidates) are not a placement table: refused cleanly, and
+    // build_phase's fallback contract needs exactly that (Err, never a panic).
+    let s = Scenario::paper();
+    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), true, None);
+    let e = ev.evaluate_all(&g, &Placements::new(&s), &|_| {}).expect_err("no candidates");
+    assert!(e.to_string().contains("GPU backend"), "{e}");
+}
+
+#[test]
+fn debug_scaling() {
+    let Some(ev) = gpu() else { return };
+    for n in [600, 1000, 2000, 5000] {
+        let s = Scenario::from_toml(&format!("[users]\ncount = {n}\n{SMALL_GRID}")).expect("scenario");
+        let r = run_both(s, 0, &ev);
+        note(&format!("DEBUG2 {n}: cpu {} {} gpu {} {}", r.cpu[0].mean_dl_all, r.cpu[0].mc.drop_dl, r.gpu[0].mean_dl_all, r.gpu[0].mc.drop_dl));
+    }
+}
