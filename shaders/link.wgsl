@@ -354,8 +354,8 @@ fn percentile(base: u32, n: u32, p: u32) -> f32 {
 
 // The value at `rank` of the union of the three sorted region segments starting at `base +
 // seg_start[r]` with `len[r]` values: a three-way merge walked up to that rank.
-fn merged_at(base: u32, len: vec3<u32>, rank: u32) -> f32 {
-    var pos = vec3<u32>(0u, 0u, 0u);
+fn merged_at(base: u32, len: array<u32, 3>, rank: u32) -> f32 {
+    var pos = array<u32, 3>(0u, 0u, 0u);
     var v = 0.0;
     for (var t = 0u; t <= rank; t++) {
         var pick = 3u;
@@ -373,8 +373,8 @@ fn merged_at(base: u32, len: vec3<u32>, rank: u32) -> f32 {
     return v;
 }
 
-fn merged_percentile(base: u32, len: vec3<u32>, p: u32) -> f32 {
-    let n = len.x + len.y + len.z;
+fn merged_percentile(base: u32, len: array<u32, 3>, p: u32) -> f32 {
+    let n = len[0] + len[1] + len[2];
     if n == 0u {
         return 0.0;
     }
@@ -418,11 +418,11 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let base_dl = i * P.scratch_stride;
     let base_ul = base_dl + P.n_mc;
     // Per region R1..R3 (index r - 1): users, dropped DL / UL, served DL / UL.
-    var n_users_r = vec3<u32>(0u);
-    var dropped_dl = vec3<u32>(0u);
-    var dropped_ul = vec3<u32>(0u);
-    var served_dl = vec3<u32>(0u);
-    var served_ul = vec3<u32>(0u);
+    var n_users_r = array<u32, 3>(0u, 0u, 0u);
+    var dropped_dl = array<u32, 3>(0u, 0u, 0u);
+    var dropped_ul = array<u32, 3>(0u, 0u, 0u);
+    var served_dl = array<u32, 3>(0u, 0u, 0u);
+    var served_ul = array<u32, 3>(0u, 0u, 0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
     var iters = 0u; var nr = 0u; var macro_users = 0u;
@@ -473,9 +473,9 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         o.region[r][4] = percentile(base_dl + P.seg_start[r], served_dl[r], 50u);
         o.region[r][5] = percentile(base_ul + P.seg_start[r], served_ul[r], 50u);
     }
-    let n_mc = f32(max(n_users_r.x + n_users_r.y + n_users_r.z, 1u));
-    o.mc[0] = f32(dropped_dl.x + dropped_dl.y + dropped_dl.z) / n_mc;
-    o.mc[1] = f32(dropped_ul.x + dropped_ul.y + dropped_ul.z) / n_mc;
+    let n_mc = f32(max(n_users_r[0] + n_users_r[1] + n_users_r[2], 1u));
+    o.mc[0] = f32(dropped_dl[0] + dropped_dl[1] + dropped_dl[2]) / n_mc;
+    o.mc[1] = f32(dropped_ul[0] + dropped_ul[1] + dropped_ul[2]) / n_mc;
     o.mc[2] = merged_percentile(base_dl, served_dl, 5u);
     o.mc[3] = merged_percentile(base_ul, served_ul, 5u);
     o.mc[4] = merged_percentile(base_dl, served_dl, 50u);
@@ -489,6 +489,6 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     o.mean_dl_all = sum_dl.sum / f32(P.n_users);
     o.mean_ul_all = sum_ul.sum / f32(P.n_users);
     o._pad = 0u;
-    o.mean_ul_all = f32(iters); o.mc[5] = f32(nr); o.mc[4] = f32(macro_users); o.mc[3] = f32(n_users_r.x); o.mc[2] = f32(n_users_r.y);
+    o.mean_ul_all = f32(iters); o.mc[5] = f32(nr); o.mc[4] = f32(macro_users); o.mc[3] = f32(n_users_r[0]); o.mc[2] = f32(n_users_r[1]);
     out[i] = o;
 }

@@ -135,7 +135,7 @@ pub fn load_scenario(spec: &str) -> Result<Scenario> {
 
 /// A progress bar on stderr, hidden when stderr is not a terminal.
 pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
+    if !(std::io::stderr().is_terminal() && std::io::stdout().is_terminal()) {
         return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
     }
     let pb = ProgressBar::new(len);

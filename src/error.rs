@@ -13,11 +13,11 @@ pub enum Error {
     #[error("scenario: {0}")]
     Scenario(String),
     /// Any error about a named file.
-    #[error("{}: {source}", path.display())]
-    InFile { path: PathBuf, source: Box<Error> },
+    #[error("{}: {inner}", path.display())]
+    InFile { path: PathBuf, inner: Box<Error> },
     /// Reading or writing failed.
-    #[error("{what}: {source}")]
-    Io { what: String, source: std::io::Error },
+    #[error("{what}: {err}")]
+    Io { what: String, err: std::io::Error },
     /// A phase index outside the scenario.
     #[error("phase {phase} does not exist: the scenario has phases 0..={last}")]
     NoSuchPhase { phase: usize, last: usize },
@@ -41,12 +41,12 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// An I/O error with what was being done.
     pub fn io(what: impl Into<String>, source: std::io::Error) -> Self {
-        Error::Io { what: what.into(), source }
+        Error::Io { what: what.into(), err: source }
     }
 
     /// Wraps the error with the file it concerns.
     pub fn in_file(self, path: &Path) -> Self {
-        Error::InFile { path: path.to_path_buf(), source: Box::new(self) }
+        Error::InFile { path: path.to_path_buf(), inner: Box::new(self) }
     }
 
     /// A table problem.

@@ -160,19 +160,31 @@ pub fn ul_interference(g: &PhaseGains, cand: &[usize], load: &Load, cell: &[u32]
     for (m, &k) in cand.iter().enumerate() {
         for s in 0..SECTORS {
             let own = SECTORS * m + s;
-            if load.n_uav[own] == 0 {
-                continue;
+            if load.n_uav[own] > 0 {
+                ui.i2_uav[own] = ul_sector_interference(g, k, s, (nc + own) as u32, cell, p_ul);
             }
-            let own_cell = (nc + own) as u32;
-            let row = &g.g_au[(k * SECTORS + s) * g.n_users..][..g.n_users];
-            let mut sum = 0.0;
-            for ((gu, pu), cu) in row.iter().zip(&p_ul[..g.n_users]).zip(&cell[..g.n_users]) {
-                sum += if *cu != own_cell { pu * gu } else { 0.0 };
-            }
-            ui.i2_uav[own] = sum;
         }
     }
     ui
+}
+
+/// UL2 power at UAV sector (k, s) from every user outside `own_cell` [mW]. Four partial
+/// sums, because one accumulator makes the loop wait on each addition.
+fn ul_sector_interference(g: &PhaseGains, k: usize, s: usize, own_cell: u32, cell: &[u32], p_ul: &[f64]) -> f64 {
+    let n = g.n_users;
+    let row = &g.g_au[(k * SECTORS + s) * n..][..n];
+    let mut acc = [0.0; 4];
+    let mut chunks = row.chunks_exact(4).zip(p_ul[..n].chunks_exact(4)).zip(cell[..n].chunks_exact(4));
+    for ((gr, pr), cr) in chunks.by_ref() {
+        for i in 0..4 {
+            acc[i] += if cr[i] != own_cell { pr[i] * gr[i] } else { 0.0 };
+        }
+    }
+    let tail = n - n % 4;
+    for u in tail..n {
+        acc[0] += if cell[u] != own_cell { p_ul[u] * row[u] } else { 0.0 };
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// DL1 and UL1 backhaul of UAV `m` at candidate `k` (SPEC.md 7).
@@ -363,3 +375,4 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
     }
     k
 }
+

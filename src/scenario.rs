@@ -585,7 +585,7 @@ impl Scenario {
         }
         let sum = t.dl1 + t.dl2 + t.ul1 + t.ul2;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field("tdd", &format!("the four time fractions sum to {sum}, not 1")));
+            return Err(field("tdd", &format!("the four time fractions sum to {sum:.6}, not 1")));
         }
         finite("power_control.p0_dbm", self.power_control.p0_dbm)?;
         in_range("power_control.alpha", self.power_control.alpha, 0.0, 1.0)?;
@@ -601,7 +601,7 @@ impl Scenario {
         }
         let sum = w.drop + w.p5 + w.p50;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field("reward", &format!("the weights sum to {sum}, not 1")));
+            return Err(field("reward", &format!("the weights sum to {sum:.6}, not 1")));
         }
         Ok(())
     }

@@ -311,10 +311,12 @@ impl Context {
             entries: &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)],
         });
         let pipeline = |layout: &wgpu::BindGroupLayout, source: String, entry: &str| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            let mut checks = wgpu::ShaderRuntimeChecks::checked();
+            checks.force_loop_bounding = std::env::var("LB").is_ok();
+            let module = unsafe { device.create_shader_module_trusted(wgpu::ShaderModuleDescriptor {
                 label: Some(entry),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
+            }, checks) };
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &[Some(layout)],
