@@ -144,14 +144,16 @@ fn ul_interference() {
         load_cand_users(u);
         let a = associate(usr);
         if a.cell >= nc {
-            for (var v = 0u; v < nc; v++) {
-                let gv = g_mu_at(v, u);
-                if usr.best_macro != v {
-                    let t = usr.p_ul_macro_mw * gv;
-                    i1[v] -= t;
-                    i2[v] -= t;
+            for (var v = 0u; v < MAX_MACRO; v++) {
+                if v < nc {
+                    let gv = g_mu_at(v, u);
+                    if usr.best_macro != v {
+                        let t = usr.p_ul_macro_mw * gv;
+                        i1[v] -= t;
+                        i2[v] -= t;
+                    }
+                    i2[v] += a.p_ul * gv;
                 }
-                i2[v] += a.p_ul * gv;
             }
         }
         for (var m = 0u; m < UAVS; m++) {
@@ -214,12 +216,12 @@ fn macro_dl_power(u: u32, usr: GpuUser, include_best: bool, backhaul_slot: bool)
     if include_best {
         p += usr.rsrp_macro_mw;
     }
-    for (var c = 0u; c < P.n_macro; c++) {
+    for (var c = 0u; c < MAX_MACRO; c++) {
         var silent = !active_access(c);
         if backhaul_slot {
             silent = !active_backhaul(c);
         }
-        if silent && (include_best || c != usr.best_macro) {
+        if c < P.n_macro && silent && (include_best || c != usr.best_macro) {
             p -= p_macro_mw() * g_mu_at(c, u);
         }
     }
@@ -395,6 +397,21 @@ fn kahan_add(k: Kahan, x: f32) -> Kahan {
     return Kahan(t, (t - k.sum) - y);
 }
 
+// 1 if every loop of the invocation ran to its end. Software adapters may cut loops short:
+// llvmpipe/lavapipe share one budget of 65 535 iterations between all loops of an invocation
+// and then break out of every loop. The budget only shrinks, so a loop with a bound the
+// compiler cannot see (a uniform) that still runs twice at the very end proves that nothing
+// was cut; the host refuses the results otherwise.
+fn canary() -> u32 {
+    var n = 0u;
+    for (var t = 0u; t < P.canary_len; t++) {
+        n += 1u;
+    }
+    return select(0u, 1u, n == P.canary_len);
+}
+
+// The loops inside the per-user passes have constant trip counts (MAX_MACRO, UAVS, SECTORS,
+// guarded by `< P.n_macro`) so that compilers unroll them and they cost no loop budget.
 @compute @workgroup_size(64)
 fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
@@ -425,9 +442,7 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var served_ul = array<u32, 3>(0u, 0u, 0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
-    var iters = 0u; var nr = 0u; var macro_users = 0u;
     for (var u = 0u; u < P.n_users; u++) {
-        iters += 1u;
         let usr = users[u];
         load_cand_users(u);
         let a = associate(usr);
@@ -441,9 +456,7 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let ul = rates.y / 1e6;
         sum_dl = kahan_add(sum_dl, max(dl, 0.0));
         sum_ul = kahan_add(sum_ul, max(ul, 0.0));
-        if a.cell < nc { macro_users += 1u; }
         if usr.region > 0u {
-            nr += 1u;
             let r = usr.region - 1u;
             n_users_r[r] += 1u;
             if rates.x < 0.0 {
@@ -488,7 +501,6 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     o.mean_dl_all = sum_dl.sum / f32(P.n_users);
     o.mean_ul_all = sum_ul.sum / f32(P.n_users);
-    o._pad = 0u;
-    o.mean_ul_all = f32(iters); o.mc[5] = f32(nr); o.mc[4] = f32(macro_users); o.mc[3] = f32(n_users_r[0]); o.mc[2] = f32(n_users_r[1]);
+    o.complete = canary();
     out[i] = o;
 }

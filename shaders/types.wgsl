@@ -7,7 +7,7 @@ const UAVS: u32 = 3u;
 const UAV_CELLS: u32 = 9u;
 const MAX_MACRO: u32 = 21u;
 
-// Kept in sync with src/backend/gpu_types.rs `Params` (368 bytes).
+// Kept in sync with src/backend/gpu_types.rs `Params` (384 bytes).
 struct Params {
     n_users: u32,
     n_macro: u32,
@@ -17,6 +17,11 @@ struct Params {
     scratch_stride: u32,
     n_mc: u32,
     truncated: u32,
+    // Trip count of the final loop that proves no loop was cut short (2).
+    canary_len: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     counts: vec4<u32>,
     offsets: vec4<u32>,
     seg_start: vec4<u32>,
@@ -68,7 +73,8 @@ struct GpuKpis {
     donor: array<u32, 3>,
     mean_dl_all: f32,
     mean_ul_all: f32,
-    _pad: u32,
+    // 1 when every loop of the invocation ran to its end (see `canary` in link.wgsl).
+    complete: u32,
 }
 
 // Kept in sync with src/backend/gpu_types.rs `LinkParams` (32 bytes).

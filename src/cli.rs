@@ -328,10 +328,48 @@ pub struct ReproduceArgs {
     pub out: PathBuf,
 }
 
-fn train_cmd(_a: TrainArgs) -> Result<()> {
-    bail!("train: not wired yet")
+fn train_cmd(a: TrainArgs) -> Result<()> {
+    use crate::agents::train::{train, Method};
+    let s = load_scenario(&a.scenario)?;
+    let methods = Method::parse_list(&a.method)?;
+    let hash = s.model_hash();
+    let tables = (0..s.phases.count)
+        .map(|p| PhaseTable::read(&a.tables, p, Some(&hash)))
+        .collect::<crate::Result<Vec<_>>>()
+        .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
+    let report = train(&s, &tables, &methods, a.seeds, &a.out)?;
+    println!("trained {} method(s) × {} seeds in {:.2} s", report.methods.len(), report.seeds, report.wall_seconds);
+    for m in &report.methods {
+        for p in &m.phases {
+            println!(
+                "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4}; average {:.4}; 95 % of Opt after {} ({} of {} seeds never)",
+                m.method,
+                p.phase,
+                p.final_mean,
+                p.final_lo,
+                p.final_hi,
+                100.0 * p.final_ratio,
+                p.opt_reward,
+                p.average_mean,
+                if p.iterations_to_95_mean.is_nan() { "-".to_string() } else { format!("{:.0} it.", p.iterations_to_95_mean) },
+                p.never_reached_95,
+                p.seeds
+            );
+        }
+    }
+    println!("wrote curves and summaries to {}", a.out.display());
+    Ok(())
 }
 
-fn reproduce_cmd(_a: ReproduceArgs) -> Result<()> {
-    bail!("reproduce: not wired yet")
+fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
+    let opts = crate::reproduce::ReproduceOptions {
+        scenario: a.scenario,
+        seeds: a.seeds,
+        backend: parse_backend(&a.backend)?,
+        out: a.out,
+        ..Default::default()
+    };
+    let summary = crate::reproduce::reproduce(&opts)?;
+    print!("{summary}");
+    Ok(())
 }

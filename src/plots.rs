@@ -101,6 +101,37 @@ fn font(size: u32) -> TextStyle<'static> {
     ("sans-serif", size).into_font().into()
 }
 
+/// Axis tick text: no trailing zeros ("200", "0.85"), unlike plotters' "200.0".
+fn tick(v: &f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Swatch {
+    Line,
+    Box,
+}
+
+/// A legend in its own area (pixel coordinates), one entry per line, so that it never hides
+/// data.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[(String, RGBColor, Swatch)]) -> DrawResult<DB> {
+    for (i, (name, c, sw)) in entries.iter().enumerate() {
+        let y = 60 + 26 * i as i32;
+        match sw {
+            Swatch::Line => area.draw(&PathElement::new(vec![(10, y), (40, y)], c.stroke_width(3)))?,
+            Swatch::Box => area.draw(&Rectangle::new([(14, y - 7), (36, y + 7)], c.filled()))?,
+        }
+        area.draw(&Text::new(name.clone(), (48, y - 8), font(15)))?;
+    }
+    Ok(())
+}
+
+/// Width of the legend strip right of a chart [px].
+const LEGEND_W: u32 = 330;
+
 // ---------------------------------------------------------------------------------------------
 // Scenario map
 
@@ -141,19 +172,21 @@ pub struct MapData {
 
 impl Figure for MapData {
     fn size(&self) -> (u32, u32) {
-        (1000, 1000)
+        (1310, 1000)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let r = 1.6 * self.isd_m;
+        // The x range extends right of the layout to leave the legend room; with this canvas
+        // the two axes keep (nearly) the same metres per pixel, so hexagons stay regular.
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, font(22))
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(55)
-            .build_cartesian_2d(-r..r, -r..r)?;
-        chart.configure_mesh().disable_mesh().x_desc("x [m]").y_desc("y [m]").label_style(font(14)).draw()?;
+            .build_cartesian_2d(-r..1.75 * r, -r..r)?;
+        chart.configure_mesh().disable_mesh().x_desc("x [m]").y_desc("y [m]").x_label_formatter(&tick).y_label_formatter(&tick).label_style(font(14)).draw()?;
         let grey = RGBColor(190, 190, 190);
         let hex_r = self.isd_m / 3f64.sqrt();
         for c in self.sites.iter().chain(std::iter::once(&self.failed_site)) {
@@ -171,7 +204,7 @@ impl Figure for MapData {
         self.draw_uavs(&mut chart)?;
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::UpperRight)
             .label_font(font(14))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
@@ -323,7 +356,16 @@ impl Figure for BackhaulRange {
             .x_label_area_size(40)
             .y_label_area_size(55)
             .build_cartesian_2d(-750.0..750.0, -650.0..650.0)?;
-        chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").label_style(font(14)).light_line_style(WHITE.mix(0.0)).draw()?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(font(14))
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(RGBColor(230, 230, 230))
+            .draw()?;
         let rr = self.mc_radius_m;
         let disc: Vec<(f64, f64)> = (0..=128).map(|k| (k as f64 / 128.0 * std::f64::consts::TAU, rr)).map(|(a, r)| (r * a.cos(), r * a.sin())).collect();
         chart.draw_series(std::iter::once(PathElement::new(disc, RED.mix(0.6).stroke_width(1))))?;
@@ -349,7 +391,7 @@ impl Figure for BackhaulRange {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], BLACK.stroke_width(2)));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font(font(14))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
@@ -403,14 +445,19 @@ fn thin(len: usize, n: usize) -> Vec<usize> {
 impl Figure for RewardCurves {
     fn size(&self) -> (u32, u32) {
         if self.phase_starts.len() > 1 {
-            (1600, 700)
+            (1700 + LEGEND_W, 700)
         } else {
-            (1100, 700)
+            (1100 + LEGEND_W, 700)
         }
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
+        let (plot, side) = root.split_horizontally(self.size().0 - LEGEND_W);
+        let mut entries: Vec<(String, RGBColor, Swatch)> = self.series.iter().enumerate().map(|(i, s)| (s.name.clone(), series_colour(i), Swatch::Line)).collect();
+        entries.push(("Opt (exhaustive search)".into(), BLACK, Swatch::Line));
+        draw_legend(&side, &entries)?;
+        let root = &plot;
         let (x0, x1) = finite_range(self.series.iter().flat_map(|s| s.x.iter().copied()).chain(self.opt.iter().flat_map(|o| [o.0, o.1])));
         let (y0, y1) = finite_range(self.series.iter().flat_map(|s| s.lo.iter().chain(&s.hi).copied()).chain(self.opt.iter().map(|o| o.2)));
         let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
@@ -422,7 +469,16 @@ impl Figure for RewardCurves {
             .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart.configure_mesh().x_desc(self.x_label.as_str()).y_desc("reward R").label_style(font(14)).light_line_style(RGBColor(235, 235, 235)).draw()?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label.as_str())
+            .y_desc("reward R")
+            .label_style(font(14))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(RGBColor(225, 225, 225))
+            .draw()?;
         for (x, label) in &self.phase_starts {
             chart.draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 6, 6, RGBColor(120, 120, 120).into()))?;
             chart.draw_series(std::iter::once(Text::new(label.clone(), (*x + (x1 - x0) * 0.005, y0 + (y1 - y0) * 0.03), font(14))))?;
@@ -432,23 +488,12 @@ impl Figure for RewardCurves {
             let idx = thin(s.x.len(), 600);
             let band: Vec<(f64, f64)> = idx.iter().map(|&k| (s.x[k], s.hi[k])).chain(idx.iter().rev().map(|&k| (s.x[k], s.lo[k]))).filter(|p| p.1.is_finite()).collect();
             chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.15))))?;
-            chart
-                .draw_series(LineSeries::new(idx.iter().map(|&k| (s.x[k], s.mean[k])).filter(|p| p.1.is_finite()), c.stroke_width(2)))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+            chart.draw_series(LineSeries::new(idx.iter().map(|&k| (s.x[k], s.mean[k])).filter(|p| p.1.is_finite()), c.stroke_width(2)))?;
         }
-        let opt_pts: Vec<(f64, f64)> = self.opt.iter().flat_map(|o| [(o.0, o.2), (o.1, o.2)]).collect();
-        chart
-            .draw_series(LineSeries::new(opt_pts, BLACK.stroke_width(2)))?
-            .label("Opt (exhaustive search)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(font(14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        // One segment per phase: Opt jumps between phases, and a joined line would slope.
+        for o in &self.opt {
+            chart.draw_series(LineSeries::new([(o.0, o.2), (o.1, o.2)], BLACK.stroke_width(2)))?;
+        }
         Ok(())
     }
 }
@@ -483,8 +528,8 @@ pub struct GroupedBars {
     pub reference: Option<(String, Vec<f64>)>,
     /// Start the y axis at the lowest bar rather than 0 (rewards differ in the 2nd digit).
     pub zoom: bool,
-    /// Show the legend (off on small multiples but the first).
-    pub legend: bool,
+    /// Print each bar's value above it (Fig. 9, where some bars are 0 and invisible).
+    pub values: bool,
 }
 
 impl GroupedBars {
@@ -528,8 +573,10 @@ impl GroupedBars {
                 }
             })
             .y_desc(self.y_label.as_str())
+            .y_label_formatter(&tick)
             .label_style(font(13))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(RGBColor(225, 225, 225))
             .draw()?;
         let k = self.series.len().max(1) as f64;
         let w = 0.8 / k;
@@ -537,10 +584,12 @@ impl GroupedBars {
             let c = series_colour(i);
             let left = |g: usize| g as f64 - 0.4 + i as f64 * w;
             let rects = bars.iter().enumerate().map(|(g, b)| Rectangle::new([(left(g) + 0.1 * w, y0.max(0.0).min(b.value)), (left(g) + 0.9 * w, b.value)], c.filled()));
-            let s = chart.draw_series(rects)?;
-            if self.legend {
-                s.label(name.clone()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.filled()));
+            chart.draw_series(rects)?;
+            if self.values {
+                let labels = bars.iter().enumerate().map(|(g, b)| Text::new(tick(&b.value), (left(g) + 0.3 * w, b.value + 0.02 * (y1 - y0)), font(13)));
+                chart.draw_series(labels)?;
             }
+            let _ = name;
             // The `errorbar` feature of plotters is off; a whisker is three short paths.
             let whiskers = bars.iter().enumerate().filter(|(_, b)| b.hi > b.lo).flat_map(|(g, b)| {
                 let x = left(g) + 0.5 * w;
@@ -549,34 +598,32 @@ impl GroupedBars {
             });
             chart.draw_series(whiskers.map(|p| PathElement::new(p, BLACK.stroke_width(1))))?;
         }
-        if let Some((name, refs)) = &self.reference {
+        if let Some((_, refs)) = &self.reference {
             let lines = refs.iter().enumerate().map(|(g, r)| PathElement::new(vec![(g as f64 - 0.45, *r), (g as f64 + 0.45, *r)], BLACK.stroke_width(3)));
-            let s = chart.draw_series(lines)?;
-            if self.legend {
-                s.label(name.clone()).legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.stroke_width(3)));
-            }
-        }
-        if self.legend {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(font(13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
+            chart.draw_series(lines)?;
         }
         Ok(())
+    }
+
+    fn legend_entries(&self) -> Vec<(String, RGBColor, Swatch)> {
+        let mut e: Vec<_> = self.series.iter().enumerate().map(|(i, s)| (s.0.clone(), series_colour(i), Swatch::Box)).collect();
+        if let Some((name, _)) = &self.reference {
+            e.push((name.clone(), BLACK, Swatch::Line));
+        }
+        e
     }
 }
 
 impl Figure for GroupedBars {
     fn size(&self) -> (u32, u32) {
-        (1300, 650)
+        (1300 + LEGEND_W, 650)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
-        self.draw_on(root)
+        let (plot, side) = root.split_horizontally(self.size().0 - LEGEND_W);
+        draw_legend(&side, &self.legend_entries())?;
+        self.draw_on(&plot)
     }
 }
 
@@ -592,12 +639,16 @@ pub struct BarGrid {
 
 impl Figure for BarGrid {
     fn size(&self) -> (u32, u32) {
-        (520 * self.cols as u32, 420 * self.rows as u32 + 50)
+        (480 * self.cols as u32 + LEGEND_W, 420 * self.rows as u32 + 50)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
-        let body = root.titled(&self.title, font(24))?;
+        let body = root.titled(&self.title, font(22))?;
+        let (body, side) = body.split_horizontally(self.size().0 - LEGEND_W);
+        if let Some(first) = self.panels.first() {
+            draw_legend(&side, &first.legend_entries())?;
+        }
         for (area, panel) in body.split_evenly((self.rows, self.cols)).iter().zip(&self.panels) {
             panel.draw_on(area)?;
         }
@@ -628,7 +679,7 @@ mod tests {
             series: vec![("s".into(), vec![Bar::exact(1.0), Bar { value: 2.0, lo: 1.5, hi: 2.5 }])],
             reference: Some(("ref".into(), vec![1.5, 2.2])),
             zoom: false,
-            legend: true,
+            values: true,
         };
         let files = render(&fig, &dir.path().join("bars")).unwrap();
         let svg = std::fs::read_to_string(&files[0]).unwrap();

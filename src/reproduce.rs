@@ -193,8 +193,9 @@ pub fn fmt_number(x: f64) -> String {
     if !x.is_finite() {
         return "n/a".into();
     }
-    if x == 0.0 {
-        return "0".into();
+    if x.fract() == 0.0 && x.abs() < 1e7 {
+        // Counts (seeds, iterations) and exact zeros read better without decimals.
+        return format!("{x:.0}");
     }
     let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 8) as usize;
     format!("{x:.digits$}")
@@ -608,7 +609,7 @@ fn validation_average(report: &TrainReport) -> GroupedBars {
         series: report.methods.iter().map(|m| (method_label(&m.method), phases.iter().map(|&p| Bar { value: m.phases[p].average_mean, lo: m.phases[p].average_lo, hi: m.phases[p].average_hi }).collect())).collect(),
         reference: Some(("Opt".into(), phases.iter().map(|&p| report.opt_reward[p]).collect())),
         zoom: false,
-        legend: true,
+        values: false,
     }
 }
 
@@ -643,15 +644,14 @@ fn kpi_figure(t0: &PhaseTable, rl: &RlKpis) -> (BarGrid, Vec<KpiCase>) {
     let panels = [(2, "DL 5 % throughput", "Mbps", 1.0), (4, "DL 50 % throughput", "Mbps", 1.0), (0, "DL drop rate", "%", 100.0), (3, "UL 5 % throughput", "Mbps", 1.0), (5, "UL 50 % throughput", "Mbps", 1.0), (1, "UL drop rate", "%", 100.0)];
     let panels = panels
         .iter()
-        .enumerate()
-        .map(|(i, (k, title, unit, scale))| GroupedBars {
+        .map(|(k, title, unit, scale)| GroupedBars {
             title: (*title).into(),
             y_label: (*unit).into(),
             groups: vec![String::new()],
             series: cases.iter().map(|c| (c.1.to_string(), vec![Bar { value: c.2[*k].value * scale, lo: c.2[*k].lo * scale, hi: c.2[*k].hi * scale }])).collect(),
             reference: None,
             zoom: false,
-            legend: i == 0,
+            values: true,
         })
         .collect();
     let grid = BarGrid { title: format!("MC-user KPIs, phase 0 (DecRL-AE&VAS: mean of {} seeds' final placements, 95 % interval)", rl.per_seed.len()), rows: 2, cols: 3, panels };
@@ -720,16 +720,18 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
         let reach = reach_95(t, opt);
         let hit: Vec<f64> = reach.iter().flatten().map(|i| *i as f64).collect();
         let never = reach.iter().filter(|r| r.is_none()).count();
-        numbers.push(stat(format!("{}: iterations to 95 % of Opt (seeds that reached it)", m.name()), &hit, "iterations"));
-        numbers.push(exact(format!("{}: seeds that never reached 95 % of Opt", m.name()), never as f64, "seeds"));
+        let it = stat(format!("{}: iterations to 95 % of Opt (seeds that reached it)", m.name()), &hit, "iterations");
         if m == Method::DecrlAeVas {
-            let n = numbers.last().map(|_| &numbers[numbers.len() - 2]).cloned();
-            verdict = match n {
-                Some(x) if never == 0 && x.hi < 400.0 => Verdict::Holds,
-                Some(x) if never < reach.len() && x.value < 400.0 => Verdict::Partly,
-                _ => Verdict::DoesNotHold,
+            verdict = if never == 0 && it.hi < 400.0 {
+                Verdict::Holds
+            } else if never < reach.len() && it.value < 400.0 {
+                Verdict::Partly
+            } else {
+                Verdict::DoesNotHold
             };
         }
+        numbers.push(it);
+        numbers.push(exact(format!("{}: seeds that never reached 95 % of Opt", m.name()), never as f64, "seeds"));
     }
     let finals: Vec<f64> = trace(traces, Method::DecrlAeVas).map(|t| t.reward.iter().map(|ph| ph[0].last().copied().unwrap_or(f64::NAN) / opt).collect()).unwrap_or_default();
     numbers.push(stat("decrl-ae-vas: final reward / Opt, phase 0", &finals.iter().map(|x| x * 100.0).collect::<Vec<_>>(), "%"));
@@ -881,14 +883,23 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     }
 }
 
+/// Difference of each MC KPI of `x` from `base`, signed so that positive is better:
+/// throughputs in Mbps, drop rates in percentage points. Unlike `improvement` it stays
+/// meaningful when the base is (near) 0, as the 7-macro drop rates are.
+fn difference(base: &Kpis, x: &Kpis) -> [f64; 6] {
+    let (b, v) = (base.to_array(), x.to_array());
+    std::array::from_fn(|k| if k < 2 { 100.0 * (b[k] - v[k]) } else { v[k] - b[k] })
+}
+
 fn seven_macro_gap(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     let seven = &t0.meta.reference.seven_macro.mc;
-    let per_seed: Vec<[f64; 6]> = rl.per_seed.iter().map(|k| improvement(seven, k)).collect();
+    let per_seed: Vec<[f64; 6]> = rl.per_seed.iter().map(|k| difference(seven, k)).collect();
     let mut numbers = Vec::new();
     let mut matches = 0;
     for k in 0..6 {
-        let v: Vec<f64> = per_seed.iter().map(|a| a[k]).filter(|x| x.is_finite()).collect();
-        let m = stat(format!("{}: change vs 7 macro", kpi_label(k)), &v, "%");
+        let v: Vec<f64> = per_seed.iter().map(|a| a[k]).collect();
+        let unit = if k < 2 { "pp" } else { "Mbps" };
+        let m = stat(format!("{}: DecRL-AE&VAS vs 7 macro (positive = better)", kpi_label(k)), &v, unit);
         // The paper: worse than 7 macros on every KPI except the UL 5 % throughput (k = 3).
         let expected_better = k == 3;
         if m.value.is_finite() && (m.value > 0.0) == expected_better {
@@ -904,7 +915,7 @@ fn seven_macro_gap(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     Claim {
         id: "seven-macro-gap".into(),
         paper: "3 UAV-BSs cannot give MC users the performance of the 7 macro-BSs before the disaster; the only exception is the UL 5 % throughput, which is better with 3 UAV-BSs (Fig. 9).".into(),
-        method: "Phase 0, MC users, DecRL-AE&VAS's final placement per seed vs the 7-macro case: relative change of each KPI, positive = better than 7 macro. \
+        method: "Phase 0, MC users, DecRL-AE&VAS's final placement per seed vs the 7-macro case: difference of each KPI (throughputs in Mbps, drop rates in percentage points), signed so that positive = better than 7 macro. \
                  Holds if the UL 5 % throughput is better and the five other KPIs are worse; partly if some of the six match."
             .into(),
         verdict,
@@ -919,8 +930,8 @@ fn rl_vs_opt(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     for k in 0..6 {
         // Throughput gap in Mbps (Opt − RL); drop gap in percentage points (RL − Opt).
         let v: Vec<f64> = rl.per_seed.iter().map(|x| x.to_array()[k]).map(|x| if k < 2 { 100.0 * (x - opt[k]) } else { opt[k] - x }).collect();
-        let (unit, limit) = if k < 2 { ("pp", 3.0) } else { ("Mbps", 10.0) };
-        let m = stat(format!("{}: DecRL-AE&VAS below Opt", kpi_label(k)), &v, unit);
+        let (unit, limit, what) = if k < 2 { ("pp", 3.0, "DecRL-AE&VAS minus Opt") } else { ("Mbps", 10.0, "Opt minus DecRL-AE&VAS") };
+        let m = stat(format!("{}: {what}", kpi_label(k)), &v, unit);
         if m.value <= limit {
             ok += 1;
         }
@@ -1062,7 +1073,8 @@ mod tests {
     fn numbers_print_with_four_significant_digits() {
         assert_eq!(fmt_number(0.85631), "0.8563");
         assert_eq!(fmt_number(123.456), "123.5");
-        assert_eq!(fmt_number(-5.0), "-5.000");
+        assert_eq!(fmt_number(-5.0), "-5");
+        assert_eq!(fmt_number(-5.25), "-5.250");
         assert_eq!(fmt_number(0.0), "0");
         assert_eq!(fmt_number(f64::NAN), "n/a");
     }

@@ -449,10 +449,15 @@ impl Scenario {
     /// SHA-256 of the model part of the scenario (everything but `agents`), hex.
     /// Tables carry it so a reader can refuse a table made from another scenario.
     pub fn model_hash(&self) -> String {
-        let mut model = self.clone();
-        model.agents = AgentSettings::default();
-        model.name = String::new();
-        let digest = Sha256::digest(model.to_toml().as_bytes());
+        // Drop the keys rather than resetting them, so that new agent settings (or new
+        // defaults) never change the hash of the model.
+        let mut v = toml::Value::try_from(self).expect("a scenario always serialises");
+        if let Some(t) = v.as_table_mut() {
+            t.remove("agents");
+            t.remove("name");
+        }
+        let text = toml::to_string(&v).expect("a TOML value always serialises");
+        let digest = Sha256::digest(text.as_bytes());
         digest.iter().map(|b| format!("{b:02x}")).collect()
     }
 

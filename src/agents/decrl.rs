@@ -223,7 +223,11 @@ impl Runner for DecRl {
         }
         self.update_epsilon();
         self.iterations += 1;
-        if self.variant.exchange && self.iterations % self.settings.averaging_period == 0 {
+        if self.variant.exchange
+            && self
+                .iterations
+                .is_multiple_of(self.settings.averaging_period)
+        {
             self.average_weights();
         }
         Record {

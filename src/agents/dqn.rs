@@ -340,7 +340,7 @@ impl Dqn {
         }
         self.adam.step(self.online.params_mut(), &grad);
         self.updates += 1;
-        if self.updates % self.cfg.target_sync.max(1) == 0 {
+        if self.updates.is_multiple_of(self.cfg.target_sync.max(1)) {
             self.target = self.online.clone();
         }
         Some(loss)
@@ -407,7 +407,7 @@ mod tests {
         net.backward(&acts, &dout, &mut grad);
         let h = 1e-6;
         let mut worst: f64 = 0.0;
-        for i in 0..net.params().len() {
+        for (i, analytic) in grad.iter().enumerate() {
             let p0 = net.params()[i];
             net.params_mut()[i] = p0 + h;
             let up = loss_of(&net, &x, &target);
@@ -415,7 +415,7 @@ mod tests {
             let down = loss_of(&net, &x, &target);
             net.params_mut()[i] = p0;
             let numeric = (up - down) / (2.0 * h);
-            let rel = (numeric - grad[i]).abs() / numeric.abs().max(grad[i].abs()).max(1e-8);
+            let rel = (numeric - analytic).abs() / numeric.abs().max(analytic.abs()).max(1e-8);
             worst = worst.max(rel);
         }
         assert!(worst < 1e-4, "worst relative gradient error {worst}");

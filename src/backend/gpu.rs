@@ -311,12 +311,10 @@ impl Context {
             entries: &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)],
         });
         let pipeline = |layout: &wgpu::BindGroupLayout, source: String, entry: &str| {
-            let mut checks = wgpu::ShaderRuntimeChecks::checked();
-            checks.force_loop_bounding = std::env::var("LB").is_ok();
-            let module = unsafe { device.create_shader_module_trusted(wgpu::ShaderModuleDescriptor {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(entry),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
-            }, checks) };
+            });
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &[Some(layout)],
@@ -602,7 +600,7 @@ impl GpuEvaluator {
     ) -> Result<Vec<PlacementKpis>> {
         let inputs = PhaseInputs::new(g, p)?;
         let total = p.len();
-        let chunk = self.chunk_len(ctx, inputs.scratch_stride);
+        let chunk = self.chunk_len(ctx, inputs.scratch_stride).min(total);
         let users = ctx.storage("users", bytemuck::cast_slice(&inputs.users))?;
         let g_mu = ctx.storage("g_mu", bytemuck::cast_slice(&inputs.g_mu))?;
         let cand_users = ctx.storage("cand_users", bytemuck::cast_slice(&inputs.cand_users))?;
@@ -655,6 +653,15 @@ impl GpuEvaluator {
             enc.copy_buffer_to_buffer(&out, 0, &staging, 0, (n * size_of::<GpuKpis>()) as u64);
             ctx.queue.submit([enc.finish()]);
             let got: Vec<GpuKpis> = ctx.read_back(&staging, n)?;
+            if let Some(j) = got.iter().position(|k| k.complete != 1) {
+                return Err(Error::Gpu(format!(
+                    "{}: the adapter cut placement {}'s loops short (llvmpipe/lavapipe allow 65 535 loop \
+                     iterations per invocation); {} users are too many for this adapter",
+                    ctx.report.label(),
+                    first + j,
+                    g.n_users
+                )));
+            }
             rows.extend(got.iter().map(to_kpis));
             first += n;
             progress(first);
@@ -733,6 +740,8 @@ impl PhaseInputs {
             scratch_stride: 2 * seg_len[3],
             n_mc: seg_len[3],
             truncated: kc.truncated as u32,
+            canary_len: 2,
+            _pad: [0; 3],
             counts: [counts[0] as u32, counts[1] as u32, counts[2] as u32, 0],
             offsets: [p.offset(0) as u32, p.offset(1) as u32, p.offset(2) as u32, 0],
             seg_start,

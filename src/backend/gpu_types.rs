@@ -26,6 +26,10 @@ pub struct Params {
     pub n_mc: u32,
     /// Rate model: 0 Shannon, 1 truncated.
     pub truncated: u32,
+    /// Trip count of the kernel's last loop, which proves that the adapter cut no loop short
+    /// (`canary` in link.wgsl); 2.
+    pub canary_len: u32,
+    pub _pad: [u32; 3],
     /// Candidates per UAV (w unused).
     pub counts: [u32; 4],
     /// Offset of each UAV's candidates in the global candidate list (w unused).
@@ -49,7 +53,7 @@ pub struct Params {
     /// Global id of macro cell c at row c/4, lane c%4.
     pub macro_ids: [[u32; 4]; 6],
 }
-const _: () = assert!(size_of::<Params>() == 368);
+const _: () = assert!(size_of::<Params>() == 384);
 
 /// Per-user, placement-independent data. Kept in sync with shaders/types.wgsl `GpuUser`.
 #[repr(C)]
@@ -99,7 +103,8 @@ pub struct GpuKpis {
     pub donor: [u32; 3],
     pub mean_dl_all: f32,
     pub mean_ul_all: f32,
-    pub _pad: u32,
+    /// 1 when every loop of the invocation ran to its end.
+    pub complete: u32,
 }
 const _: () = assert!(size_of::<GpuKpis>() == 144);
 

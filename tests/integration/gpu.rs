@@ -128,7 +128,6 @@ fn assert_parity(label: &str, r: &Run) -> usize {
     let mut flipped_rows = 0;
     let mut worst_rel = 0.0f64;
     for (i, (c, g)) in r.cpu.iter().zip(&r.gpu).enumerate() {
-        if i == 0 { note(&format!("DEBUG n_region {n_region:?}\ncpu {c:?}\ngpu {g:?}")); }
         let mut flips = compare_group("mc", i, n_mc, &c.mc, &g.mc);
         for m in 0..3 {
             flips += compare_group(&format!("region{}", m + 1), i, n_region[m], &c.region[m], &g.region[m]);
@@ -386,12 +385,3 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
     assert!(e.to_string().contains("GPU backend"), "{e}");
 }
 
-#[test]
-fn debug_scaling() {
-    let Some(ev) = gpu() else { return };
-    for n in [600, 1000, 2000, 5000] {
-        let s = Scenario::from_toml(&format!("[users]\ncount = {n}\n{SMALL_GRID}")).expect("scenario");
-        let r = run_both(s, 0, &ev);
-        note(&format!("DEBUG2 {n}: cpu {} {} gpu {} {}", r.cpu[0].mean_dl_all, r.cpu[0].mc.drop_dl, r.gpu[0].mean_dl_all, r.gpu[0].mc.drop_dl));
-    }
-}
