@@ -246,7 +246,15 @@ fn fmt_pos(p: [f64; 3]) -> String {
 }
 
 fn info_cmd() -> Result<()> {
+    let adapters = crate::backend::gpu::adapters_report();
+    if adapters.is_empty() {
+        println!("no GPU adapter found (install a Vulkan or GL driver; see scripts/setup.sh)");
+    }
+    for a in &adapters {
+        println!("{a}");
+    }
     println!("cpu: rayon with {} threads", rayon::current_num_threads());
+    println!("auto would use: {}", crate::backend::gpu::auto_would_use());
     Ok(())
 }
 

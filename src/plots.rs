@@ -18,7 +18,8 @@ use crate::layout::UAVS;
 use crate::table::write_atomic;
 
 /// Result of drawing on a backend `DB`.
-pub type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+pub type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Something that draws itself on any plotters backend.
 pub trait Figure {
@@ -29,7 +30,11 @@ pub trait Figure {
 }
 
 /// Colours of UAV1..UAV3, the paper's blue, green and red.
-pub const UAV_COLOURS: [RGBColor; UAVS] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
+pub const UAV_COLOURS: [RGBColor; UAVS] = [
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
 
 /// Colours of series (methods, cases), in order.
 pub const SERIES_COLOURS: [RGBColor; 8] = [
@@ -43,7 +48,12 @@ pub const SERIES_COLOURS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-const TEAM_COLOURS: [RGBColor; 4] = [RGBColor(255, 127, 14), RGBColor(148, 103, 189), RGBColor(23, 190, 207), RGBColor(188, 189, 34)];
+const TEAM_COLOURS: [RGBColor; 4] = [
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+];
 
 fn series_colour(i: usize) -> RGBColor {
     SERIES_COLOURS[i % SERIES_COLOURS.len()]
@@ -54,12 +64,19 @@ fn register_font() {
     ONCE.call_once(|| {
         // The bytes are a valid TrueType font, so registration only fails if plotters changes
         // its font loader; text would then be missing, which the integration test notices.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../assets/DejaVuSans.ttf"));
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
     });
 }
 
 fn draw_error(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::io(format!("drawing {}", path.display()), std::io::Error::other(e.to_string()))
+    Error::io(
+        format!("drawing {}", path.display()),
+        std::io::Error::other(e.to_string()),
+    )
 }
 
 /// Writes `fig` as `<stem>.svg` and `<stem>.png`, each atomically; returns both paths.
@@ -79,8 +96,12 @@ pub fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>> {
 }
 
 fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
-    let dir = png.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let dir = png
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     // The bitmap backend picks its encoder from the extension, so the temporary file must end
     // in .png; a leading dot keeps it out of the way until the rename.
     let tmp = tempfile::Builder::new()
@@ -93,7 +114,8 @@ fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
         fig.draw(&root).map_err(|e| draw_error(png, e))?;
         root.present().map_err(|e| draw_error(png, e))?;
     }
-    tmp.persist(png).map_err(|e| Error::io(format!("writing {}", png.display()), e.error))?;
+    tmp.persist(png)
+        .map_err(|e| Error::io(format!("writing {}", png.display()), e.error))?;
     Ok(())
 }
 
@@ -105,7 +127,11 @@ fn font(size: u32) -> TextStyle<'static> {
 fn tick(v: &f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 /// How a legend entry is drawn.
@@ -117,11 +143,16 @@ enum Swatch {
 
 /// A legend in its own area (pixel coordinates), one entry per line, so that it never hides
 /// data.
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[(String, RGBColor, Swatch)]) -> DrawResult<DB> {
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBColor, Swatch)],
+) -> DrawResult<DB> {
     for (i, (name, c, sw)) in entries.iter().enumerate() {
         let y = 60 + 26 * i as i32;
         match sw {
-            Swatch::Line => area.draw(&PathElement::new(vec![(10, y), (40, y)], c.stroke_width(3)))?,
+            Swatch::Line => {
+                area.draw(&PathElement::new(vec![(10, y), (40, y)], c.stroke_width(3)))?
+            }
             Swatch::Box => area.draw(&Rectangle::new([(14, y - 7), (36, y + 7)], c.filled()))?,
         }
         area.draw(&Text::new(name.clone(), (48, y - 8), font(15)))?;
@@ -186,7 +217,15 @@ impl Figure for MapData {
             .x_label_area_size(40)
             .y_label_area_size(55)
             .build_cartesian_2d(-r..1.75 * r, -r..r)?;
-        chart.configure_mesh().disable_mesh().x_desc("x [m]").y_desc("y [m]").x_label_formatter(&tick).y_label_formatter(&tick).label_style(font(14)).draw()?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(font(14))
+            .draw()?;
         let grey = RGBColor(190, 190, 190);
         let hex_r = self.isd_m / 3f64.sqrt();
         for c in self.sites.iter().chain(std::iter::once(&self.failed_site)) {
@@ -213,7 +252,11 @@ impl Figure for MapData {
     }
 }
 
-type Chart2d<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type Chart2d<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 impl MapData {
     fn draw_mc_area<DB: DrawingBackend>(&self, chart: &mut Chart2d<'_, DB>) -> DrawResult<DB> {
@@ -225,33 +268,69 @@ impl MapData {
             })
             .collect();
         chart
-            .draw_series(std::iter::once(Polygon::new(disc.clone(), RGBColor(255, 220, 220).mix(0.45))))?
+            .draw_series(std::iter::once(Polygon::new(
+                disc.clone(),
+                RGBColor(255, 220, 220).mix(0.45),
+            )))?
             .label(format!("MC area (r = {rr} m), regions R1-R3"))
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], RGBColor(255, 200, 200).filled()));
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x, y - 5), (x + 18, y + 5)],
+                    RGBColor(255, 200, 200).filled(),
+                )
+            });
         chart.draw_series(std::iter::once(PathElement::new(disc, RED.stroke_width(2))))?;
         // Region borders (SPEC.md 1): R3 = {y > 0}; R1 and R2 split the lower half at x = 0.
         let border = RED.mix(0.8).stroke_width(1);
-        chart.draw_series([PathElement::new(vec![(-rr, 0.0), (rr, 0.0)], border), PathElement::new(vec![(0.0, 0.0), (0.0, -rr)], border)])?;
+        chart.draw_series([
+            PathElement::new(vec![(-rr, 0.0), (rr, 0.0)], border),
+            PathElement::new(vec![(0.0, 0.0), (0.0, -rr)], border),
+        ])?;
         for (label, x, y) in [("R1", 0.55, -0.55), ("R2", -0.55, -0.55), ("R3", 0.0, 0.6)] {
-            chart.draw_series(std::iter::once(Text::new(label, (x * rr, y * rr), font(18).color(&RED))))?;
+            chart.draw_series(std::iter::once(Text::new(
+                label,
+                (x * rr, y * rr),
+                font(18).color(&RED),
+            )))?;
         }
         Ok(())
     }
 
     fn draw_users<DB: DrawingBackend>(&self, chart: &mut Chart2d<'_, DB>) -> DrawResult<DB> {
         let grey = RGBColor(150, 150, 150);
-        let normal = self.users.iter().filter(|u| u.2 == UserKind::Normal).map(|u| Circle::new((u.0, u.1), 2, grey.filled()));
-        chart.draw_series(normal)?.label("user").legend(move |(x, y)| Circle::new((x + 9, y), 3, grey.filled()));
-        let mc = self.users.iter().filter(|u| u.2 == UserKind::Mc).map(|u| Circle::new((u.0, u.1), 3, BLACK.filled()));
-        chart.draw_series(mc)?.label("MC user").legend(|(x, y)| Circle::new((x + 9, y), 3, BLACK.filled()));
+        let normal = self
+            .users
+            .iter()
+            .filter(|u| u.2 == UserKind::Normal)
+            .map(|u| Circle::new((u.0, u.1), 2, grey.filled()));
+        chart
+            .draw_series(normal)?
+            .label("user")
+            .legend(move |(x, y)| Circle::new((x + 9, y), 3, grey.filled()));
+        let mc = self
+            .users
+            .iter()
+            .filter(|u| u.2 == UserKind::Mc)
+            .map(|u| Circle::new((u.0, u.1), 3, BLACK.filled()));
+        chart
+            .draw_series(mc)?
+            .label("MC user")
+            .legend(|(x, y)| Circle::new((x + 9, y), 3, BLACK.filled()));
         let teams = self.users.iter().filter_map(|u| match u.2 {
             UserKind::Team(t) => Some(t),
             _ => None,
         });
         for t in 0..teams.max().map_or(0, |t| t + 1) {
             let c = TEAM_COLOURS[t % TEAM_COLOURS.len()];
-            let members = self.users.iter().filter(|u| u.2 == UserKind::Team(t)).map(move |u| TriangleMarker::new((u.0, u.1), 4, c.filled()));
-            chart.draw_series(members)?.label(format!("team {} member", t + 1)).legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, c.filled()));
+            let members = self
+                .users
+                .iter()
+                .filter(|u| u.2 == UserKind::Team(t))
+                .map(move |u| TriangleMarker::new((u.0, u.1), 4, c.filled()));
+            chart
+                .draw_series(members)?
+                .label(format!("team {} member", t + 1))
+                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 5, c.filled()));
         }
         Ok(())
     }
@@ -261,18 +340,27 @@ impl MapData {
         let sectors = self.sites.iter().flat_map(|s| {
             self.azimuths_deg.iter().map(move |a| {
                 let a = a.to_radians();
-                PathElement::new(vec![(s[0], s[1]), (s[0] + len * a.cos(), s[1] + len * a.sin())], BLACK.stroke_width(2))
+                PathElement::new(
+                    vec![(s[0], s[1]), (s[0] + len * a.cos(), s[1] + len * a.sin())],
+                    BLACK.stroke_width(2),
+                )
             })
         });
         chart.draw_series(sectors)?;
-        let sq = |x: f64, y: f64| Rectangle::new([(x - 18.0, y - 18.0), (x + 18.0, y + 18.0)], BLACK.filled());
+        let sq = |x: f64, y: f64| {
+            Rectangle::new([(x - 18.0, y - 18.0), (x + 18.0, y + 18.0)], BLACK.filled())
+        };
         chart
             .draw_series(self.sites.iter().map(|s| sq(s[0], s[1])))?
             .label("macro site, sector azimuths")
             .legend(|(x, y)| Rectangle::new([(x + 4, y - 5), (x + 14, y + 5)], BLACK.filled()));
         let [fx, fy] = self.failed_site;
         chart
-            .draw_series(std::iter::once(Cross::new((fx, fy), 9, RED.stroke_width(4))))?
+            .draw_series(std::iter::once(Cross::new(
+                (fx, fy),
+                9,
+                RED.stroke_width(4),
+            )))?
             .label("failed site")
             .legend(|(x, y)| Cross::new((x + 9, y), 6, RED.stroke_width(3)));
         Ok(())
@@ -282,7 +370,11 @@ impl MapData {
         for m in 0..UAVS {
             let c = UAV_COLOURS[m];
             chart
-                .draw_series(self.candidates[m].iter().map(|p| Cross::new((p[0], p[1]), 5, c.stroke_width(2))))?
+                .draw_series(
+                    self.candidates[m]
+                        .iter()
+                        .map(|p| Cross::new((p[0], p[1]), 5, c.stroke_width(2))),
+                )?
                 .label(format!("UAV{} candidates", m + 1))
                 .legend(move |(x, y)| Cross::new((x + 9, y), 5, c.stroke_width(2)));
         }
@@ -290,11 +382,24 @@ impl MapData {
             let c = UAV_COLOURS[m];
             let [x, y, z] = self.opt[m];
             let (id, dx, dy) = self.donors[m];
-            chart.draw_series(DashedLineSeries::new(vec![(x, y), (dx, dy)], 8, 5, c.stroke_width(2)))?;
+            chart.draw_series(DashedLineSeries::new(
+                vec![(x, y), (dx, dy)],
+                8,
+                5,
+                c.stroke_width(2),
+            ))?;
             chart.draw_series(std::iter::once(Circle::new((x, y), 9, c.filled())))?;
-            chart.draw_series(std::iter::once(Circle::new((x, y), 9, BLACK.stroke_width(2))))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (x, y),
+                9,
+                BLACK.stroke_width(2),
+            )))?;
             let label = format!("UAV{} z={z} m → cell {id}", m + 1);
-            chart.draw_series(std::iter::once(Text::new(label, (x + 25.0, y - 25.0), font(14).color(&c))))?;
+            chart.draw_series(std::iter::once(Text::new(
+                label,
+                (x + 25.0, y - 25.0),
+                font(14).color(&c),
+            )))?;
         }
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
@@ -338,7 +443,11 @@ impl BackhaulRange {
     /// Circle radius [px] of a rate: the paper draws the normalised rate as the radius.
     fn radius(&self, v: f64) -> i32 {
         let span = self.highest_mbps - self.lowest_mbps;
-        let t = if span > 0.0 { ((v - self.lowest_mbps) / span).clamp(0.0, 1.0) } else { 1.0 };
+        let t = if span > 0.0 {
+            ((v - self.lowest_mbps) / span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         (4.0 + 30.0 * t).round() as i32
     }
 }
@@ -367,26 +476,58 @@ impl Figure for BackhaulRange {
             .bold_line_style(RGBColor(230, 230, 230))
             .draw()?;
         let rr = self.mc_radius_m;
-        let disc: Vec<(f64, f64)> = (0..=128).map(|k| (k as f64 / 128.0 * std::f64::consts::TAU, rr)).map(|(a, r)| (r * a.cos(), r * a.sin())).collect();
-        chart.draw_series(std::iter::once(PathElement::new(disc, RED.mix(0.6).stroke_width(1))))?;
+        let disc: Vec<(f64, f64)> = (0..=128)
+            .map(|k| (k as f64 / 128.0 * std::f64::consts::TAU, rr))
+            .map(|(a, r)| (r * a.cos(), r * a.sin()))
+            .collect();
+        chart.draw_series(std::iter::once(PathElement::new(
+            disc,
+            RED.mix(0.6).stroke_width(1),
+        )))?;
         for m in 0..UAVS {
             let c = UAV_COLOURS[m];
             let pts: Vec<&BackhaulPoint> = self.points.iter().filter(|p| p.uav == m).collect();
             chart
-                .draw_series(pts.iter().map(|p| Circle::new((p.x, p.y), self.radius(p.max_mbps), c.mix(0.25).filled())))?
-                .label(format!("UAV{}: outer = highest, inner = lowest rate", m + 1))
+                .draw_series(pts.iter().map(|p| {
+                    Circle::new((p.x, p.y), self.radius(p.max_mbps), c.mix(0.25).filled())
+                }))?
+                .label(format!(
+                    "UAV{}: outer = highest, inner = lowest rate",
+                    m + 1
+                ))
                 .legend(move |(x, y)| Circle::new((x + 9, y), 6, c.mix(0.4).filled()));
-            chart.draw_series(pts.iter().map(|p| Circle::new((p.x, p.y), self.radius(p.max_mbps), c.stroke_width(1))))?;
-            chart.draw_series(pts.iter().map(|p| Circle::new((p.x, p.y), self.radius(p.min_mbps), c.filled())))?;
+            chart
+                .draw_series(pts.iter().map(|p| {
+                    Circle::new((p.x, p.y), self.radius(p.max_mbps), c.stroke_width(1))
+                }))?;
+            chart.draw_series(
+                pts.iter()
+                    .map(|p| Circle::new((p.x, p.y), self.radius(p.min_mbps), c.filled())),
+            )?;
         }
-        let tri = |p: &[[f64; 2]; UAVS]| -> Vec<(f64, f64)> { p.iter().chain(std::iter::once(&p[0])).map(|q| (q[0], q[1])).collect() };
+        let tri = |p: &[[f64; 2]; UAVS]| -> Vec<(f64, f64)> {
+            p.iter()
+                .chain(std::iter::once(&p[0]))
+                .map(|q| (q[0], q[1]))
+                .collect()
+        };
         let purple = RGBColor(128, 0, 128);
         chart
-            .draw_series(std::iter::once(PathElement::new(tri(&self.highest), purple.stroke_width(3))))?
+            .draw_series(std::iter::once(PathElement::new(
+                tri(&self.highest),
+                purple.stroke_width(3),
+            )))?
             .label(format!("highest mean: {:.1} Mbps", self.highest_mbps))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], purple.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], purple.stroke_width(3))
+            });
         chart
-            .draw_series(DashedLineSeries::new(tri(&self.lowest), 10, 6, BLACK.stroke_width(2)))?
+            .draw_series(DashedLineSeries::new(
+                tri(&self.lowest),
+                10,
+                6,
+                BLACK.stroke_width(2),
+            ))?
             .label(format!("lowest mean: {:.1} Mbps", self.lowest_mbps))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], BLACK.stroke_width(2)));
         chart
@@ -428,7 +569,11 @@ pub struct RewardCurves {
 }
 
 fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+    values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        })
 }
 
 /// At most `n` evenly spaced indices of `len` points, the last included: curves of thousands
@@ -454,15 +599,34 @@ impl Figure for RewardCurves {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let (plot, side) = root.split_horizontally(self.size().0 - LEGEND_W);
-        let mut entries: Vec<(String, RGBColor, Swatch)> = self.series.iter().enumerate().map(|(i, s)| (s.name.clone(), series_colour(i), Swatch::Line)).collect();
+        let mut entries: Vec<(String, RGBColor, Swatch)> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.name.clone(), series_colour(i), Swatch::Line))
+            .collect();
         entries.push(("Opt (exhaustive search)".into(), BLACK, Swatch::Line));
         draw_legend(&side, &entries)?;
         let root = &plot;
-        let (x0, x1) = finite_range(self.series.iter().flat_map(|s| s.x.iter().copied()).chain(self.opt.iter().flat_map(|o| [o.0, o.1])));
-        let (y0, y1) = finite_range(self.series.iter().flat_map(|s| s.lo.iter().chain(&s.hi).copied()).chain(self.opt.iter().map(|o| o.2)));
+        let (x0, x1) = finite_range(
+            self.series
+                .iter()
+                .flat_map(|s| s.x.iter().copied())
+                .chain(self.opt.iter().flat_map(|o| [o.0, o.1])),
+        );
+        let (y0, y1) = finite_range(
+            self.series
+                .iter()
+                .flat_map(|s| s.lo.iter().chain(&s.hi).copied())
+                .chain(self.opt.iter().map(|o| o.2)),
+        );
         let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
         let pad = ((y1 - y0) * 0.05).max(0.01);
-        let (y0, y1) = if y0 <= y1 { (y0 - pad, y1 + pad) } else { (0.0, 1.0) };
+        let (y0, y1) = if y0 <= y1 {
+            (y0 - pad, y1 + pad)
+        } else {
+            (0.0, 1.0)
+        };
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, font(22))
             .margin(15)
@@ -480,19 +644,41 @@ impl Figure for RewardCurves {
             .bold_line_style(RGBColor(225, 225, 225))
             .draw()?;
         for (x, label) in &self.phase_starts {
-            chart.draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 6, 6, RGBColor(120, 120, 120).into()))?;
-            chart.draw_series(std::iter::once(Text::new(label.clone(), (*x + (x1 - x0) * 0.005, y0 + (y1 - y0) * 0.03), font(14))))?;
+            chart.draw_series(DashedLineSeries::new(
+                vec![(*x, y0), (*x, y1)],
+                6,
+                6,
+                RGBColor(120, 120, 120).into(),
+            ))?;
+            chart.draw_series(std::iter::once(Text::new(
+                label.clone(),
+                (*x + (x1 - x0) * 0.005, y0 + (y1 - y0) * 0.03),
+                font(14),
+            )))?;
         }
         for (i, s) in self.series.iter().enumerate() {
             let c = series_colour(i);
             let idx = thin(s.x.len(), 600);
-            let band: Vec<(f64, f64)> = idx.iter().map(|&k| (s.x[k], s.hi[k])).chain(idx.iter().rev().map(|&k| (s.x[k], s.lo[k]))).filter(|p| p.1.is_finite()).collect();
+            let band: Vec<(f64, f64)> = idx
+                .iter()
+                .map(|&k| (s.x[k], s.hi[k]))
+                .chain(idx.iter().rev().map(|&k| (s.x[k], s.lo[k])))
+                .filter(|p| p.1.is_finite())
+                .collect();
             chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.15))))?;
-            chart.draw_series(LineSeries::new(idx.iter().map(|&k| (s.x[k], s.mean[k])).filter(|p| p.1.is_finite()), c.stroke_width(2)))?;
+            chart.draw_series(LineSeries::new(
+                idx.iter()
+                    .map(|&k| (s.x[k], s.mean[k]))
+                    .filter(|p| p.1.is_finite()),
+                c.stroke_width(2),
+            ))?;
         }
         // One segment per phase: Opt jumps between phases, and a joined line would slope.
         for o in &self.opt {
-            chart.draw_series(LineSeries::new([(o.0, o.2), (o.1, o.2)], BLACK.stroke_width(2)))?;
+            chart.draw_series(LineSeries::new(
+                [(o.0, o.2), (o.1, o.2)],
+                BLACK.stroke_width(2),
+            ))?;
         }
         Ok(())
     }
@@ -512,7 +698,11 @@ pub struct Bar {
 impl Bar {
     /// A bar without an interval.
     pub fn exact(value: f64) -> Self {
-        Bar { value, lo: value, hi: value }
+        Bar {
+            value,
+            lo: value,
+            hi: value,
+        }
     }
 }
 
@@ -534,7 +724,10 @@ pub struct GroupedBars {
 
 impl GroupedBars {
     fn y_range(&self) -> (f64, f64) {
-        let vals = self.series.iter().flat_map(|s| s.1.iter().flat_map(|b| [b.value, b.lo, b.hi]));
+        let vals = self
+            .series
+            .iter()
+            .flat_map(|s| s.1.iter().flat_map(|b| [b.value, b.lo, b.hi]));
         let refs = self.reference.iter().flat_map(|r| r.1.iter().copied());
         let (lo, hi) = finite_range(vals.chain(refs));
         if !(lo <= hi) {
@@ -583,30 +776,62 @@ impl GroupedBars {
         for (i, (name, bars)) in self.series.iter().enumerate() {
             let c = series_colour(i);
             let left = |g: usize| g as f64 - 0.4 + i as f64 * w;
-            let rects = bars.iter().enumerate().map(|(g, b)| Rectangle::new([(left(g) + 0.1 * w, y0.max(0.0).min(b.value)), (left(g) + 0.9 * w, b.value)], c.filled()));
+            let rects = bars.iter().enumerate().map(|(g, b)| {
+                Rectangle::new(
+                    [
+                        (left(g) + 0.1 * w, y0.max(0.0).min(b.value)),
+                        (left(g) + 0.9 * w, b.value),
+                    ],
+                    c.filled(),
+                )
+            });
             chart.draw_series(rects)?;
             if self.values {
-                let labels = bars.iter().enumerate().map(|(g, b)| Text::new(tick(&b.value), (left(g) + 0.3 * w, b.value + 0.02 * (y1 - y0)), font(13)));
+                let labels = bars.iter().enumerate().map(|(g, b)| {
+                    Text::new(
+                        tick(&b.value),
+                        (left(g) + 0.3 * w, b.value + 0.02 * (y1 - y0)),
+                        font(13),
+                    )
+                });
                 chart.draw_series(labels)?;
             }
             let _ = name;
             // The `errorbar` feature of plotters is off; a whisker is three short paths.
-            let whiskers = bars.iter().enumerate().filter(|(_, b)| b.hi > b.lo).flat_map(|(g, b)| {
-                let x = left(g) + 0.5 * w;
-                let e = 0.2 * w;
-                [vec![(x, b.lo), (x, b.hi)], vec![(x - e, b.lo), (x + e, b.lo)], vec![(x - e, b.hi), (x + e, b.hi)]]
-            });
+            let whiskers = bars
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.hi > b.lo)
+                .flat_map(|(g, b)| {
+                    let x = left(g) + 0.5 * w;
+                    let e = 0.2 * w;
+                    [
+                        vec![(x, b.lo), (x, b.hi)],
+                        vec![(x - e, b.lo), (x + e, b.lo)],
+                        vec![(x - e, b.hi), (x + e, b.hi)],
+                    ]
+                });
             chart.draw_series(whiskers.map(|p| PathElement::new(p, BLACK.stroke_width(1))))?;
         }
         if let Some((_, refs)) = &self.reference {
-            let lines = refs.iter().enumerate().map(|(g, r)| PathElement::new(vec![(g as f64 - 0.45, *r), (g as f64 + 0.45, *r)], BLACK.stroke_width(3)));
+            let lines = refs.iter().enumerate().map(|(g, r)| {
+                PathElement::new(
+                    vec![(g as f64 - 0.45, *r), (g as f64 + 0.45, *r)],
+                    BLACK.stroke_width(3),
+                )
+            });
             chart.draw_series(lines)?;
         }
         Ok(())
     }
 
     fn legend_entries(&self) -> Vec<(String, RGBColor, Swatch)> {
-        let mut e: Vec<_> = self.series.iter().enumerate().map(|(i, s)| (s.0.clone(), series_colour(i), Swatch::Box)).collect();
+        let mut e: Vec<_> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.0.clone(), series_colour(i), Swatch::Box))
+            .collect();
         if let Some((name, _)) = &self.reference {
             e.push((name.clone(), BLACK, Swatch::Line));
         }
@@ -639,7 +864,10 @@ pub struct BarGrid {
 
 impl Figure for BarGrid {
     fn size(&self) -> (u32, u32) {
-        (480 * self.cols as u32 + LEGEND_W, 420 * self.rows as u32 + 50)
+        (
+            480 * self.cols as u32 + LEGEND_W,
+            420 * self.rows as u32 + 50,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
@@ -649,7 +877,11 @@ impl Figure for BarGrid {
         if let Some(first) = self.panels.first() {
             draw_legend(&side, &first.legend_entries())?;
         }
-        for (area, panel) in body.split_evenly((self.rows, self.cols)).iter().zip(&self.panels) {
+        for (area, panel) in body
+            .split_evenly((self.rows, self.cols))
+            .iter()
+            .zip(&self.panels)
+        {
             panel.draw_on(area)?;
         }
         Ok(())
@@ -676,7 +908,17 @@ mod tests {
             title: "test".into(),
             y_label: "v".into(),
             groups: vec!["a".into(), "b".into()],
-            series: vec![("s".into(), vec![Bar::exact(1.0), Bar { value: 2.0, lo: 1.5, hi: 2.5 }])],
+            series: vec![(
+                "s".into(),
+                vec![
+                    Bar::exact(1.0),
+                    Bar {
+                        value: 2.0,
+                        lo: 1.5,
+                        hi: 2.5,
+                    },
+                ],
+            )],
             reference: Some(("ref".into(), vec![1.5, 2.2])),
             zoom: false,
             values: true,

@@ -30,7 +30,10 @@ use crate::layout::{ground_points, site_positions, UAVS};
 use crate::mobility::phase_users;
 use crate::oracle::build_phase;
 use crate::placement::Placements;
-use crate::plots::{self, Bar, BarGrid, BackhaulPoint, BackhaulRange, CurveSeries, GroupedBars, MapData, RewardCurves, UserKind};
+use crate::plots::{
+    self, BackhaulPoint, BackhaulRange, Bar, BarGrid, CurveSeries, GroupedBars, MapData,
+    RewardCurves, UserKind,
+};
 use crate::scenario::Scenario;
 use crate::table::{write_atomic, PhaseTable};
 
@@ -73,7 +76,13 @@ pub struct ReproduceOptions {
 impl Default for ReproduceOptions {
     /// The CLI defaults: `paper`, 10 seeds, `auto`, `results/`, every method.
     fn default() -> Self {
-        ReproduceOptions { scenario: "paper".into(), seeds: 10, backend: BackendChoice::Auto, out: PathBuf::from("results"), methods: Method::all().to_vec() }
+        ReproduceOptions {
+            scenario: "paper".into(),
+            seeds: 10,
+            backend: BackendChoice::Auto,
+            out: PathBuf::from("results"),
+            methods: Method::all().to_vec(),
+        }
     }
 }
 
@@ -85,7 +94,12 @@ impl ReproduceOptions {
             BackendChoice::Gpu => "gpu",
             BackendChoice::Cpu => "cpu",
         };
-        format!("skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}", self.scenario, self.seeds, self.out.display())
+        format!(
+            "skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}",
+            self.scenario,
+            self.seeds,
+            self.out.display()
+        )
     }
 }
 
@@ -168,7 +182,15 @@ pub struct ReproduceSummary {
 
 impl fmt::Display for ReproduceSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "scenario {} ({} placements, {} phases, hash {}), {} seeds", self.scenario_name, self.placements, self.phases, short_hash(&self.scenario_hash), self.seeds)?;
+        writeln!(
+            f,
+            "scenario {} ({} placements, {} phases, hash {}), {} seeds",
+            self.scenario_name,
+            self.placements,
+            self.phases,
+            short_hash(&self.scenario_hash),
+            self.seeds
+        )?;
         writeln!(f, "tables on {} ({})", self.backend, self.adapter)?;
         for s in &self.stages {
             writeln!(f, "  {:<8} {:>7.2} s", s.stage, s.seconds)?;
@@ -208,24 +230,47 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         return Err(Error::Invalid("--seeds must be at least 1".into()));
     }
     if !opts.methods.contains(&Method::DecrlAeVas) {
-        return Err(Error::Invalid("reproduce needs decrl-ae-vas among the methods".into()));
+        return Err(Error::Invalid(
+            "reproduce needs decrl-ae-vas among the methods".into(),
+        ));
     }
     let mut files = Vec::new();
     let mut stages = Vec::new();
     let t = Instant::now();
     let tables = tables_stage(&scenario, opts, &mut files)?;
-    stages.push(StageTime { stage: "tables".into(), seconds: t.elapsed().as_secs_f64() });
+    stages.push(StageTime {
+        stage: "tables".into(),
+        seconds: t.elapsed().as_secs_f64(),
+    });
 
     let t = Instant::now();
     let report = train_stage(&scenario, &tables, opts, &mut files)?;
-    let traces = read_traces(&opts.out.join("train"), &opts.methods, opts.seeds, tables.len())?;
+    let traces = read_traces(
+        &opts.out.join("train"),
+        &opts.methods,
+        opts.seeds,
+        tables.len(),
+    )?;
     write_final_placements(&opts.out.join("final-placements.csv"), &traces, &mut files)?;
-    stages.push(StageTime { stage: "train".into(), seconds: t.elapsed().as_secs_f64() });
+    stages.push(StageTime {
+        stage: "train".into(),
+        seconds: t.elapsed().as_secs_f64(),
+    });
 
     let t = Instant::now();
     let rl = rl_kpis(&tables[0], &traces)?;
-    figures_stage(&scenario, &tables, &report, &rl, &opts.out.join("figures"), &mut files)?;
-    stages.push(StageTime { stage: "figures".into(), seconds: t.elapsed().as_secs_f64() });
+    figures_stage(
+        &scenario,
+        &tables,
+        &report,
+        &rl,
+        &opts.out.join("figures"),
+        &mut files,
+    )?;
+    stages.push(StageTime {
+        stage: "figures".into(),
+        seconds: t.elapsed().as_secs_f64(),
+    });
 
     let t = Instant::now();
     let claims = claims(&tables, &report, &traces, &rl);
@@ -241,7 +286,15 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         iterations: report.iterations.clone(),
         backend: m0.backend.clone(),
         adapter: m0.adapter.clone(),
-        fallbacks: tables.iter().filter_map(|t| t.meta.fallback.as_ref().map(|f| format!("phase {}: {f}", t.meta.phase))).collect(),
+        fallbacks: tables
+            .iter()
+            .filter_map(|t| {
+                t.meta
+                    .fallback
+                    .as_ref()
+                    .map(|f| format!("phase {}: {f}", t.meta.phase))
+            })
+            .collect(),
         stages,
         claims,
         files,
@@ -252,7 +305,10 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     summary.files.push(report_path.clone());
     // The report stage is timed up to the moment it is written; the time it takes to write
     // two small files is not in it.
-    summary.stages.push(StageTime { stage: "report".into(), seconds: t.elapsed().as_secs_f64() });
+    summary.stages.push(StageTime {
+        stage: "report".into(),
+        seconds: t.elapsed().as_secs_f64(),
+    });
     write_atomic(&summary_path, |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         writeln!(w)
@@ -265,7 +321,11 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
 // ---------------------------------------------------------------------------------------------
 // Stages
 
-fn tables_stage(s: &Scenario, opts: &ReproduceOptions, files: &mut Vec<PathBuf>) -> Result<Vec<PhaseTable>> {
+fn tables_stage(
+    s: &Scenario,
+    opts: &ReproduceOptions,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<PhaseTable>> {
     let backend: Box<dyn Evaluator> = select(opts.backend)?;
     let dir = opts.out.join("tables");
     let n = Placements::new(s).len() as u64;
@@ -273,7 +333,13 @@ fn tables_stage(s: &Scenario, opts: &ReproduceOptions, files: &mut Vec<PathBuf>)
     let mut tables = Vec::with_capacity(s.phases.count);
     for p in 0..s.phases.count {
         let base = p as u64 * n;
-        let t = build_phase(s, p, backend.as_ref(), opts.backend == BackendChoice::Auto, &|d| pb.set_position(base + d as u64))?;
+        let t = build_phase(
+            s,
+            p,
+            backend.as_ref(),
+            opts.backend == BackendChoice::Auto,
+            &|d| pb.set_position(base + d as u64),
+        )?;
         t.write(&dir)?;
         files.push(crate::table::csv_path(&dir, p));
         files.push(crate::table::json_path(&dir, p));
@@ -283,7 +349,12 @@ fn tables_stage(s: &Scenario, opts: &ReproduceOptions, files: &mut Vec<PathBuf>)
     Ok(tables)
 }
 
-fn train_stage(s: &Scenario, tables: &[PhaseTable], opts: &ReproduceOptions, files: &mut Vec<PathBuf>) -> Result<TrainReport> {
+fn train_stage(
+    s: &Scenario,
+    tables: &[PhaseTable],
+    opts: &ReproduceOptions,
+    files: &mut Vec<PathBuf>,
+) -> Result<TrainReport> {
     let dir = opts.out.join("train");
     // `train` reports no progress; a ticking spinner at least shows the stage is alive.
     let pb = crate::cli::progress_bar(1, "train");
@@ -314,7 +385,11 @@ impl Traces {
         self.reward
             .iter()
             .map(|per_phase| {
-                let v: Vec<f64> = per_phase[phases.clone()].iter().flatten().copied().collect();
+                let v: Vec<f64> = per_phase[phases.clone()]
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .collect();
                 v.iter().sum::<f64>() / v.len().max(1) as f64
             })
             .collect()
@@ -322,26 +397,65 @@ impl Traces {
 }
 
 fn read_traces(dir: &Path, methods: &[Method], seeds: usize, phases: usize) -> Result<Vec<Traces>> {
-    methods.iter().map(|m| read_trace(&dir.join(format!("{}-curves.csv", m.name())), *m, seeds, phases)).collect()
+    methods
+        .iter()
+        .map(|m| {
+            read_trace(
+                &dir.join(format!("{}-curves.csv", m.name())),
+                *m,
+                seeds,
+                phases,
+            )
+        })
+        .collect()
 }
 
 fn read_trace(path: &Path, method: Method, seeds: usize, phases: usize) -> Result<Traces> {
     let bad = |e: String| Error::table(path, e);
     let mut rd = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
     let hdr = rd.headers().map_err(|e| bad(e.to_string()))?.clone();
-    let col = |name: &str| hdr.iter().position(|h| h == name).ok_or_else(|| bad(format!("no column `{name}`")));
-    let (cs, cp, ci, cr, cx) = (col("seed")?, col("phase")?, col("iteration")?, col("reward")?, col("placement")?);
-    let mut t = Traces { method, reward: vec![vec![Vec::new(); phases]; seeds], last: vec![vec![0; phases]; seeds] };
+    let col = |name: &str| {
+        hdr.iter()
+            .position(|h| h == name)
+            .ok_or_else(|| bad(format!("no column `{name}`")))
+    };
+    let (cs, cp, ci, cr, cx) = (
+        col("seed")?,
+        col("phase")?,
+        col("iteration")?,
+        col("reward")?,
+        col("placement")?,
+    );
+    let mut t = Traces {
+        method,
+        reward: vec![vec![Vec::new(); phases]; seeds],
+        last: vec![vec![0; phases]; seeds],
+    };
     for (line, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let num = |c: usize| -> Result<f64> { rec.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(format!("row {}: column {c} is not a number", line + 1))) };
-        let (seed, phase, it, idx) = (num(cs)? as usize, num(cp)? as usize, num(ci)? as usize, num(cx)? as usize);
+        let num = |c: usize| -> Result<f64> {
+            rec.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| bad(format!("row {}: column {c} is not a number", line + 1)))
+        };
+        let (seed, phase, it, idx) = (
+            num(cs)? as usize,
+            num(cp)? as usize,
+            num(ci)? as usize,
+            num(cx)? as usize,
+        );
         if seed >= seeds || phase >= phases {
-            return Err(bad(format!("row {}: seed {seed} / phase {phase} out of range", line + 1)));
+            return Err(bad(format!(
+                "row {}: seed {seed} / phase {phase} out of range",
+                line + 1
+            )));
         }
         let v = &mut t.reward[seed][phase];
         if it != v.len() {
-            return Err(bad(format!("row {}: iteration {it} out of order", line + 1)));
+            return Err(bad(format!(
+                "row {}: iteration {it} out of order",
+                line + 1
+            )));
         }
         v.push(num(cr)?);
         t.last[seed][phase] = idx;
@@ -349,7 +463,12 @@ fn read_trace(path: &Path, method: Method, seeds: usize, phases: usize) -> Resul
     Ok(t)
 }
 
-fn csv_rows(path: &Path, header: &[&str], rows: Vec<Vec<String>>, files: &mut Vec<PathBuf>) -> Result<()> {
+fn csv_rows(
+    path: &Path,
+    header: &[&str],
+    rows: Vec<Vec<String>>,
+    files: &mut Vec<PathBuf>,
+) -> Result<()> {
     write_atomic(path, |w| {
         let mut c = csv::Writer::from_writer(w);
         c.write_record(header)?;
@@ -368,11 +487,22 @@ fn write_final_placements(path: &Path, traces: &[Traces], files: &mut Vec<PathBu
         for (seed, per_phase) in t.last.iter().enumerate() {
             for (phase, idx) in per_phase.iter().enumerate() {
                 let r = t.reward[seed][phase].last().copied().unwrap_or(f64::NAN);
-                rows.push(vec![t.method.name().to_string(), seed.to_string(), phase.to_string(), idx.to_string(), r.to_string()]);
+                rows.push(vec![
+                    t.method.name().to_string(),
+                    seed.to_string(),
+                    phase.to_string(),
+                    idx.to_string(),
+                    r.to_string(),
+                ]);
             }
         }
     }
-    csv_rows(path, &["method", "seed", "phase", "placement", "reward"], rows, files)
+    csv_rows(
+        path,
+        &["method", "seed", "phase", "placement", "reward"],
+        rows,
+        files,
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -389,16 +519,27 @@ impl RlKpis {
     fn stat(&self, k: usize) -> Bar {
         let v: Vec<f64> = self.per_seed.iter().map(|x| x.to_array()[k]).collect();
         let (lo, hi) = interval(&v);
-        Bar { value: v.iter().sum::<f64>() / v.len().max(1) as f64, lo, hi }
+        Bar {
+            value: v.iter().sum::<f64>() / v.len().max(1) as f64,
+            lo,
+            hi,
+        }
     }
 }
 
 fn rl_kpis(t0: &PhaseTable, traces: &[Traces]) -> Result<RlKpis> {
-    let tr = traces.iter().find(|t| t.method == Method::DecrlAeVas).ok_or_else(|| Error::Invalid("no DecRL-AE&VAS run".into()))?;
+    let tr = traces
+        .iter()
+        .find(|t| t.method == Method::DecrlAeVas)
+        .ok_or_else(|| Error::Invalid("no DecRL-AE&VAS run".into()))?;
     let per_seed = tr
         .last
         .iter()
-        .map(|p| t0.rows.get(p[0]).map(|r| r.kpi.mc).ok_or_else(|| Error::Invalid(format!("placement {} is not in the phase-0 table", p[0]))))
+        .map(|p| {
+            t0.rows.get(p[0]).map(|r| r.kpi.mc).ok_or_else(|| {
+                Error::Invalid(format!("placement {} is not in the phase-0 table", p[0]))
+            })
+        })
         .collect::<Result<_>>()?;
     Ok(RlKpis { per_seed })
 }
@@ -406,7 +547,14 @@ fn rl_kpis(t0: &PhaseTable, traces: &[Traces]) -> Result<RlKpis> {
 // ---------------------------------------------------------------------------------------------
 // Figures
 
-fn figures_stage(s: &Scenario, tables: &[PhaseTable], report: &TrainReport, rl: &RlKpis, dir: &Path, files: &mut Vec<PathBuf>) -> Result<()> {
+fn figures_stage(
+    s: &Scenario,
+    tables: &[PhaseTable],
+    report: &TrainReport,
+    rl: &RlKpis,
+    dir: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<()> {
     let pb = crate::cli::progress_bar(FIGURES.len() as u64, "figures");
     let done = |stem: &str, fs: Vec<PathBuf>, files: &mut Vec<PathBuf>| {
         files.extend(fs);
@@ -418,19 +566,54 @@ fn figures_stage(s: &Scenario, tables: &[PhaseTable], report: &TrainReport, rl: 
     done("map", plots::render(&map, &dir.join("map"))?, files);
     let bh = backhaul_range(s, &tables[0]);
     write_backhaul_csv(&dir.join("fig5-backhaul.csv"), &bh)?;
-    done("fig5-backhaul", plots::render(&bh, &dir.join("fig5-backhaul"))?, files);
-    let training = curves(report, 0..1, "Reward in the training phase (phase 0)", "iteration");
+    done(
+        "fig5-backhaul",
+        plots::render(&bh, &dir.join("fig5-backhaul"))?,
+        files,
+    );
+    let training = curves(
+        report,
+        0..1,
+        "Reward in the training phase (phase 0)",
+        "iteration",
+    );
     write_curves_csv(&dir.join("fig7-training.csv"), report, 0..1)?;
-    done("fig7-training", plots::render(&training, &dir.join("fig7-training"))?, files);
-    let validation = curves(report, 1..tables.len(), "Reward in the validation phases", "iteration (validation phases back to back)");
+    done(
+        "fig7-training",
+        plots::render(&training, &dir.join("fig7-training"))?,
+        files,
+    );
+    let validation = curves(
+        report,
+        1..tables.len(),
+        "Reward in the validation phases",
+        "iteration (validation phases back to back)",
+    );
     write_curves_csv(&dir.join("fig6-validation.csv"), report, 1..tables.len())?;
-    done("fig6-validation", plots::render(&validation, &dir.join("fig6-validation"))?, files);
+    done(
+        "fig6-validation",
+        plots::render(&validation, &dir.join("fig6-validation"))?,
+        files,
+    );
     let avg = validation_average(report);
     write_average_csv(&dir.join("fig8-validation-average.csv"), report)?;
-    done("fig8-validation-average", plots::render(&avg, &dir.join("fig8-validation-average"))?, files);
+    done(
+        "fig8-validation-average",
+        plots::render(&avg, &dir.join("fig8-validation-average"))?,
+        files,
+    );
     let (grid, cases) = kpi_figure(&tables[0], rl);
-    write_kpi_csv(&dir.join("fig9-kpis.csv"), &cases, &tables[0], rl.per_seed.len())?;
-    done("fig9-kpis", plots::render(&grid, &dir.join("fig9-kpis"))?, files);
+    write_kpi_csv(
+        &dir.join("fig9-kpis.csv"),
+        &cases,
+        &tables[0],
+        rl.per_seed.len(),
+    )?;
+    done(
+        "fig9-kpis",
+        plots::render(&grid, &dir.join("fig9-kpis"))?,
+        files,
+    );
     pb.finish_and_clear();
     Ok(())
 }
@@ -451,7 +634,10 @@ fn map_data(s: &Scenario, t0: &PhaseTable) -> MapData {
     let opt = &t0.meta.opt;
     let donors = std::array::from_fn(|m| {
         let id = opt.kpi.donor[m];
-        let site = sites.get(id as usize / crate::layout::SECTORS).copied().unwrap_or_default();
+        let site = sites
+            .get(id as usize / crate::layout::SECTORS)
+            .copied()
+            .unwrap_or_default();
         (id, site.x, site.y)
     });
     MapData {
@@ -461,10 +647,15 @@ fn map_data(s: &Scenario, t0: &PhaseTable) -> MapData {
         isd_m: s.layout.isd_m,
         mc_radius_m: s.mc_area.radius_m,
         users,
-        candidates: std::array::from_fn(|m| ground_points(s, m).iter().map(|g| [g.2.x, g.2.y]).collect()),
+        candidates: std::array::from_fn(|m| {
+            ground_points(s, m).iter().map(|g| [g.2.x, g.2.y]).collect()
+        }),
         opt: opt.pos,
         donors,
-        title: format!("Scenario {}: phase 0, Opt placement #{} (reward {:.4})", s.name, opt.index, opt.reward),
+        title: format!(
+            "Scenario {}: phase 0, Opt placement #{} (reward {:.4})",
+            s.name, opt.index, opt.reward
+        ),
     }
 }
 
@@ -479,13 +670,27 @@ fn write_map_csv(path: &Path, map: &MapData) -> Result<()> {
     let s = site_positions_from(map);
     for (site, p) in s.iter().enumerate() {
         let layer = if site == 0 { "failed_site" } else { "site" };
-        rows.push(row(layer, site.to_string(), p[0], p[1], e(), [e(), e(), e(), e()]));
+        rows.push(row(
+            layer,
+            site.to_string(),
+            p[0],
+            p[1],
+            e(),
+            [e(), e(), e(), e()],
+        ));
     }
     // Sectors of the surviving sites, with their global cell ids (site·3 + sector).
     for (site, p) in s.iter().enumerate().skip(1) {
         for (k, a) in map.azimuths_deg.iter().enumerate() {
             let id = site * crate::layout::SECTORS + k;
-            rows.push(row("sector", id.to_string(), p[0], p[1], e(), [a.to_string(), e(), e(), e()]));
+            rows.push(row(
+                "sector",
+                id.to_string(),
+                p[0],
+                p[1],
+                e(),
+                [a.to_string(), e(), e(), e()],
+            ));
         }
     }
     for (i, u) in map.users.iter().enumerate() {
@@ -494,24 +699,62 @@ fn write_map_csv(path: &Path, map: &MapData) -> Result<()> {
             UserKind::Mc => ("mc_user", e()),
             UserKind::Team(t) => ("team_member", t.to_string()),
         };
-        rows.push(row(kind, i.to_string(), u.0, u.1, e(), [e(), team, e(), e()]));
+        rows.push(row(
+            kind,
+            i.to_string(),
+            u.0,
+            u.1,
+            e(),
+            [e(), team, e(), e()],
+        ));
     }
     for (m, c) in map.candidates.iter().enumerate() {
         for p in c {
-            rows.push(row("candidate", (m + 1).to_string(), p[0], p[1], e(), [e(), e(), e(), e()]));
+            rows.push(row(
+                "candidate",
+                (m + 1).to_string(),
+                p[0],
+                p[1],
+                e(),
+                [e(), e(), e(), e()],
+            ));
         }
     }
     for m in 0..UAVS {
         let [x, y, z] = map.opt[m];
         let (id, dx, dy) = map.donors[m];
-        rows.push(row("opt_uav", (m + 1).to_string(), x, y, z.to_string(), [e(), e(), id.to_string(), format!("{dx} {dy}")]));
+        rows.push(row(
+            "opt_uav",
+            (m + 1).to_string(),
+            x,
+            y,
+            z.to_string(),
+            [e(), e(), id.to_string(), format!("{dx} {dy}")],
+        ));
     }
-    csv_rows(path, &["layer", "id", "x", "y", "z", "azimuth_deg", "team", "donor_cell", "donor_site_xy"], rows, &mut Vec::new())
+    csv_rows(
+        path,
+        &[
+            "layer",
+            "id",
+            "x",
+            "y",
+            "z",
+            "azimuth_deg",
+            "team",
+            "donor_cell",
+            "donor_site_xy",
+        ],
+        rows,
+        &mut Vec::new(),
+    )
 }
 
 /// All seven site positions of the map, the failed one first (its index is 0 as in `layout`).
 fn site_positions_from(map: &MapData) -> Vec<[f64; 2]> {
-    std::iter::once(map.failed_site).chain(map.sites.iter().copied()).collect()
+    std::iter::once(map.failed_site)
+        .chain(map.sites.iter().copied())
+        .collect()
 }
 
 /// Mean DL backhaul rate of the three UAVs [Mbps] — the quantity of Fig. 5.
@@ -527,14 +770,34 @@ fn backhaul_range(s: &Scenario, t0: &PhaseTable) -> BackhaulRange {
         let v = mean_bh(r);
         for (m, c) in p.decode(r.index).iter().enumerate() {
             let cand = &p.per_uav[m][*c];
-            let e = acc.entry((m, cand.ix, cand.iy)).or_insert((cand.pos.x, cand.pos.y, 0, f64::INFINITY, f64::NEG_INFINITY));
+            let e = acc.entry((m, cand.ix, cand.iy)).or_insert((
+                cand.pos.x,
+                cand.pos.y,
+                0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ));
             e.2 += 1;
             e.3 = e.3.min(v);
             e.4 = e.4.max(v);
         }
     }
-    let points = acc.iter().map(|((m, _, _), e)| BackhaulPoint { uav: *m, x: e.0, y: e.1, min_mbps: e.3, max_mbps: e.4 }).collect();
-    let by = |cmp: fn(f64, f64) -> bool| t0.rows.iter().fold(&t0.rows[0], |b, r| if cmp(mean_bh(r), mean_bh(b)) { r } else { b });
+    let points = acc
+        .iter()
+        .map(|((m, _, _), e)| BackhaulPoint {
+            uav: *m,
+            x: e.0,
+            y: e.1,
+            min_mbps: e.3,
+            max_mbps: e.4,
+        })
+        .collect();
+    let by = |cmp: fn(f64, f64) -> bool| {
+        t0.rows.iter().fold(
+            &t0.rows[0],
+            |b, r| if cmp(mean_bh(r), mean_bh(b)) { r } else { b },
+        )
+    };
     let (lo, hi) = (by(|a, b| a < b), by(|a, b| a > b));
     let ground = |r: &crate::table::TableRow| std::array::from_fn(|m| [r.pos[m][0], r.pos[m][1]]);
     BackhaulRange {
@@ -544,28 +807,71 @@ fn backhaul_range(s: &Scenario, t0: &PhaseTable) -> BackhaulRange {
         lowest_mbps: mean_bh(lo),
         highest_mbps: mean_bh(hi),
         mc_radius_m: s.mc_area.radius_m,
-        title: "Impact of UAV positions on the mean DL backhaul rate of the 3 UAVs (phase 0)".into(),
+        title: "Impact of UAV positions on the mean DL backhaul rate of the 3 UAVs (phase 0)"
+            .into(),
     }
 }
 
 fn write_backhaul_csv(path: &Path, bh: &BackhaulRange) -> Result<()> {
-    let mut rows: Vec<Vec<String>> = bh.points.iter().map(|p| vec!["candidate".into(), (p.uav + 1).to_string(), p.x.to_string(), p.y.to_string(), p.min_mbps.to_string(), p.max_mbps.to_string()]).collect();
-    for (kind, g, v) in [("lowest", bh.lowest, bh.lowest_mbps), ("highest", bh.highest, bh.highest_mbps)] {
+    let mut rows: Vec<Vec<String>> = bh
+        .points
+        .iter()
+        .map(|p| {
+            vec![
+                "candidate".into(),
+                (p.uav + 1).to_string(),
+                p.x.to_string(),
+                p.y.to_string(),
+                p.min_mbps.to_string(),
+                p.max_mbps.to_string(),
+            ]
+        })
+        .collect();
+    for (kind, g, v) in [
+        ("lowest", bh.lowest, bh.lowest_mbps),
+        ("highest", bh.highest, bh.highest_mbps),
+    ] {
         for (m, q) in g.iter().enumerate() {
-            rows.push(vec![kind.into(), (m + 1).to_string(), q[0].to_string(), q[1].to_string(), v.to_string(), v.to_string()]);
+            rows.push(vec![
+                kind.into(),
+                (m + 1).to_string(),
+                q[0].to_string(),
+                q[1].to_string(),
+                v.to_string(),
+                v.to_string(),
+            ]);
         }
     }
-    csv_rows(path, &["kind", "uav", "x", "y", "min_mbps", "max_mbps"], rows, &mut Vec::new())
+    csv_rows(
+        path,
+        &["kind", "uav", "x", "y", "min_mbps", "max_mbps"],
+        rows,
+        &mut Vec::new(),
+    )
 }
 
 /// Curves of `phases` laid back to back along x (iteration 1 = first of the first phase).
-fn curves(report: &TrainReport, phases: std::ops::Range<usize>, title: &str, x_label: &str) -> RewardCurves {
-    let offsets: Vec<usize> = phases.clone().map(|p| report.iterations[phases.start..p].iter().sum()).collect();
+fn curves(
+    report: &TrainReport,
+    phases: std::ops::Range<usize>,
+    title: &str,
+    x_label: &str,
+) -> RewardCurves {
+    let offsets: Vec<usize> = phases
+        .clone()
+        .map(|p| report.iterations[phases.start..p].iter().sum())
+        .collect();
     let series = report
         .methods
         .iter()
         .map(|m| {
-            let mut s = CurveSeries { name: method_label(&m.method), x: Vec::new(), mean: Vec::new(), lo: Vec::new(), hi: Vec::new() };
+            let mut s = CurveSeries {
+                name: method_label(&m.method),
+                x: Vec::new(),
+                mean: Vec::new(),
+                lo: Vec::new(),
+                hi: Vec::new(),
+            };
             for (k, p) in phases.clone().enumerate() {
                 let c = &m.curves[p];
                 s.x.extend((0..c.mean.len()).map(|i| (offsets[k] + i + 1) as f64));
@@ -576,16 +882,46 @@ fn curves(report: &TrainReport, phases: std::ops::Range<usize>, title: &str, x_l
             s
         })
         .collect();
-    let opt = phases.clone().enumerate().map(|(k, p)| (offsets[k] as f64 + 1.0, (offsets[k] + report.iterations[p]) as f64, report.opt_reward[p])).collect();
-    let phase_starts = if phases.len() > 1 { phases.clone().enumerate().map(|(k, p)| (offsets[k] as f64 + 1.0, format!("phase {p}"))).collect() } else { Vec::new() };
-    RewardCurves { title: title.into(), x_label: x_label.into(), series, opt, phase_starts }
+    let opt = phases
+        .clone()
+        .enumerate()
+        .map(|(k, p)| {
+            (
+                offsets[k] as f64 + 1.0,
+                (offsets[k] + report.iterations[p]) as f64,
+                report.opt_reward[p],
+            )
+        })
+        .collect();
+    let phase_starts = if phases.len() > 1 {
+        phases
+            .clone()
+            .enumerate()
+            .map(|(k, p)| (offsets[k] as f64 + 1.0, format!("phase {p}")))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    RewardCurves {
+        title: title.into(),
+        x_label: x_label.into(),
+        series,
+        opt,
+        phase_starts,
+    }
 }
 
 fn method_label(name: &str) -> String {
-    name.parse::<Method>().map(|m| display_name(m).to_string()).unwrap_or_else(|_| name.to_string())
+    name.parse::<Method>()
+        .map(|m| display_name(m).to_string())
+        .unwrap_or_else(|_| name.to_string())
 }
 
-fn write_curves_csv(path: &Path, report: &TrainReport, phases: std::ops::Range<usize>) -> Result<()> {
+fn write_curves_csv(
+    path: &Path,
+    report: &TrainReport,
+    phases: std::ops::Range<usize>,
+) -> Result<()> {
     let mut rows = Vec::new();
     for m in &report.methods {
         let mut x = 0;
@@ -593,11 +929,34 @@ fn write_curves_csv(path: &Path, report: &TrainReport, phases: std::ops::Range<u
             let c = &m.curves[p];
             for i in 0..c.mean.len() {
                 x += 1;
-                rows.push(vec![m.method.clone(), p.to_string(), i.to_string(), x.to_string(), c.mean[i].to_string(), c.lo[i].to_string(), c.hi[i].to_string(), report.opt_reward[p].to_string()]);
+                rows.push(vec![
+                    m.method.clone(),
+                    p.to_string(),
+                    i.to_string(),
+                    x.to_string(),
+                    c.mean[i].to_string(),
+                    c.lo[i].to_string(),
+                    c.hi[i].to_string(),
+                    report.opt_reward[p].to_string(),
+                ]);
             }
         }
     }
-    csv_rows(path, &["method", "phase", "iteration", "x", "mean", "lo", "hi", "opt_reward"], rows, &mut Vec::new())
+    csv_rows(
+        path,
+        &[
+            "method",
+            "phase",
+            "iteration",
+            "x",
+            "mean",
+            "lo",
+            "hi",
+            "opt_reward",
+        ],
+        rows,
+        &mut Vec::new(),
+    )
 }
 
 fn validation_average(report: &TrainReport) -> GroupedBars {
@@ -606,8 +965,27 @@ fn validation_average(report: &TrainReport) -> GroupedBars {
         title: "Average reward in each validation phase (mean over seeds, 95 % interval)".into(),
         y_label: "average reward R".into(),
         groups: phases.iter().map(|p| format!("phase {p}")).collect(),
-        series: report.methods.iter().map(|m| (method_label(&m.method), phases.iter().map(|&p| Bar { value: m.phases[p].average_mean, lo: m.phases[p].average_lo, hi: m.phases[p].average_hi }).collect())).collect(),
-        reference: Some(("Opt".into(), phases.iter().map(|&p| report.opt_reward[p]).collect())),
+        series: report
+            .methods
+            .iter()
+            .map(|m| {
+                (
+                    method_label(&m.method),
+                    phases
+                        .iter()
+                        .map(|&p| Bar {
+                            value: m.phases[p].average_mean,
+                            lo: m.phases[p].average_lo,
+                            hi: m.phases[p].average_hi,
+                        })
+                        .collect(),
+                )
+            })
+            .collect(),
+        reference: Some((
+            "Opt".into(),
+            phases.iter().map(|&p| report.opt_reward[p]).collect(),
+        )),
         zoom: false,
         values: false,
     }
@@ -618,10 +996,31 @@ fn write_average_csv(path: &Path, report: &TrainReport) -> Result<()> {
     for p in 1..report.opt_reward.len() {
         for m in &report.methods {
             let s = &m.phases[p];
-            rows.push(vec![p.to_string(), m.method.clone(), s.average_mean.to_string(), s.average_lo.to_string(), s.average_hi.to_string(), s.opt_reward.to_string(), (1.0 - s.average_mean / s.opt_reward).to_string()]);
+            rows.push(vec![
+                p.to_string(),
+                m.method.clone(),
+                s.average_mean.to_string(),
+                s.average_lo.to_string(),
+                s.average_hi.to_string(),
+                s.opt_reward.to_string(),
+                (1.0 - s.average_mean / s.opt_reward).to_string(),
+            ]);
         }
     }
-    csv_rows(path, &["phase", "method", "average_mean", "average_lo", "average_hi", "opt_reward", "gap_to_opt"], rows, &mut Vec::new())
+    csv_rows(
+        path,
+        &[
+            "phase",
+            "method",
+            "average_mean",
+            "average_lo",
+            "average_hi",
+            "opt_reward",
+            "gap_to_opt",
+        ],
+        rows,
+        &mut Vec::new(),
+    )
 }
 
 /// The four cases of Fig. 9 as (csv name, label, per-KPI bars in `Kpis::NAMES` order).
@@ -633,22 +1032,49 @@ fn kpi_cases(t0: &PhaseTable, rl: &RlKpis) -> Vec<KpiCase> {
     vec![
         ("seven_macro", "7 macro", exact(&r.seven_macro.mc)),
         ("six_macro", "6 macro, no UAV", exact(&r.six_macro.mc)),
-        ("six_macro_3uav_decrl_ae_vas", "6 macro + 3 UAV DecRL-AE&VAS", std::array::from_fn(|k| rl.stat(k))),
-        ("six_macro_3uav_opt", "6 macro + 3 UAV Opt", exact(&t0.meta.opt.kpi.mc)),
+        (
+            "six_macro_3uav_decrl_ae_vas",
+            "6 macro + 3 UAV DecRL-AE&VAS",
+            std::array::from_fn(|k| rl.stat(k)),
+        ),
+        (
+            "six_macro_3uav_opt",
+            "6 macro + 3 UAV Opt",
+            exact(&t0.meta.opt.kpi.mc),
+        ),
     ]
 }
 
 fn kpi_figure(t0: &PhaseTable, rl: &RlKpis) -> (BarGrid, Vec<KpiCase>) {
     let cases = kpi_cases(t0, rl);
     // (KPI index in Kpis::NAMES, title, unit scale); drop rates are shown in %.
-    let panels = [(2, "DL 5 % throughput", "Mbps", 1.0), (4, "DL 50 % throughput", "Mbps", 1.0), (0, "DL drop rate", "%", 100.0), (3, "UL 5 % throughput", "Mbps", 1.0), (5, "UL 50 % throughput", "Mbps", 1.0), (1, "UL drop rate", "%", 100.0)];
+    let panels = [
+        (2, "DL 5 % throughput", "Mbps", 1.0),
+        (4, "DL 50 % throughput", "Mbps", 1.0),
+        (0, "DL drop rate", "%", 100.0),
+        (3, "UL 5 % throughput", "Mbps", 1.0),
+        (5, "UL 50 % throughput", "Mbps", 1.0),
+        (1, "UL drop rate", "%", 100.0),
+    ];
     let panels = panels
         .iter()
         .map(|(k, title, unit, scale)| GroupedBars {
             title: (*title).into(),
             y_label: (*unit).into(),
             groups: vec![String::new()],
-            series: cases.iter().map(|c| (c.1.to_string(), vec![Bar { value: c.2[*k].value * scale, lo: c.2[*k].lo * scale, hi: c.2[*k].hi * scale }])).collect(),
+            series: cases
+                .iter()
+                .map(|c| {
+                    (
+                        c.1.to_string(),
+                        vec![Bar {
+                            value: c.2[*k].value * scale,
+                            lo: c.2[*k].lo * scale,
+                            hi: c.2[*k].hi * scale,
+                        }],
+                    )
+                })
+                .collect(),
             reference: None,
             zoom: false,
             values: true,
@@ -689,17 +1115,45 @@ fn write_kpi_csv(path: &Path, cases: &[KpiCase], t0: &PhaseTable, seeds: usize) 
 
 fn stat(name: impl Into<String>, v: &[f64], unit: &str) -> Measured {
     let (lo, hi) = interval(v);
-    let value = if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
-    Measured { name: name.into(), value, lo, hi, unit: unit.into() }
+    let value = if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    Measured {
+        name: name.into(),
+        value,
+        lo,
+        hi,
+        unit: unit.into(),
+    }
 }
 
 fn exact(name: impl Into<String>, v: f64, unit: &str) -> Measured {
-    Measured { name: name.into(), value: v, lo: v, hi: v, unit: unit.into() }
+    Measured {
+        name: name.into(),
+        value: v,
+        lo: v,
+        hi: v,
+        unit: unit.into(),
+    }
 }
 
-fn claims(tables: &[PhaseTable], report: &TrainReport, traces: &[Traces], rl: &RlKpis) -> Vec<Claim> {
+fn claims(
+    tables: &[PhaseTable],
+    report: &TrainReport,
+    traces: &[Traces],
+    rl: &RlKpis,
+) -> Vec<Claim> {
     let t0 = &tables[0];
-    vec![convergence(report, traces), validation_gap(report), ranking(traces, tables.len()), uav_gain(t0, rl), seven_macro_gap(t0, rl), rl_vs_opt(t0, rl)]
+    vec![
+        convergence(report, traces),
+        validation_gap(report),
+        ranking(traces, tables.len()),
+        uav_gain(t0, rl),
+        seven_macro_gap(t0, rl),
+        rl_vs_opt(t0, rl),
+    ]
 }
 
 fn trace(traces: &[Traces], m: Method) -> Option<&Traces> {
@@ -708,7 +1162,10 @@ fn trace(traces: &[Traces], m: Method) -> Option<&Traces> {
 
 /// First iteration (1-based) at which a seed's R reaches 95 % of Opt in phase 0, per seed.
 fn reach_95(t: &Traces, opt: f64) -> Vec<Option<usize>> {
-    t.reward.iter().map(|ph| ph[0].iter().position(|r| *r >= 0.95 * opt).map(|i| i + 1)).collect()
+    t.reward
+        .iter()
+        .map(|ph| ph[0].iter().position(|r| *r >= 0.95 * opt).map(|i| i + 1))
+        .collect()
 }
 
 fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
@@ -720,7 +1177,14 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
         let reach = reach_95(t, opt);
         let hit: Vec<f64> = reach.iter().flatten().map(|i| *i as f64).collect();
         let never = reach.iter().filter(|r| r.is_none()).count();
-        let it = stat(format!("{}: iterations to 95 % of Opt (seeds that reached it)", m.name()), &hit, "iterations");
+        let it = stat(
+            format!(
+                "{}: iterations to 95 % of Opt (seeds that reached it)",
+                m.name()
+            ),
+            &hit,
+            "iterations",
+        );
         if m == Method::DecrlAeVas {
             verdict = if never == 0 && it.hi < 400.0 {
                 Verdict::Holds
@@ -731,10 +1195,25 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
             };
         }
         numbers.push(it);
-        numbers.push(exact(format!("{}: seeds that never reached 95 % of Opt", m.name()), never as f64, "seeds"));
+        numbers.push(exact(
+            format!("{}: seeds that never reached 95 % of Opt", m.name()),
+            never as f64,
+            "seeds",
+        ));
     }
-    let finals: Vec<f64> = trace(traces, Method::DecrlAeVas).map(|t| t.reward.iter().map(|ph| ph[0].last().copied().unwrap_or(f64::NAN) / opt).collect()).unwrap_or_default();
-    numbers.push(stat("decrl-ae-vas: final reward / Opt, phase 0", &finals.iter().map(|x| x * 100.0).collect::<Vec<_>>(), "%"));
+    let finals: Vec<f64> = trace(traces, Method::DecrlAeVas)
+        .map(|t| {
+            t.reward
+                .iter()
+                .map(|ph| ph[0].last().copied().unwrap_or(f64::NAN) / opt)
+                .collect()
+        })
+        .unwrap_or_default();
+    numbers.push(stat(
+        "decrl-ae-vas: final reward / Opt, phase 0",
+        &finals.iter().map(|x| x * 100.0).collect::<Vec<_>>(),
+        "%",
+    ));
     Claim {
         id: "convergence".into(),
         paper: "DecRL-AE&VAS converges and reaches a high reward value before 400 training iterations (Fig. 7); IRL does not converge within 1500.".into(),
@@ -752,13 +1231,29 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
 fn validation_gap(report: &TrainReport) -> Claim {
     let mut numbers = Vec::new();
     let mut verdict = Verdict::NotMeasured;
-    if let Some(m) = report.methods.iter().find(|m| m.method == Method::DecrlAeVas.name()) {
+    if let Some(m) = report
+        .methods
+        .iter()
+        .find(|m| m.method == Method::DecrlAeVas.name())
+    {
         let mut within = 0;
         let phases: Vec<_> = m.phases.iter().skip(1).collect();
         for s in &phases {
             let gap = |r: f64| 100.0 * (1.0 - r / s.opt_reward);
-            numbers.push(Measured { name: format!("phase {}: gap of the average reward to Opt", s.phase), value: gap(s.average_mean), lo: gap(s.average_hi), hi: gap(s.average_lo), unit: "%".into() });
-            numbers.push(Measured { name: format!("phase {}: gap of the final reward to Opt", s.phase), value: gap(s.final_mean), lo: gap(s.final_hi), hi: gap(s.final_lo), unit: "%".into() });
+            numbers.push(Measured {
+                name: format!("phase {}: gap of the average reward to Opt", s.phase),
+                value: gap(s.average_mean),
+                lo: gap(s.average_hi),
+                hi: gap(s.average_lo),
+                unit: "%".into(),
+            });
+            numbers.push(Measured {
+                name: format!("phase {}: gap of the final reward to Opt", s.phase),
+                value: gap(s.final_mean),
+                lo: gap(s.final_hi),
+                hi: gap(s.final_lo),
+                unit: "%".into(),
+            });
             if gap(s.average_mean) <= 6.0 {
                 within += 1;
             }
@@ -787,22 +1282,38 @@ fn ranking(traces: &[Traces], phases: usize) -> Claim {
     let mut val_avg = BTreeMap::new();
     for t in traces {
         let a = t.seed_averages(0..1);
-        let m = stat(format!("{}: average reward, training phase", t.method.name()), &a, "-");
+        let m = stat(
+            format!("{}: average reward, training phase", t.method.name()),
+            &a,
+            "-",
+        );
         train_avg.insert(t.method.name(), m.value);
         numbers.push(m);
         if phases > 1 {
             let v = t.seed_averages(1..phases);
-            let m = stat(format!("{}: average reward, validation phases", t.method.name()), &v, "-");
+            let m = stat(
+                format!("{}: average reward, validation phases", t.method.name()),
+                &v,
+                "-",
+            );
             val_avg.insert(t.method.name(), m.value);
             numbers.push(m);
         }
     }
     let g = |map: &BTreeMap<&str, f64>, m: Method| map.get(m.name()).copied();
-    let training_order = match (g(&train_avg, Method::DecrlAeVas), g(&train_avg, Method::Crl), g(&train_avg, Method::Irl)) {
+    let training_order = match (
+        g(&train_avg, Method::DecrlAeVas),
+        g(&train_avg, Method::Crl),
+        g(&train_avg, Method::Irl),
+    ) {
         (Some(d), Some(c), Some(i)) => Some(d > c && c > i),
         _ => None,
     };
-    let validation_best = match (g(&val_avg, Method::DecrlAeVas), g(&val_avg, Method::Crl), g(&val_avg, Method::DecrlRetrained)) {
+    let validation_best = match (
+        g(&val_avg, Method::DecrlAeVas),
+        g(&val_avg, Method::Crl),
+        g(&val_avg, Method::DecrlRetrained),
+    ) {
         (Some(d), Some(c), Some(r)) => Some(d > c && d > r),
         _ => None,
     };
@@ -838,7 +1349,14 @@ fn improvement(base: &Kpis, x: &Kpis) -> [f64; 6] {
 }
 
 fn kpi_label(k: usize) -> &'static str {
-    ["DL drop rate", "UL drop rate", "DL 5 % throughput", "UL 5 % throughput", "DL 50 % throughput", "UL 50 % throughput"][k]
+    [
+        "DL drop rate",
+        "UL drop rate",
+        "DL 5 % throughput",
+        "UL 5 % throughput",
+        "DL 50 % throughput",
+        "UL 50 % throughput",
+    ][k]
 }
 
 fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
@@ -848,8 +1366,16 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     let mut improved = 0;
     let mut means = Vec::new();
     for k in 0..6 {
-        let v: Vec<f64> = per_seed.iter().map(|a| a[k]).filter(|x| x.is_finite()).collect();
-        let m = stat(format!("{}: improvement over 6 macro", kpi_label(k)), &v, "%");
+        let v: Vec<f64> = per_seed
+            .iter()
+            .map(|a| a[k])
+            .filter(|x| x.is_finite())
+            .collect();
+        let m = stat(
+            format!("{}: improvement over 6 macro", kpi_label(k)),
+            &v,
+            "%",
+        );
         if m.value > 0.0 {
             improved += 1;
         }
@@ -859,7 +1385,13 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
         numbers.push(m);
     }
     // The paper's "system performance" gain read as the mean of the six relative gains, per seed.
-    let overall: Vec<f64> = per_seed.iter().map(|a| a.iter().filter(|x| x.is_finite()).sum::<f64>() / a.iter().filter(|x| x.is_finite()).count().max(1) as f64).collect();
+    let overall: Vec<f64> = per_seed
+        .iter()
+        .map(|a| {
+            a.iter().filter(|x| x.is_finite()).sum::<f64>()
+                / a.iter().filter(|x| x.is_finite()).count().max(1) as f64
+        })
+        .collect();
     let o = stat("mean of the six relative improvements", &overall, "%");
     let about_80 = (60.0..=100.0).contains(&o.value);
     let verdict = if means.is_empty() {
@@ -888,7 +1420,13 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
 /// meaningful when the base is (near) 0, as the 7-macro drop rates are.
 fn difference(base: &Kpis, x: &Kpis) -> [f64; 6] {
     let (b, v) = (base.to_array(), x.to_array());
-    std::array::from_fn(|k| if k < 2 { 100.0 * (b[k] - v[k]) } else { v[k] - b[k] })
+    std::array::from_fn(|k| {
+        if k < 2 {
+            100.0 * (b[k] - v[k])
+        } else {
+            v[k] - b[k]
+        }
+    })
 }
 
 fn seven_macro_gap(t0: &PhaseTable, rl: &RlKpis) -> Claim {
@@ -899,7 +1437,14 @@ fn seven_macro_gap(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     for k in 0..6 {
         let v: Vec<f64> = per_seed.iter().map(|a| a[k]).collect();
         let unit = if k < 2 { "pp" } else { "Mbps" };
-        let m = stat(format!("{}: DecRL-AE&VAS vs 7 macro (positive = better)", kpi_label(k)), &v, unit);
+        let m = stat(
+            format!(
+                "{}: DecRL-AE&VAS vs 7 macro (positive = better)",
+                kpi_label(k)
+            ),
+            &v,
+            unit,
+        );
         // The paper: worse than 7 macros on every KPI except the UL 5 % throughput (k = 3).
         let expected_better = k == 3;
         if m.value.is_finite() && (m.value > 0.0) == expected_better {
@@ -929,8 +1474,23 @@ fn rl_vs_opt(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     let mut ok = 0;
     for k in 0..6 {
         // Throughput gap in Mbps (Opt − RL); drop gap in percentage points (RL − Opt).
-        let v: Vec<f64> = rl.per_seed.iter().map(|x| x.to_array()[k]).map(|x| if k < 2 { 100.0 * (x - opt[k]) } else { opt[k] - x }).collect();
-        let (unit, limit, what) = if k < 2 { ("pp", 3.0, "DecRL-AE&VAS minus Opt") } else { ("Mbps", 10.0, "Opt minus DecRL-AE&VAS") };
+        let v: Vec<f64> = rl
+            .per_seed
+            .iter()
+            .map(|x| x.to_array()[k])
+            .map(|x| {
+                if k < 2 {
+                    100.0 * (x - opt[k])
+                } else {
+                    opt[k] - x
+                }
+            })
+            .collect();
+        let (unit, limit, what) = if k < 2 {
+            ("pp", 3.0, "DecRL-AE&VAS minus Opt")
+        } else {
+            ("Mbps", 10.0, "Opt minus DecRL-AE&VAS")
+        };
         let m = stat(format!("{}: {what}", kpi_label(k)), &v, unit);
         if m.value <= limit {
             ok += 1;
@@ -978,8 +1538,18 @@ fn git_commit() -> String {
 
 /// The markdown line of a measured number; the integration test looks for exactly this.
 pub fn number_line(m: &Measured) -> String {
-    let ci = if m.lo == m.hi || !(m.lo.is_finite() && m.hi.is_finite()) { "—".to_string() } else { format!("[{}, {}]", fmt_number(m.lo), fmt_number(m.hi)) };
-    format!("| {} | {} | {} | {} |", m.name, fmt_number(m.value), ci, m.unit)
+    let ci = if m.lo == m.hi || !(m.lo.is_finite() && m.hi.is_finite()) {
+        "—".to_string()
+    } else {
+        format!("[{}, {}]", fmt_number(m.lo), fmt_number(m.hi))
+    };
+    format!(
+        "| {} | {} | {} | {} |",
+        m.name,
+        fmt_number(m.value),
+        ci,
+        m.unit
+    )
 }
 
 fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainReport) -> String {
@@ -990,7 +1560,10 @@ fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainRe
     };
     line("# skyhaul reproduction of \"5G Network on Wings\", section V");
     line("");
-    line(&format!("Made by `{}` at commit `{}`.", s.command, s.git_commit));
+    line(&format!(
+        "Made by `{}` at commit `{}`.",
+        s.command, s.git_commit
+    ));
     line("");
     line("## Claims");
     line("");
@@ -1020,10 +1593,15 @@ fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainRe
     line("");
     line("| phase | Opt placement | Opt reward | DecRL-AE&VAS average reward | 6 macro DL drop | 7 macro DL drop | Opt DL drop |");
     line("|---|---|---|---|---|---|---|");
-    let decrl = report.methods.iter().find(|m| m.method == Method::DecrlAeVas.name());
+    let decrl = report
+        .methods
+        .iter()
+        .find(|m| m.method == Method::DecrlAeVas.name());
     for t in tables {
         let m = &t.meta;
-        let avg = decrl.map(|d| fmt_number(d.phases[m.phase].average_mean)).unwrap_or_default();
+        let avg = decrl
+            .map(|d| fmt_number(d.phases[m.phase].average_mean))
+            .unwrap_or_default();
         line(&format!(
             "| {} | #{} | {} | {} | {} | {} | {} |",
             m.phase,
@@ -1039,15 +1617,26 @@ fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainRe
     line("## Figures");
     line("");
     for (stem, what) in FIGURES {
-        line(&format!("- `figures/{stem}.svg` / `.png` / `.csv` — {what}"));
+        line(&format!(
+            "- `figures/{stem}.svg` / `.png` / `.csv` — {what}"
+        ));
         line(&format!("  ![{stem}](figures/{stem}.png)"));
     }
     line("");
     line("## This run");
     line("");
-    line(&format!("- scenario `{}`, hash `{}`", s.scenario_name, s.scenario_hash));
-    line(&format!("- {} placements, {} phases, iterations per phase {:?}, {} seeds per method", s.placements, s.phases, s.iterations, s.seeds));
-    line(&format!("- tables on backend `{}` ({})", s.backend, s.adapter));
+    line(&format!(
+        "- scenario `{}`, hash `{}`",
+        s.scenario_name, s.scenario_hash
+    ));
+    line(&format!(
+        "- {} placements, {} phases, iterations per phase {:?}, {} seeds per method",
+        s.placements, s.phases, s.iterations, s.seeds
+    ));
+    line(&format!(
+        "- tables on backend `{}` ({})",
+        s.backend, s.adapter
+    ));
     for f in &s.fallbacks {
         line(&format!("- fallback: {f}"));
     }
@@ -1059,7 +1648,10 @@ fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainRe
     for st in &s.stages {
         line(&format!("| {} | {:.2} |", st.stage, st.seconds));
     }
-    line(&format!("| total | {:.2} |", s.stages.iter().map(|x| x.seconds).sum::<f64>()));
+    line(&format!(
+        "| total | {:.2} |",
+        s.stages.iter().map(|x| x.seconds).sum::<f64>()
+    ));
     line("");
     line("Intervals are 95 % Student-t intervals of the mean over seeds. Every number above is also in `summary.json`; the per-phase summaries are in `train/<method>-summary.csv`.");
     o
@@ -1095,6 +1687,9 @@ mod tests {
     #[test]
     fn command_names_every_option() {
         let o = ReproduceOptions::default();
-        assert_eq!(o.command(), "skyhaul reproduce --scenario paper --seeds 10 --backend auto --out results");
+        assert_eq!(
+            o.command(),
+            "skyhaul reproduce --scenario paper --seeds 10 --backend auto --out results"
+        );
     }
 }

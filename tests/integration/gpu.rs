@@ -385,3 +385,28 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
     assert!(e.to_string().contains("GPU backend"), "{e}");
 }
 
+
+#[test]
+fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
+    let Some(ev) = gpu() else { return };
+    // One placement, 30 000 users: three passes over the users exceed the 65 535 loop
+    // iterations llvmpipe/lavapipe grant an invocation. A hardware GPU evaluates it; a
+    // software adapter must refuse it (the `canary` flag), never return truncated sums.
+    let s = Scenario::from_toml(
+        "[users]\ncount = 30000\n[candidates]\nz_m = [10.0]\n[candidates.uav1]\nx_m = [257.0]\ny_m = [-342.0]\n\
+         [candidates.uav2]\nx_m = [-257.0]\ny_m = [-342.0]\n[candidates.uav3]\nx_m = [257.0]\ny_m = [342.0]\n",
+    )
+    .expect("scenario");
+    let p = Placements::new(&s);
+    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    match ev.evaluate_all(&g, &p, &|_| {}) {
+        Ok(gpu) => {
+            let cpu = CpuEvaluator.evaluate_all(&g, &p, &|_| {}).expect("cpu");
+            assert_parity("30 000 users", &Run { s, p, g, cpu, gpu });
+        }
+        Err(e) => {
+            assert!(e.to_string().contains("cut placement"), "{e}");
+            note(&format!("30 000 users refused as expected on {}: {e}", ev.adapter()));
+        }
+    }
+}

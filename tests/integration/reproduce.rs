@@ -1,16 +1,434 @@
-//! `skyhaul reproduce` on a reduced scenario (issue 5 item 6).
+//! `skyhaul reproduce` through the real binary on a reduced scenario (issue 5 item 6): every
+//! promised file exists and parses, the report's numbers are the summaries' numbers, and the
+//! Opt row of the KPI figure's CSV is the table's best row.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+use skyhaul::kpi::Kpis;
+use skyhaul::reproduce::{fmt_number, number_line, Measured, FIGURES};
+use skyhaul::table::PhaseTable;
+
+/// 8 × 8 × 12 = 768 placements, 120 users, 3 phases, 80 + 40 + 40 iterations.
+const REDUCED: &str = r#"
+name = "reduced"
+[users]
+count = 120
+[teams]
+count = 2
+size = 10
+[phases]
+count = 3
+[candidates]
+z_m = [10.0, 20.0]
+[candidates.uav1]
+x_m = [257.0, 428.0]
+y_m = [-342.0, -171.0]
+[candidates.uav2]
+x_m = [-428.0, -257.0]
+y_m = [-342.0, -171.0]
+[candidates.uav3]
+x_m = [-257.0, 85.0, 257.0]
+y_m = [171.0, 342.0]
+[agents]
+train_iterations = 80
+validation_iterations = 40
+replay_capacity = 200
+"#;
+
+const SEEDS: usize = 2;
+
+struct Run {
+    dir: tempfile::TempDir,
+    out: PathBuf,
+    stdout: String,
+}
+
+fn reproduce_in(dir: &Path, out: &Path) -> std::process::Output {
+    let scenario = dir.join("reduced.toml");
+    std::fs::write(&scenario, REDUCED).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+        .args(["reproduce", "--scenario"])
+        .arg(&scenario)
+        .args(["--seeds", &SEEDS.to_string(), "--backend", "cpu", "--out"])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn run() -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = reproduce_in(dir.path(), &out);
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "reproduce failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    Run { dir, out, stdout }
+}
+
+fn summary(out: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+fn files(s: &Value) -> Vec<PathBuf> {
+    s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| PathBuf::from(f.as_str().unwrap()))
+        .collect()
+}
+
+/// JSON number, NaN for null (serde_json writes NaN as null).
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn check_parses(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let name = path.display();
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("png") => {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+            assert_eq!(&bytes[12..16], b"IHDR", "{name}");
+            let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+            let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+            assert!(w >= 800 && h >= 600, "{name}: {w}x{h}");
+        }
+        Some("svg") => {
+            let t = String::from_utf8(bytes).unwrap();
+            assert!(
+                t.trim_start().starts_with("<svg") && t.trim_end().ends_with("</svg>"),
+                "{name}"
+            );
+            assert!(t.contains("<text"), "{name} has no text");
+        }
+        Some("csv") => {
+            let mut rd = csv::Reader::from_reader(bytes.as_slice());
+            let cols = rd.headers().unwrap().len();
+            assert!(cols >= 2, "{name}");
+            let mut n = 0;
+            for r in rd.records() {
+                assert_eq!(
+                    r.unwrap_or_else(|e| panic!("{name}: {e}")).len(),
+                    cols,
+                    "{name}"
+                );
+                n += 1;
+            }
+            assert!(n >= 1, "{name} has no rows");
+        }
+        Some("json") => {
+            serde_json::from_slice::<Value>(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        Some("md") => assert!(
+            String::from_utf8(bytes).unwrap().starts_with("# "),
+            "{name}"
+        ),
+        _ => panic!("unexpected file {name}"),
+    }
+}
+
+/// Every file under `dir`, recursively.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            v.extend(walk(&p));
+        } else {
+            v.push(p);
+        }
+    }
+    v.sort();
+    v
+}
 
 #[test]
-#[ignore]
-fn dev_paper_run() {
-    let out = std::env::var("SKYHAUL_REPRO_OUT").unwrap();
-    let o = skyhaul::reproduce::ReproduceOptions {
-        backend: skyhaul::backend::BackendChoice::Cpu,
-        out: out.into(),
-        scenario: std::env::var("SKYHAUL_REPRO_SCENARIO").unwrap_or("paper".into()),
-        seeds: std::env::var("SKYHAUL_REPRO_SEEDS").map(|s| s.parse().unwrap()).unwrap_or(10),
-        ..Default::default()
-    };
-    let s = skyhaul::reproduce::reproduce(&o).unwrap();
-    println!("{s}");
+fn reproduce_writes_every_promised_file_each_parses_and_a_rerun_overwrites() {
+    let r = run();
+    let s = summary(&r.out);
+    let listed = files(&s);
+    for f in &listed {
+        assert!(
+            r.stdout.contains(&f.display().to_string()),
+            "stdout does not name {}",
+            f.display()
+        );
+        check_parses(f);
+    }
+    for (stem, _) in FIGURES {
+        for ext in ["svg", "png", "csv"] {
+            let p = r.out.join("figures").join(format!("{stem}.{ext}"));
+            assert!(listed.contains(&p), "{} is not in the summary", p.display());
+        }
+    }
+    for p in [
+        "report.md",
+        "summary.json",
+        "final-placements.csv",
+        "train/train-report.json",
+        "tables/phase2.csv",
+    ] {
+        assert!(listed.contains(&r.out.join(p)), "{p} missing");
+    }
+    // Nothing but the listed files: no temporary file survives.
+    let mut sorted = listed.clone();
+    sorted.sort();
+    assert_eq!(walk(&r.out), sorted);
+
+    // A second run into the same folder replaces every file and leaves nothing else.
+    let again = reproduce_in(r.dir.path(), &r.out);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(walk(&r.out), sorted);
+    assert_eq!(files(&summary(&r.out)), listed);
+}
+
+/// Rows of a `<method>-summary.csv` as column → value maps, in phase order.
+fn train_summary(out: &Path, method: &str) -> Vec<HashMap<String, f64>> {
+    let mut rd =
+        csv::Reader::from_path(out.join("train").join(format!("{method}-summary.csv"))).unwrap();
+    let h: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    rd.records()
+        .map(|r| {
+            h.iter()
+                .cloned()
+                .zip(r.unwrap().iter().map(|v| v.parse().unwrap_or(f64::NAN)))
+                .collect()
+        })
+        .collect()
+}
+
+fn claim<'a>(s: &'a Value, id: &str) -> &'a Value {
+    s["claims"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no claim {id}"))
+}
+
+fn number(c: &Value, name: &str) -> f64 {
+    let n = c["numbers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|n| n["name"] == name)
+        .unwrap_or_else(|| panic!("no number {name:?} in {}", c["id"]));
+    num(&n["value"])
+}
+
+fn same(a: f64, b: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+}
+
+#[test]
+fn reproduce_report_numbers_match_the_summaries() {
+    let r = run();
+    let s = summary(&r.out);
+    let report = std::fs::read_to_string(r.out.join("report.md")).unwrap();
+    let claims = s["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 6);
+    for c in claims {
+        for n in c["numbers"].as_array().unwrap() {
+            let m = Measured {
+                name: n["name"].as_str().unwrap().into(),
+                value: num(&n["value"]),
+                lo: num(&n["lo"]),
+                hi: num(&n["hi"]),
+                unit: n["unit"].as_str().unwrap().into(),
+            };
+            assert!(
+                report.contains(&number_line(&m)),
+                "report lacks {:?}",
+                number_line(&m)
+            );
+        }
+        let verdict = match c["verdict"].as_str().unwrap() {
+            "holds" => "yes",
+            "partly" => "partly",
+            "does_not_hold" => "no",
+            _ => "not measured",
+        };
+        assert!(report.contains(&format!(
+            "| [{0}](#{0}) | {verdict} |",
+            c["id"].as_str().unwrap()
+        )));
+    }
+    for st in s["stages"].as_array().unwrap() {
+        assert!(report.contains(&format!(
+            "| {} | {:.2} |",
+            st["stage"].as_str().unwrap(),
+            num(&st["seconds"])
+        )));
+    }
+    assert!(report.contains(s["scenario_hash"].as_str().unwrap()));
+    assert!(report.contains(&format!(
+        "tables on backend `cpu` ({})",
+        s["adapter"].as_str().unwrap()
+    )));
+
+    // The claims' numbers are the training summaries' numbers.
+    let decrl = train_summary(&r.out, "decrl-ae-vas");
+    let conv = claim(&s, "convergence");
+    assert!(same(
+        number(
+            conv,
+            "decrl-ae-vas: iterations to 95 % of Opt (seeds that reached it)"
+        ),
+        decrl[0]["iterations_to_95_mean"]
+    ));
+    assert!(same(
+        number(conv, "decrl-ae-vas: seeds that never reached 95 % of Opt"),
+        decrl[0]["never_reached_95"]
+    ));
+    let gap = claim(&s, "validation-gap");
+    for p in 1..decrl.len() {
+        let want = 100.0 * (1.0 - decrl[p]["average_mean"] / decrl[p]["opt_reward"]);
+        assert!(
+            same(
+                number(gap, &format!("phase {p}: gap of the average reward to Opt")),
+                want
+            ),
+            "phase {p}"
+        );
+        let want = 100.0 * (1.0 - decrl[p]["final_mean"] / decrl[p]["opt_reward"]);
+        assert!(
+            same(
+                number(gap, &format!("phase {p}: gap of the final reward to Opt")),
+                want
+            ),
+            "phase {p}"
+        );
+    }
+    let rank = claim(&s, "ranking");
+    for m in [
+        "decrl-ae-vas",
+        "crl",
+        "irl",
+        "decrl-retrained",
+        "hill-climb",
+        "annealing",
+    ] {
+        let t = train_summary(&r.out, m);
+        assert!(
+            same(
+                number(rank, &format!("{m}: average reward, training phase")),
+                t[0]["average_mean"]
+            ),
+            "{m}"
+        );
+        // Validation phases are equally long, so the pooled mean is the mean of the phase means.
+        let v = t[1..].iter().map(|p| p["average_mean"]).sum::<f64>() / (t.len() - 1) as f64;
+        assert!(
+            same(
+                number(rank, &format!("{m}: average reward, validation phases")),
+                v
+            ),
+            "{m}"
+        );
+    }
+    // RL vs Opt: the gaps are those of the KPI figure's rows.
+    let fig9 = kpi_rows(&r.out);
+    let (opt, rl) = (
+        &fig9["six_macro_3uav_opt"],
+        &fig9["six_macro_3uav_decrl_ae_vas"],
+    );
+    let vs = claim(&s, "rl-vs-opt");
+    assert!(same(
+        number(vs, "DL 5 % throughput: Opt minus DecRL-AE&VAS"),
+        opt["dl_p5"] - rl["dl_p5"]
+    ));
+    assert!(same(
+        number(vs, "UL 50 % throughput: Opt minus DecRL-AE&VAS"),
+        opt["ul_p50"] - rl["ul_p50"]
+    ));
+    assert!(same(
+        number(vs, "UL drop rate: DecRL-AE&VAS minus Opt"),
+        100.0 * (rl["drop_ul"] - opt["drop_ul"])
+    ));
+    assert_eq!(fmt_number(f64::NAN), "n/a");
+}
+
+/// The rows of fig9-kpis.csv by case, column → value.
+fn kpi_rows(out: &Path) -> HashMap<String, HashMap<String, f64>> {
+    let mut rd = csv::Reader::from_path(out.join("figures/fig9-kpis.csv")).unwrap();
+    let h: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    rd.records()
+        .map(|r| {
+            let r = r.unwrap();
+            let row = h
+                .iter()
+                .cloned()
+                .zip(r.iter().map(|v| v.parse().unwrap_or(f64::NAN)))
+                .collect();
+            (r[0].to_string(), row)
+        })
+        .collect()
+}
+
+fn kpis_of(row: &HashMap<String, f64>) -> [f64; 6] {
+    Kpis::NAMES.map(|n| row[n])
+}
+
+#[test]
+fn reproduce_kpi_figure_opt_row_is_the_tables_best_row() {
+    let r = run();
+    let t0 = PhaseTable::read(&r.out.join("tables"), 0, None).unwrap();
+    let best = &t0.rows[skyhaul::oracle::argmax_reward(&t0.rows)];
+    let rows = kpi_rows(&r.out);
+    let opt = &rows["six_macro_3uav_opt"];
+    // Exact equality: both went through f64's shortest round-trip formatting.
+    assert_eq!(kpis_of(opt), best.kpi.mc.to_array());
+    assert_eq!(opt["placement"], best.index as f64);
+    assert_eq!(
+        kpis_of(&rows["seven_macro"]),
+        t0.meta.reference.seven_macro.mc.to_array()
+    );
+    assert_eq!(
+        kpis_of(&rows["six_macro"]),
+        t0.meta.reference.six_macro.mc.to_array()
+    );
+
+    // The RL row is the mean over seeds of the KPIs at DecRL-AE&VAS's final phase-0 placements.
+    let mut rd = csv::Reader::from_path(r.out.join("final-placements.csv")).unwrap();
+    let finals: Vec<usize> = rd
+        .records()
+        .map(|x| x.unwrap())
+        .filter(|x| &x[0] == "decrl-ae-vas" && &x[2] == "0")
+        .map(|x| x[3].parse().unwrap())
+        .collect();
+    assert_eq!(finals.len(), SEEDS);
+    let rl = kpis_of(&rows["six_macro_3uav_decrl_ae_vas"]);
+    for k in 0..6 {
+        let want = finals
+            .iter()
+            .map(|&i| t0.rows[i].kpi.mc.to_array()[k])
+            .sum::<f64>()
+            / SEEDS as f64;
+        assert!(same(rl[k], want), "{}: {} vs {want}", Kpis::NAMES[k], rl[k]);
+    }
+}
+
+#[test]
+fn reproduce_refuses_zero_seeds_and_names_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+        .args(["reproduce", "--seeds", "0", "--backend", "cpu", "--out"])
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds"));
+    // Refused before any work: nothing was written.
+    assert!(!dir.path().join("out").exists());
 }
