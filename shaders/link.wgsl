@@ -104,23 +104,11 @@ fn associate(usr: GpuUser) -> Assoc {
     return a;
 }
 
+// Users per cell were counted by the pass over the users in `ul_interference`; this books
+// each UAV's users on its donor (b_m, b(d)).
 fn cell_load() {
-    let nc = P.n_macro;
     for (var c = 0u; c < MAX_MACRO; c++) {
-        n_macro_load[c] = 0u;
         b_donor[c] = 0u;
-    }
-    for (var j = 0u; j < UAV_CELLS; j++) {
-        n_uav_load[j] = 0u;
-    }
-    for (var u = 0u; u < P.n_users; u++) {
-        load_cand_users(u);
-        let cell = associate(users[u]).cell;
-        if cell < nc {
-            n_macro_load[cell] += 1u;
-        } else {
-            n_uav_load[cell - nc] += 1u;
-        }
     }
     for (var m = 0u; m < UAVS; m++) {
         b_load[m] = n_uav_load[SECTORS * m] + n_uav_load[SECTORS * m + 1u] + n_uav_load[SECTORS * m + 2u];
@@ -128,21 +116,30 @@ fn cell_load() {
     }
 }
 
-// One pass over the users does both UL sums of link.rs: the macro receivers (start from the
-// host's totals, move the UAV users) and the UAV sectors (every user outside the sector).
+// One pass over the users does the cell counts of `cell_load` and both UL sums of link.rs:
+// the macro receivers (start from the host's totals, move the UAV users) and the UAV sectors
+// (every user outside the sector). Neither per-user sum needs the loads, only the final
+// backhaul terms and the activity mask do, so the CPU's two passes become one here.
 fn ul_interference() {
     let nc = P.n_macro;
-    for (var v = 0u; v < nc; v++) {
-        i1[v] = ul_macro_users_mw(v);
-        i2[v] = ul_macro_users_mw(v);
+    for (var v = 0u; v < MAX_MACRO; v++) {
+        i1[v] = select(0.0, ul_macro_users_mw(v), v < nc);
+        i2[v] = i1[v];
+        n_macro_load[v] = 0u;
     }
     for (var j = 0u; j < UAV_CELLS; j++) {
         i2_uav[j] = 0.0;
+        n_uav_load[j] = 0u;
     }
     for (var u = 0u; u < P.n_users; u++) {
         let usr = users[u];
         load_cand_users(u);
         let a = associate(usr);
+        if a.cell < nc {
+            n_macro_load[a.cell] += 1u;
+        } else {
+            n_uav_load[a.cell - nc] += 1u;
+        }
         if a.cell >= nc {
             for (var v = 0u; v < MAX_MACRO; v++) {
                 if v < nc {
@@ -164,6 +161,7 @@ fn ul_interference() {
             }
         }
     }
+    cell_load();
     for (var m = 0u; m < UAVS; m++) {
         if b_load[m] == 0u {
             continue;
@@ -209,23 +207,31 @@ fn backhaul(m: u32) -> Backhaul {
     );
 }
 
-// `silent` of link.rs as a slot: the backhaul slots (DL1) silence cells inactive there, the
-// access slots (DL2) cells without users.
-fn macro_dl_power(u: u32, usr: GpuUser, include_best: bool, backhaul_slot: bool) -> f32 {
-    var p = usr.dl_other_macro_mw;
-    if include_best {
-        p += usr.rsrp_macro_mw;
-    }
+// DL power at user `u` from the macro cells on air [mW], for the three slots link.rs asks
+// `macro_dl_power` for, in one pass over the cells (three passes cost three times the loads):
+// x = DL1 without the best macro (cells silent in the backhaul slots removed), y = DL2
+// without the best macro, z = DL2 with it (cells without users removed).
+fn macro_dl_power(u: u32, usr: GpuUser) -> vec3<f32> {
+    var silent_bh = 0.0;
+    var silent_acc = 0.0;
+    var best_silent = 0.0;
     for (var c = 0u; c < MAX_MACRO; c++) {
-        var silent = !active_access(c);
-        if backhaul_slot {
-            silent = !active_backhaul(c);
-        }
-        if c < P.n_macro && silent && (include_best || c != usr.best_macro) {
-            p -= p_macro_mw() * g_mu_at(c, u);
+        if c < P.n_macro {
+            let acc = !active_access(c);
+            let bh = !active_backhaul(c);
+            if acc || bh {
+                let p = p_macro_mw() * g_mu_at(c, u);
+                if c == usr.best_macro {
+                    best_silent = select(0.0, p, acc);
+                } else {
+                    silent_bh += select(0.0, p, bh);
+                    silent_acc += select(0.0, p, acc);
+                }
+            }
         }
     }
-    return p;
+    let other = usr.dl_other_macro_mw;
+    return vec3<f32>(other - silent_bh, other - silent_acc, other + usr.rsrp_macro_mw - silent_acc - best_silent);
 }
 
 // Needs load_cand_users(u) first; `own` is a UAV cell index or UAV_CELLS for none.
@@ -243,12 +249,14 @@ fn uav_dl_power(own: u32) -> f32 {
 }
 
 // (DL, UL) rate [bit/s], DROPPED when dropped.
-fn macro_user_rates(u: u32, usr: GpuUser, c: u32, p_ul: f32) -> vec2<f32> {
+// `pm` = macro_dl_power(u), `pu` = uav_dl_power(none): computed once before the branch,
+// since a SIMD lane group runs both branches whenever its placements disagree.
+fn macro_user_rates(u: u32, usr: GpuUser, c: u32, p_ul: f32, pm: vec3<f32>, pu: f32) -> vec2<f32> {
     let w = bandwidth_hz();
     let n0 = noise_mw();
     let s = usr.rsrp_macro_mw;
-    let i_dl1 = macro_dl_power(u, usr, false, true);
-    let i_dl2 = macro_dl_power(u, usr, false, false) + uav_dl_power(UAV_CELLS);
+    let i_dl1 = pm.x;
+    let i_dl2 = pm.y + pu;
     let sinr1 = s / (i_dl1 + n0);
     let sinr2 = s / (i_dl2 + n0);
     let share1 = 1.0 / f32(n_macro_load[c] + b_donor[c]);
@@ -266,15 +274,16 @@ fn macro_user_rates(u: u32, usr: GpuUser, c: u32, p_ul: f32) -> vec2<f32> {
     return r;
 }
 
-// Needs load_cand_users(u) first; `j` the UAV cell (3m + s).
-fn uav_user_rates(u: u32, usr: GpuUser, j: u32, p_ul: f32) -> vec2<f32> {
+// Needs load_cand_users(u) first; `j` the UAV cell (3m + s); `pm` = macro_dl_power(u),
+// `pu` = uav_dl_power(j).
+fn uav_user_rates(u: u32, usr: GpuUser, j: u32, p_ul: f32, pm: vec3<f32>, pu: f32) -> vec2<f32> {
     let w = bandwidth_hz();
     let n0 = noise_mw();
     let m = j / SECTORS;
     let s = j % SECTORS;
     let gain = cu[m].g_au[s];
     let b = bh[m];
-    let i_dl = macro_dl_power(u, usr, true, false) + uav_dl_power(j);
+    let i_dl = pm.z + pu;
     let sinr_dl = p_uav_mw() * gain / (i_dl + n0);
     let share = 1.0 / f32(n_uav_load[j]);
     let per_user = f32(b_load[m]);
@@ -425,7 +434,6 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     cand[1] = P.offsets.y + (index / n2) % n1;
     cand[2] = P.offsets.z + index % n2;
 
-    cell_load();
     ul_interference();
     for (var m = 0u; m < UAVS; m++) {
         bh[m] = backhaul(m);
@@ -446,11 +454,14 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let usr = users[u];
         load_cand_users(u);
         let a = associate(usr);
+        let on_uav = a.cell >= nc;
+        let pm = macro_dl_power(u, usr);
+        let pu = uav_dl_power(select(UAV_CELLS, a.cell - nc, on_uav));
         var rates: vec2<f32>;
-        if a.cell < nc {
-            rates = macro_user_rates(u, usr, a.cell, a.p_ul);
+        if on_uav {
+            rates = uav_user_rates(u, usr, a.cell - nc, a.p_ul, pm, pu);
         } else {
-            rates = uav_user_rates(u, usr, a.cell - nc, a.p_ul);
+            rates = macro_user_rates(u, usr, a.cell, a.p_ul, pm, pu);
         }
         let dl = rates.x / 1e6;
         let ul = rates.y / 1e6;

@@ -11,6 +11,7 @@ use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
@@ -367,8 +368,7 @@ impl MapData {
     }
 
     fn draw_uavs<DB: DrawingBackend>(&self, chart: &mut Chart2d<'_, DB>) -> DrawResult<DB> {
-        for m in 0..UAVS {
-            let c = UAV_COLOURS[m];
+        for (m, &c) in UAV_COLOURS.iter().enumerate() {
             chart
                 .draw_series(
                     self.candidates[m]
@@ -378,8 +378,7 @@ impl MapData {
                 .label(format!("UAV{} candidates", m + 1))
                 .legend(move |(x, y)| Cross::new((x + 9, y), 5, c.stroke_width(2)));
         }
-        for m in 0..UAVS {
-            let c = UAV_COLOURS[m];
+        for (m, &c) in UAV_COLOURS.iter().enumerate() {
             let [x, y, z] = self.opt[m];
             let (id, dx, dy) = self.donors[m];
             chart.draw_series(DashedLineSeries::new(
@@ -484,8 +483,7 @@ impl Figure for BackhaulRange {
             disc,
             RED.mix(0.6).stroke_width(1),
         )))?;
-        for m in 0..UAVS {
-            let c = UAV_COLOURS[m];
+        for (m, &c) in UAV_COLOURS.iter().enumerate() {
             let pts: Vec<&BackhaulPoint> = self.points.iter().filter(|p| p.uav == m).collect();
             chart
                 .draw_series(pts.iter().map(|p| {
@@ -730,7 +728,8 @@ impl GroupedBars {
             .flat_map(|s| s.1.iter().flat_map(|b| [b.value, b.lo, b.hi]));
         let refs = self.reference.iter().flat_map(|r| r.1.iter().copied());
         let (lo, hi) = finite_range(vals.chain(refs));
-        if !(lo <= hi) {
+        // finite_range of nothing is (+inf, -inf).
+        if lo > hi {
             return (0.0, 1.0);
         }
         let top = if hi > 0.0 { hi * 1.12 } else { 1.0 };
@@ -787,12 +786,11 @@ impl GroupedBars {
             });
             chart.draw_series(rects)?;
             if self.values {
+                // Above the whisker when there is one, centred on the bar.
+                let above = font(13).pos(Pos::new(HPos::Center, VPos::Bottom));
                 let labels = bars.iter().enumerate().map(|(g, b)| {
-                    Text::new(
-                        tick(&b.value),
-                        (left(g) + 0.3 * w, b.value + 0.02 * (y1 - y0)),
-                        font(13),
-                    )
+                    let y = b.value.max(b.hi) + 0.01 * (y1 - y0);
+                    Text::new(tick(&b.value), (left(g) + 0.5 * w, y), above.clone())
                 });
                 chart.draw_series(labels)?;
             }

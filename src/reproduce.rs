@@ -154,6 +154,8 @@ pub struct Claim {
     /// How we measure it and the rule for the verdict.
     pub method: String,
     pub verdict: Verdict,
+    /// One line of the measured result for the report's overview table.
+    pub headline: String,
     pub numbers: Vec<Measured>,
 }
 
@@ -765,7 +767,8 @@ fn mean_bh(r: &crate::table::TableRow) -> f64 {
 fn backhaul_range(s: &Scenario, t0: &PhaseTable) -> BackhaulRange {
     let p = Placements::new(s);
     // (uav, ix, iy) → (x, y, count, min, max) over every placement with that ground point.
-    let mut acc: BTreeMap<(usize, usize, usize), (f64, f64, usize, f64, f64)> = BTreeMap::new();
+    type Range = (f64, f64, usize, f64, f64);
+    let mut acc: BTreeMap<(usize, usize, usize), Range> = BTreeMap::new();
     for r in &t0.rows {
         let v = mean_bh(r);
         for (m, c) in p.decode(r.index).iter().enumerate() {
@@ -934,9 +937,9 @@ fn write_curves_csv(
                     p.to_string(),
                     i.to_string(),
                     x.to_string(),
-                    c.mean[i].to_string(),
-                    c.lo[i].to_string(),
-                    c.hi[i].to_string(),
+                    reward6(c.mean[i]),
+                    reward6(c.lo[i]),
+                    reward6(c.hi[i]),
                     report.opt_reward[p].to_string(),
                 ]);
             }
@@ -957,6 +960,16 @@ fn write_curves_csv(
         rows,
         &mut Vec::new(),
     )
+}
+
+/// A reward in [0, 1] with 6 decimals: the curves files would double in size at full
+/// precision without a visible difference; `train/train-report.json` keeps every digit.
+fn reward6(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.6}")
+    } else {
+        String::new()
+    }
 }
 
 fn validation_average(report: &TrainReport) -> GroupedBars {
@@ -1172,6 +1185,7 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
     let opt = report.opt_reward[0];
     let mut numbers = Vec::new();
     let mut verdict = Verdict::NotMeasured;
+    let mut headline = "DecRL-AE&VAS not trained".to_string();
     for m in [Method::DecrlAeVas, Method::Crl, Method::Irl] {
         let Some(t) = trace(traces, m) else { continue };
         let reach = reach_95(t, opt);
@@ -1193,6 +1207,13 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
             } else {
                 Verdict::DoesNotHold
             };
+            headline = format!(
+                "{} iterations {} ({} of {} seeds reached 95 % of Opt)",
+                fmt_number(it.value),
+                interval_text(&it),
+                reach.len() - never,
+                reach.len()
+            );
         }
         numbers.push(it);
         numbers.push(exact(
@@ -1224,13 +1245,25 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
             fmt_number(opt)
         ),
         verdict,
+        headline,
         numbers,
     }
+}
+
+/// Smallest and largest finite value, None if there is none.
+fn finite_range(v: &[f64]) -> Option<(f64, f64)> {
+    v.iter()
+        .filter(|x| x.is_finite())
+        .fold(None, |acc, &x| match acc {
+            None => Some((x, x)),
+            Some((a, b)) => Some((a.min(x), b.max(x))),
+        })
 }
 
 fn validation_gap(report: &TrainReport) -> Claim {
     let mut numbers = Vec::new();
     let mut verdict = Verdict::NotMeasured;
+    let mut gaps = Vec::new();
     if let Some(m) = report
         .methods
         .iter()
@@ -1257,6 +1290,7 @@ fn validation_gap(report: &TrainReport) -> Claim {
             if gap(s.average_mean) <= 6.0 {
                 within += 1;
             }
+            gaps.push(gap(s.average_mean));
         }
         verdict = match within {
             _ if phases.is_empty() => Verdict::NotMeasured,
@@ -1272,7 +1306,38 @@ fn validation_gap(report: &TrainReport) -> Claim {
                  Holds if the average-reward gap is at most 6 % in every validation phase, partly if in some."
             .into(),
         verdict,
+        headline: match finite_range(&gaps) {
+            Some((lo, hi)) => format!(
+                "average-reward gap to Opt {} % to {} % over the {} validation phases",
+                fmt_number(lo),
+                fmt_number(hi),
+                gaps.len()
+            ),
+            None => "no validation phase".into(),
+        },
         numbers,
+    }
+}
+
+/// The paper's methods in decreasing order of `avg`, e.g. "crl > decrl-ae-vas > irl".
+fn order(avg: &BTreeMap<&str, f64>) -> String {
+    let paper = [
+        Method::DecrlAeVas,
+        Method::Crl,
+        Method::Irl,
+        Method::DecrlRetrained,
+    ];
+    let mut v: Vec<(&str, f64)> = avg
+        .iter()
+        .filter(|(m, _)| paper.iter().any(|p| p.name() == **m))
+        .map(|(m, a)| (*m, *a))
+        .collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let names: Vec<&str> = v.iter().map(|x| x.0).collect();
+    if names.is_empty() {
+        "n/a".into()
+    } else {
+        names.join(" > ")
     }
 }
 
@@ -1330,6 +1395,11 @@ fn ranking(traces: &[Traces], phases: usize) -> Claim {
                  Holds if both orders hold, partly if one does. Hill climbing and annealing are beyond the paper and do not enter the verdict."
             .into(),
         verdict,
+        headline: format!(
+            "training: {}; validation: {}",
+            order(&train_avg),
+            order(&val_avg)
+        ),
         numbers,
     }
 }
@@ -1403,6 +1473,12 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     } else {
         Verdict::DoesNotHold
     };
+    let headline = format!(
+        "mean improvement {} % {}; {} of 6 KPIs improve",
+        fmt_number(o.value),
+        interval_text(&o),
+        improved
+    );
     numbers.push(o);
     Claim {
         id: "uav-gain".into(),
@@ -1411,6 +1487,7 @@ fn uav_gain(t0: &PhaseTable, rl: &RlKpis) -> Claim {
                  mean over seeds with 95 % interval (n/a where the 6-macro value is 0). Holds if all six KPIs improve and their mean improvement is 80 % ± 20 pp; partly if only one of the two."
             .into(),
         verdict,
+        headline,
         numbers,
     }
 }
@@ -1464,6 +1541,10 @@ fn seven_macro_gap(t0: &PhaseTable, rl: &RlKpis) -> Claim {
                  Holds if the UL 5 % throughput is better and the five other KPIs are worse; partly if some of the six match."
             .into(),
         verdict,
+        headline: format!(
+            "{matches} of 6 KPIs as the paper says; UL 5 % throughput {} Mbps vs 7 macro",
+            fmt_number(numbers[3].value)
+        ),
         numbers,
     }
 }
@@ -1472,19 +1553,13 @@ fn rl_vs_opt(t0: &PhaseTable, rl: &RlKpis) -> Claim {
     let opt = t0.meta.opt.kpi.mc.to_array();
     let mut numbers = Vec::new();
     let mut ok = 0;
-    for k in 0..6 {
+    for (k, &o) in opt.iter().enumerate() {
         // Throughput gap in Mbps (Opt − RL); drop gap in percentage points (RL − Opt).
         let v: Vec<f64> = rl
             .per_seed
             .iter()
             .map(|x| x.to_array()[k])
-            .map(|x| {
-                if k < 2 {
-                    100.0 * (x - opt[k])
-                } else {
-                    opt[k] - x
-                }
-            })
+            .map(|x| if k < 2 { 100.0 * (x - o) } else { o - x })
             .collect();
         let (unit, limit, what) = if k < 2 {
             ("pp", 3.0, "DecRL-AE&VAS minus Opt")
@@ -1497,6 +1572,20 @@ fn rl_vs_opt(t0: &PhaseTable, rl: &RlKpis) -> Claim {
         }
         numbers.push(m);
     }
+    // Relative throughput gaps, after the six absolute ones so that the headline's slices hold.
+    for (k, &o) in opt.iter().enumerate().skip(2) {
+        let v: Vec<f64> = rl
+            .per_seed
+            .iter()
+            .map(|x| 100.0 * (o - x.to_array()[k]) / o)
+            .filter(|x| x.is_finite())
+            .collect();
+        numbers.push(stat(
+            format!("{}: (Opt minus DecRL-AE&VAS) / Opt", kpi_label(k)),
+            &v,
+            "%",
+        ));
+    }
     let verdict = match ok {
         6 => Verdict::Holds,
         0 => Verdict::DoesNotHold,
@@ -1506,11 +1595,26 @@ fn rl_vs_opt(t0: &PhaseTable, rl: &RlKpis) -> Claim {
         id: "rl-vs-opt".into(),
         paper: "DecRL-AE&VAS gives a throughput of about 10 Mbps and a drop rate only about 2 % to 3 % less than the global best solution (\"6 Macro-BSs with 3 UAV-BSs Opt\", Fig. 9).".into(),
         method: "Phase 0, MC users: Opt's KPI minus DecRL-AE&VAS's (final placement per seed) for the four throughputs [Mbps], and DecRL-AE&VAS's drop rate minus Opt's [percentage points]; \
-                 mean over seeds with 95 % interval. Holds if every throughput gap is at most 10 Mbps and every drop gap at most 3 pp; partly if some are."
+                 mean over seeds with 95 % interval. Holds if every throughput gap is at most 10 Mbps and every drop gap at most 3 pp; partly if some are. \
+                 The text of the paper does not give its absolute throughputs; where ours are far below 10 Mbps the absolute rule is weak, so the relative gaps are listed too (not in the verdict)."
             .into(),
         verdict,
+        headline: format!(
+            "throughput gaps up to {} Mbps, drop-rate gaps up to {} pp",
+            fmt_number(worst(&numbers[2..6])),
+            fmt_number(worst(&numbers[..2]))
+        ),
         numbers,
     }
+}
+
+/// The largest mean among `numbers` (NaN if none is finite).
+fn worst(numbers: &[Measured]) -> f64 {
+    numbers
+        .iter()
+        .map(|m| m.value)
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::max)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1536,20 +1640,29 @@ fn git_commit() -> String {
     }
 }
 
-/// The markdown line of a measured number; the integration test looks for exactly this.
-pub fn number_line(m: &Measured) -> String {
-    let ci = if m.lo == m.hi || !(m.lo.is_finite() && m.hi.is_finite()) {
+/// "[lo, hi]" of a measured number, "—" when it has no interval (one seed, exact values).
+pub fn interval_text(m: &Measured) -> String {
+    if m.lo == m.hi || !(m.lo.is_finite() && m.hi.is_finite()) {
         "—".to_string()
     } else {
         format!("[{}, {}]", fmt_number(m.lo), fmt_number(m.hi))
-    };
+    }
+}
+
+/// The markdown line of a measured number; the integration test looks for exactly this.
+pub fn number_line(m: &Measured) -> String {
     format!(
         "| {} | {} | {} | {} |",
         m.name,
         fmt_number(m.value),
-        ci,
+        interval_text(m),
         m.unit
     )
+}
+
+/// The overview-table line of a claim; the integration test looks for exactly this.
+pub fn claim_line(c: &Claim) -> String {
+    format!("| [{0}](#{0}) | {1} | {2} |", c.id, c.headline, c.verdict)
 }
 
 fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainReport) -> String {
@@ -1567,10 +1680,10 @@ fn report_markdown(s: &ReproduceSummary, tables: &[PhaseTable], report: &TrainRe
     line("");
     line("## Claims");
     line("");
-    line("| claim | holds? |");
-    line("|---|---|");
+    line("| claim | measured (95 % interval) | holds? |");
+    line("|---|---|---|");
     for c in &s.claims {
-        line(&format!("| [{}](#{}) | {} |", c.id, c.id, c.verdict));
+        line(&claim_line(c));
     }
     for c in &s.claims {
         line("");

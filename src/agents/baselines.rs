@@ -41,6 +41,8 @@ pub fn irl(settings: &AgentSettings, rng: ChaCha8Rng) -> DecRl {
 pub struct Crl {
     dqn: Dqn,
     epsilon: f64,
+    /// Team reward received on arriving at the current placement (None before the start).
+    r_now: Option<f64>,
     settings: AgentSettings,
     rng: ChaCha8Rng,
 }
@@ -52,6 +54,7 @@ impl Crl {
         Crl {
             dqn,
             epsilon: 1.0,
+            r_now: None,
             settings: settings.clone(),
             rng,
         }
@@ -59,18 +62,21 @@ impl Crl {
 
     fn step(&mut self, env: &mut Env) -> Observation {
         let s = env.joint_state();
+        let r_s = *self.r_now.get_or_insert_with(|| team_reward(&env.observe().m));
         // One coin per step: the whole joint move is random or the whole move is greedy.
         let moves: Vec<usize> = if self.rng.random::<f64>() < self.epsilon {
             (0..UAVS).map(|_| self.rng.random_range(0..MOVES)).collect()
         } else {
-            self.dqn.greedy(&s)
+            self.dqn.greedy(&s, &mut self.rng)
         };
         let obs = env.step(std::array::from_fn(|m| moves[m]));
         let r = team_reward(&obs.m);
+        self.r_now = Some(r);
         self.dqn.remember(Transition {
             s,
             a: moves,
             r,
+            r_s,
             s2: env.joint_state(),
         });
         for _ in 0..self.settings.gradient_steps {
@@ -98,29 +104,15 @@ impl Runner for Crl {
     }
 }
 
-/// The best placement a search has visited in the current phase: what it would answer if
-/// stopped now, and what its curve shows.
-#[derive(Debug, Clone, Copy)]
-struct Best {
-    obs: Observation,
-    value: f64,
-}
-
-impl Best {
-    fn offer(slot: &mut Option<Best>, obs: Observation) {
-        let value = team_reward(&obs.m);
-        if slot.is_none_or(|b| value > b.value) {
-            *slot = Some(Best { obs, value });
-        }
-    }
-
-    fn record(slot: &Option<Best>, env: &Env) -> Record {
-        let obs = slot.map_or_else(|| env.observe(), |b| b.obs);
-        Record {
-            obs,
-            agent_rewards: [team_reward(&obs.m); UAVS],
-            epsilon: f64::NAN,
-        }
+/// What a search reports after an iteration: the placement where the UAVs are now (the
+/// last one looked up), like the learners — what a deployed system delivers, probes
+/// included. The best placement visited is tracked for every method alike in `train::run`.
+fn held(env: &Env) -> Record {
+    let obs = env.observe();
+    Record {
+        obs,
+        agent_rewards: [team_reward(&obs.m); UAVS],
+        epsilon: f64::NAN,
     }
 }
 
@@ -150,7 +142,6 @@ pub struct HillClimb {
     value: f64,
     untried: Vec<(usize, usize)>,
     stale: bool,
-    best: Option<Best>,
 }
 
 impl HillClimb {
@@ -163,7 +154,6 @@ impl HillClimb {
             value: f64::NEG_INFINITY,
             untried: Vec::new(),
             stale: true,
-            best: None,
         }
     }
 
@@ -179,7 +169,6 @@ impl HillClimb {
             self.stale = false;
             let obs = env.place(self.incumbent);
             self.accept(obs, self.incumbent);
-            Best::offer(&mut self.best, obs);
             return;
         }
         let next = loop {
@@ -195,7 +184,6 @@ impl HillClimb {
         };
         let to = next.unwrap_or_else(|| env.random_candidates(&mut self.rng));
         let obs = env.place(to);
-        Best::offer(&mut self.best, obs);
         if next.is_none() || team_reward(&obs.m) > self.value {
             self.accept(obs, to);
         }
@@ -208,14 +196,13 @@ impl Runner for HillClimb {
             self.incumbent = env.candidates();
         }
         self.stale = true;
-        self.best = None;
     }
 
     fn iterate(&mut self, env: &mut Env) -> Record {
         for _ in 0..self.steps {
             self.step(env);
         }
-        Best::record(&self.best, env)
+        held(env)
     }
 }
 
@@ -233,7 +220,6 @@ pub struct Annealing {
     value: f64,
     step_in_phase: usize,
     phase_steps: usize,
-    best: Option<Best>,
     started: bool,
 }
 
@@ -249,7 +235,6 @@ impl Annealing {
             value: 0.0,
             step_in_phase: 0,
             phase_steps: 1,
-            best: None,
             started: false,
         }
     }
@@ -263,7 +248,6 @@ impl Annealing {
         if self.step_in_phase == 0 {
             let obs = env.place(self.current);
             self.value = team_reward(&obs.m);
-            Best::offer(&mut self.best, obs);
             self.step_in_phase += 1;
             return;
         }
@@ -279,7 +263,6 @@ impl Annealing {
             }
         }
         let obs = env.place(to);
-        Best::offer(&mut self.best, obs);
         let delta = team_reward(&obs.m) - self.value;
         let t = self.temperature();
         if delta >= 0.0 || self.rng.random::<f64>() < (delta / t).exp() {
@@ -298,14 +281,13 @@ impl Runner for Annealing {
         }
         self.step_in_phase = 0;
         self.phase_steps = iterations * self.steps;
-        self.best = None;
     }
 
     fn iterate(&mut self, env: &mut Env) -> Record {
         for _ in 0..self.steps {
             self.step(env);
         }
-        Best::record(&self.best, env)
+        held(env)
     }
 }
 
@@ -337,10 +319,11 @@ mod tests {
         env.place([0, 0, 0]);
         let mut hc = HillClimb::new(&AgentSettings::default(), stream(1, "test-hc", &[]));
         hc.start_phase(&mut env, 0, 300);
-        let mut last = None;
-        for _ in 0..300 {
-            last = Some(hc.iterate(&mut env));
-        }
-        assert_eq!(last.unwrap().obs.index, p.index(peak));
+        // The record is the placement held (the last probe), so the climber must have stood
+        // on the peak at some iteration.
+        let held: Vec<usize> = (0..300).map(|_| hc.iterate(&mut env).obs.index).collect();
+        assert!(held.contains(&p.index(peak)));
+        // Once there, every probe of a neighbour is worse: it is kept as the incumbent.
+        assert_eq!(hc.incumbent, peak);
     }
 }

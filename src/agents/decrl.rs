@@ -115,7 +115,7 @@ impl DecRl {
     }
 
     fn choose(&mut self, m: usize, state: &[f64]) -> usize {
-        let greedy = self.agents[m].dqn.greedy(state)[0];
+        let greedy = self.agents[m].dqn.greedy(state, &mut self.rng)[0];
         let a = &self.agents[m];
         if !self.variant.ae_vas {
             return epsilon_greedy(greedy, MOVES, a.epsilon, &mut self.rng);
@@ -144,6 +144,7 @@ impl DecRl {
                 s: states[m].clone(),
                 a: vec![moves[m]],
                 r: rewards[m],
+                r_s: a.r_now,
                 s2,
             });
             for _ in 0..self.settings.gradient_steps {

@@ -16,27 +16,43 @@ use rand_chacha::ChaCha8Rng;
 pub struct Mlp {
     sizes: Vec<usize>,
     params: Vec<f64>,
+    /// Start of each layer's block in `params` (kept so that passes need no allocation).
+    offsets: Vec<usize>,
 }
 
 impl Mlp {
     /// A network of layer widths `sizes` (input first, output last), He-initialised from
     /// `rng`: uniform weights of variance 2/fan_in keep ReLU activations at unit scale; the
-    /// output layer uses 1/fan_in so the initial Q-values are small; biases start at 0.
-    pub fn new(sizes: &[usize], rng: &mut ChaCha8Rng) -> Self {
-        let n = (0..sizes.len() - 1)
-            .map(|l| (sizes[l] + 1) * sizes[l + 1])
-            .sum();
+    /// output layer's weights are drawn with variance `output_gain`/fan_in (0 gives an all-zero
+    /// output layer: every output starts equal, see `DqnConfig::output_gain`); biases start
+    /// at 0.
+    pub fn new(sizes: &[usize], output_gain: f64, rng: &mut ChaCha8Rng) -> Self {
+        let mut offsets = Vec::with_capacity(sizes.len());
+        let mut n = 0;
+        for l in 0..sizes.len() - 1 {
+            offsets.push(n);
+            n += (sizes[l] + 1) * sizes[l + 1];
+        }
         let mut params = Vec::with_capacity(n);
         for l in 0..sizes.len() - 1 {
             let (fan_in, fan_out) = (sizes[l], sizes[l + 1]);
-            let gain = if l + 2 == sizes.len() { 1.0 } else { 2.0 };
+            let gain = if l + 2 == sizes.len() {
+                output_gain
+            } else {
+                2.0
+            };
             let bound = (3.0 * gain / fan_in as f64).sqrt();
-            params.extend((0..fan_in * fan_out).map(|_| rng.random_range(-bound..bound)));
+            if bound > 0.0 {
+                params.extend((0..fan_in * fan_out).map(|_| rng.random_range(-bound..bound)));
+            } else {
+                params.extend(std::iter::repeat_n(0.0, fan_in * fan_out));
+            }
             params.extend(std::iter::repeat_n(0.0, fan_out));
         }
         Mlp {
             sizes: sizes.to_vec(),
             params,
+            offsets,
         }
     }
 
@@ -76,8 +92,8 @@ impl Mlp {
         acts.resize_with(layers + 1, Vec::new);
         acts[0].clear();
         acts[0].extend_from_slice(x);
-        let mut off = 0;
         for l in 0..layers {
+            let off = self.offsets[l];
             let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
             let w = &self.params[off..off + n_in * n_out];
             let b = &self.params[off + n_in * n_out..off + (n_in + 1) * n_out];
@@ -92,43 +108,61 @@ impl Mlp {
                     z
                 }
             }));
-            off += (n_in + 1) * n_out;
         }
     }
 
     /// Adds to `grad` the gradient of a loss with respect to the parameters, given the
     /// activations of `forward_cached` and the loss's gradient `dout` w.r.t. the output.
     pub fn backward(&self, acts: &[Vec<f64>], dout: &[f64], grad: &mut [f64]) {
+        let mut scratch = (Vec::new(), Vec::new());
+        self.backward_with(acts, dout, grad, &mut scratch);
+    }
+
+    /// `backward` with caller-owned scratch buffers (a mini-batch makes thousands of passes).
+    /// Rows whose output error is exactly 0 are skipped: a DQN loss touches one output per
+    /// branch, so the wide output layer costs almost nothing.
+    pub fn backward_with(
+        &self,
+        acts: &[Vec<f64>],
+        dout: &[f64],
+        grad: &mut [f64],
+        scratch: &mut (Vec<f64>, Vec<f64>),
+    ) {
         let layers = self.sizes.len() - 1;
-        let mut offsets = Vec::with_capacity(layers);
-        let mut off = 0;
-        for l in 0..layers {
-            offsets.push(off);
-            off += (self.sizes[l] + 1) * self.sizes[l + 1];
-        }
-        let mut delta = dout.to_vec();
+        let (delta, next) = scratch;
+        delta.clear();
+        delta.extend_from_slice(dout);
         for l in (0..layers).rev() {
-            let (n_in, n_out, off) = (self.sizes[l], self.sizes[l + 1], offsets[l]);
+            let (n_in, n_out, off) = (self.sizes[l], self.sizes[l + 1], self.offsets[l]);
             let input = &acts[l];
-            for i in 0..n_out {
+            let w = &self.params[off..off + n_in * n_out];
+            if l > 0 {
+                next.clear();
+                next.resize(n_in, 0.0);
+            }
+            for (i, &d) in delta.iter().enumerate() {
+                if d == 0.0 {
+                    continue;
+                }
                 let row = &mut grad[off + i * n_in..off + (i + 1) * n_in];
                 for (g, x) in row.iter_mut().zip(input) {
-                    *g += delta[i] * x;
+                    *g += d * x;
                 }
-                grad[off + n_in * n_out + i] += delta[i];
+                grad[off + n_in * n_out + i] += d;
+                if l > 0 {
+                    for (n, wij) in next.iter_mut().zip(&w[i * n_in..(i + 1) * n_in]) {
+                        *n += wij * d;
+                    }
+                }
             }
             if l > 0 {
-                let w = &self.params[off..off + n_in * n_out];
                 // ReLU'(z) = 1 where the activation is positive (its output is max(z, 0)).
-                delta = (0..n_in)
-                    .map(|j| {
-                        if input[j] > 0.0 {
-                            (0..n_out).map(|i| w[i * n_in + j] * delta[i]).sum()
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
+                for (n, x) in next.iter_mut().zip(input) {
+                    if *x <= 0.0 {
+                        *n = 0.0;
+                    }
+                }
+                std::mem::swap(delta, next);
             }
         }
     }
@@ -181,8 +215,11 @@ impl Adam {
 pub struct Transition {
     pub s: Vec<f64>,
     pub a: Vec<usize>,
-    /// Reward [-] (eq. 10 or a local metric, in [0, 1]).
+    /// Reward of arriving at s' [-] (eq. 10 or a local metric, in [0, 1]).
     pub r: f64,
+    /// Reward the agent had received on arriving at s [-] (the potential of s for
+    /// `DqnConfig::stay_shaping`; ignored without it).
+    pub r_s: f64,
     pub s2: Vec<f64>,
 }
 
@@ -251,10 +288,19 @@ pub struct DqnConfig {
     pub target_sync: usize,
     /// Huber loss threshold δ on the TD error (Mnih et al. 2015 clip the error at 1).
     pub huber_delta: f64,
+    /// Weight κ of the reward in the TD target y = κ·r + γ·max Q' (`td_target`): 1 is the
+    /// textbook target; 1 − γ learns the (1 − γ)-scaled value, a reparametrisation that
+    /// leaves the greedy policy unchanged (see `AgentSettings::scaled_values`).
+    pub reward_scale: f64,
+    /// Variance gain of the output layer's initial weights (`Mlp::new`); 0 starts every
+    /// Q-value at exactly 0, so no move is preferred before any experience.
+    pub output_gain: f64,
+    /// Potential-based shaping with Φ(s) = the value of staying at s forever (`td_target`).
+    pub stay_shaping: bool,
 }
 
 /// An online network, its target copy, Adam and the replay buffer (Algorithm 1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Dqn {
     cfg: DqnConfig,
     pub online: Mlp,
@@ -262,12 +308,23 @@ pub struct Dqn {
     adam: Adam,
     pub replay: Replay,
     updates: usize,
+    scratch: Scratch,
+}
+
+/// Buffers reused by every gradient step (no allocation in the training loop).
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    grad: Vec<f64>,
+    acts: Vec<Vec<f64>>,
+    next_acts: Vec<Vec<f64>>,
+    dout: Vec<f64>,
+    back: (Vec<f64>, Vec<f64>),
 }
 
 impl Dqn {
     /// Fresh random weights (target = online) from `rng`.
     pub fn new(cfg: DqnConfig, rng: &mut ChaCha8Rng) -> Self {
-        let online = Mlp::new(&cfg.sizes, rng);
+        let online = Mlp::new(&cfg.sizes, cfg.output_gain, rng);
         let adam = Adam::new(online.params().len(), cfg.learning_rate);
         Dqn {
             target: online.clone(),
@@ -275,6 +332,7 @@ impl Dqn {
             adam,
             replay: Replay::new(cfg.replay_capacity),
             updates: 0,
+            scratch: Scratch::default(),
             cfg,
         }
     }
@@ -294,10 +352,15 @@ impl Dqn {
         self.online.forward(s)
     }
 
-    /// The greedy action of each branch.
-    pub fn greedy(&self, s: &[f64]) -> Vec<usize> {
+    /// The greedy action of each branch; exact ties (e.g. the all-zero initial output layer,
+    /// or moves that all lead to the same place) are broken uniformly at random with `rng`,
+    /// so that an untrained network has no built-in direction (a first-index rule would
+    /// always pick move 0, (-1, -1, -1), and drive every UAV into a grid corner).
+    pub fn greedy(&self, s: &[f64], rng: &mut ChaCha8Rng) -> Vec<usize> {
         let q = self.q_values(s);
-        q.chunks(self.cfg.actions).map(argmax).collect()
+        q.chunks(self.cfg.actions)
+            .map(|b| argmax_random_ties(b, rng))
+            .collect()
     }
 
     /// Stores a transition.
@@ -305,24 +368,38 @@ impl Dqn {
         self.replay.push(t);
     }
 
+    /// Gradient steps taken so far.
+    pub fn updates(&self) -> usize {
+        self.updates
+    }
+
     /// One gradient step on a uniformly sampled mini-batch against the target
-    /// y = r + γ·max_a' Q_target(s', a') per branch (no terminal states: placement never
-    /// ends). Waits until the buffer holds one batch. Returns the mean Huber loss.
+    /// y = κ·r + γ·max_a' Q_target(s', a') per branch (`td_target`; no terminal states:
+    /// placement never ends). Waits until the buffer holds one batch. Returns the mean
+    /// Huber loss.
     pub fn learn(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
         if self.replay.len() < self.cfg.batch_size {
             return None;
         }
         let (na, nb) = (self.cfg.actions, self.cfg.branches);
-        let mut grad = vec![0.0; self.online.params().len()];
-        let (mut acts, mut next_acts) = (Vec::new(), Vec::new());
-        let mut dout = vec![0.0; na * nb];
+        let Scratch {
+            grad,
+            acts,
+            next_acts,
+            dout,
+            back,
+        } = &mut self.scratch;
+        grad.clear();
+        grad.resize(self.online.params().len(), 0.0);
+        dout.clear();
+        dout.resize(na * nb, 0.0);
         let mut loss = 0.0;
         let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
         for _ in 0..self.cfg.batch_size {
             let t = self.replay.sample(rng);
-            self.target.forward_cached(&t.s2, &mut next_acts);
+            self.target.forward_cached(&t.s2, next_acts);
             let next = &next_acts[next_acts.len() - 1];
-            self.online.forward_cached(&t.s, &mut acts);
+            self.online.forward_cached(&t.s, acts);
             let q = &acts[acts.len() - 1];
             dout.iter_mut().for_each(|d| *d = 0.0);
             for b in 0..nb {
@@ -330,21 +407,45 @@ impl Dqn {
                     .iter()
                     .copied()
                     .fold(f64::NEG_INFINITY, f64::max);
-                let y = t.r + self.cfg.gamma * best_next;
+                let y = td_target(t, best_next, &self.cfg);
                 let k = b * na + t.a[b];
                 let (l, g) = huber(q[k] - y, self.cfg.huber_delta);
                 loss += l * scale;
                 dout[k] = g * scale;
             }
-            self.online.backward(&acts, &dout, &mut grad);
+            self.online.backward_with(acts, dout, grad, back);
         }
-        self.adam.step(self.online.params_mut(), &grad);
+        self.adam.step(self.online.params_mut(), grad);
         self.updates += 1;
         if self.updates.is_multiple_of(self.cfg.target_sync.max(1)) {
-            self.target = self.online.clone();
+            self.target.params_mut().copy_from_slice(self.online.params());
         }
         Some(loss)
     }
+}
+
+/// The TD target of Algorithm 1 for transition `t`, given `q_next` = max_a' Q_target(s', a').
+///
+/// - Reward weight κ (`reward_scale`): y = κ·r + γ·q_next. With κ = 1 it is the textbook
+///   target, whose fixed point Q* has values up to max r / (1 − γ). With κ = 1 − γ the fixed
+///   point is (1 − γ)·Q*: the same ordering of actions (a positive constant factor), hence
+///   the same greedy policy, with values in the rewards' own range.
+/// - `stay_shaping` adds the potential-based shaping term F = γ·Φ(s') − Φ(s) of Ng, Harada
+///   & Russell (1999) with Φ(x) = κ·r(x)/(1 − γ), the value of staying at x forever in the
+///   learner's units (r(s) = `t.r_s`, r(s') = `t.r`). The fixed point becomes
+///   Q(s, a) − Φ(s): shifted by a term that does not depend on the action, so again the
+///   same greedy policy. What changes is learning: it is equivalent to starting Q at the
+///   stay-forever value instead of 0 (Wiewiora 2003), so while the bootstrap is still
+///   uninformative the target already ranks moves by the reward change they cause. With
+///   κ = 1 − γ the target reduces to y = (r − r_s) + γ·q_next.
+pub fn td_target(t: &Transition, q_next: f64, cfg: &DqnConfig) -> f64 {
+    let (k, g) = (cfg.reward_scale, cfg.gamma);
+    let shaping = if cfg.stay_shaping {
+        k / (1.0 - g) * (g * t.r - t.r_s)
+    } else {
+        0.0
+    };
+    k * t.r + shaping + g * q_next
 }
 
 /// Huber loss and its derivative at error `e`.
@@ -365,6 +466,22 @@ pub fn argmax(v: &[f64]) -> usize {
         }
     }
     best
+}
+
+/// Index of the largest value, uniform among exact ties. Draws from `rng` only when there
+/// is a tie, so untied choices cost nothing.
+pub fn argmax_random_ties(v: &[f64], rng: &mut ChaCha8Rng) -> usize {
+    let best = argmax(v);
+    let ties = v.iter().filter(|x| **x == v[best]).count();
+    if ties < 2 {
+        return best;
+    }
+    let pick = rng.random_range(0..ties);
+    v.iter()
+        .enumerate()
+        .filter(|(_, x)| **x == v[best])
+        .nth(pick)
+        .map_or(best, |(i, _)| i)
 }
 
 /// ε-greedy: with probability `epsilon` a uniform action of `0..n`, else `greedy`.
@@ -392,7 +509,7 @@ mod tests {
     #[test]
     fn backprop_matches_finite_differences() {
         let mut rng = stream(1, "test-mlp", &[]);
-        let mut net = Mlp::new(&[5, 16, 16, 27], &mut rng);
+        let mut net = Mlp::new(&[5, 16, 16, 27], 1.0, &mut rng);
         // Non-zero biases so that the check also covers them.
         for p in net.params_mut().iter_mut() {
             *p += rng.random_range(-0.1..0.1);
@@ -443,6 +560,7 @@ mod tests {
                 s: vec![i as f64],
                 a: vec![0],
                 r: 0.0,
+                r_s: 0.0,
                 s2: vec![],
             });
         }
@@ -469,13 +587,17 @@ mod tests {
             batch_size: 32,
             target_sync: 50,
             huber_delta: 1.0,
+            reward_scale: 1.0,
+            output_gain: 1.0,
+            stay_shaping: false,
         };
         let mut rng = stream(7, "test-chain", &[]);
         let mut dqn = Dqn::new(cfg, &mut rng);
         let mut s = 0;
         for step in 0..6000 {
             let eps = (1.0 - step as f64 / 3000.0).max(0.1);
-            let a = epsilon_greedy(dqn.greedy(&one_hot(s))[0], 2, eps, &mut rng);
+            let g = dqn.greedy(&one_hot(s), &mut rng)[0];
+            let a = epsilon_greedy(g, 2, eps, &mut rng);
             let s2 = if a == 1 {
                 (s + 1).min(N - 1)
             } else {
@@ -486,6 +608,7 @@ mod tests {
                 s: one_hot(s),
                 a: vec![a],
                 r,
+                r_s: 0.0,
                 s2: one_hot(s2),
             });
             dqn.learn(&mut rng);

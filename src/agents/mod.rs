@@ -54,6 +54,16 @@ pub struct AgentSettings {
     pub target_sync: usize,
     /// Huber threshold on the TD error [reward units].
     pub huber_delta: f64,
+    /// Learn the (1 − γ)-scaled action value: TD target (1 − γ)·r + γ·max Q' instead of
+    /// r + γ·max Q'. A reparametrisation, not a new objective: its fixed point is (1 − γ)·Q*,
+    /// so every greedy choice is the same, but the values live in the rewards' [0, 1] range
+    /// instead of up to 1/(1 − γ) = 100 (README-section.md).
+    pub scaled_values: bool,
+    /// Variance gain of the output layer's initial weights (0: every Q-value starts at 0).
+    pub output_gain: f64,
+    /// Potential-based shaping with Φ(s) = the value of staying at s forever (see
+    /// `dqn::td_target`); leaves the greedy policy of the fixed point unchanged.
+    pub stay_shaping: bool,
     /// Weight-averaging period f of DecRL [iterations] (Algorithm 3).
     pub averaging_period: usize,
     /// AE drop threshold: a fall of the agent's reward by more than this in one step
@@ -85,6 +95,9 @@ impl Default for AgentSettings {
             gradient_steps: 1,
             target_sync: 100,
             huber_delta: 1.0,
+            scaled_values: true,
+            output_gain: 0.0,
+            stay_shaping: true,
             averaging_period: 25,
             ae_drop_threshold: 0.1,
             ae_upper_margin: 0.02,
@@ -147,6 +160,9 @@ impl AgentSettings {
                 return bad(f, "must be > 0");
             }
         }
+        if !(self.output_gain >= 0.0 && self.output_gain.is_finite()) {
+            return bad("output_gain", "must be >= 0");
+        }
         for (f, v) in [
             ("ae_drop_threshold", self.ae_drop_threshold),
             ("ae_upper_margin", self.ae_upper_margin),
@@ -173,6 +189,13 @@ impl AgentSettings {
             batch_size: self.batch_size,
             target_sync: self.target_sync,
             huber_delta: self.huber_delta,
+            reward_scale: if self.scaled_values {
+                1.0 - self.gamma
+            } else {
+                1.0
+            },
+            output_gain: self.output_gain,
+            stay_shaping: self.stay_shaping,
         }
     }
 }

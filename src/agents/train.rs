@@ -16,7 +16,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::baselines::{irl, Annealing, Crl, HillClimb};
+use super::baselines::{irl, team_reward, Annealing, Crl, HillClimb};
 use super::decrl::{DecRl, Variant};
 use super::env::{Env, Observation};
 use crate::error::{Error, Result};
@@ -119,8 +119,8 @@ impl FromStr for Method {
 /// What a method reports after one iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Record {
-    /// The placement the method holds after the iteration: where the UAVs are for the
-    /// learners, the best placement visited in the phase for the searches.
+    /// The placement the method holds after the iteration: where the UAVs are (the last
+    /// placement looked up), for every method — what a deployed system delivers.
     pub obs: Observation,
     /// The reward each agent learned from (eq. 10, or M_m for IRL).
     pub agent_rewards: [f64; UAVS],
@@ -146,6 +146,10 @@ pub struct CurveRow {
     /// Iteration within the phase, from 0.
     pub iteration: usize,
     pub record: Record,
+    /// Of the placements held at the end of this phase's iterations so far, the one with the
+    /// best team objective (mean of M1..M3, what the methods can observe; never R): the
+    /// answer a method would give if asked for the best placement it has stood on.
+    pub best: Observation,
 }
 
 /// Summary of one method in one phase over the seeds (issue 4 item 5). Intervals are 95 %
@@ -171,6 +175,14 @@ pub struct PhaseSummary {
     /// Seeds that never reached 95 % of Opt in the phase.
     pub never_reached_95: usize,
     pub seeds: usize,
+    /// Global R of the best placement held so far (`CurveRow::best`) at the phase's last
+    /// iteration, mean over seeds, and its ratio to Opt.
+    pub best_final_mean: f64,
+    pub best_final_ratio: f64,
+    /// R / Opt at the placement that maximises the team objective mean(M1..M3) (eq. 10 with
+    /// every UAV a neighbour) over the whole table: what a perfect optimiser of the agents'
+    /// own objective would score. Computed from the table after training, for scoring only.
+    pub ceiling_ratio: f64,
 }
 
 /// Mean curve of one phase across seeds, with its 95 % band.
@@ -202,6 +214,8 @@ pub struct TrainReport {
     /// Iterations of each phase.
     pub iterations: Vec<usize>,
     pub opt_reward: Vec<f64>,
+    /// Per phase: see `PhaseSummary::ceiling_ratio`.
+    pub ceiling_ratio: Vec<f64>,
     pub methods: Vec<MethodReport>,
     /// Wall time of the whole training [s].
     pub wall_seconds: f64,
@@ -233,12 +247,19 @@ pub fn run(env: &Env, scenario: &Scenario, method: Method, seed: usize) -> Vec<C
         let _ = env.set_phase(phase);
         let n = phase_iterations(scenario, phase);
         runner.start_phase(&mut env, phase, n);
+        let mut best: Option<Observation> = None;
         for iteration in 0..n {
+            let record = runner.iterate(&mut env);
+            let better = |b: &Observation| team_reward(&record.obs.m) > team_reward(&b.m);
+            if best.as_ref().is_none_or(better) {
+                best = Some(record.obs);
+            }
             rows.push(CurveRow {
                 seed,
                 phase,
                 iteration,
-                record: runner.iterate(&mut env),
+                record,
+                best: best.unwrap_or(record.obs),
             });
         }
     }
@@ -280,12 +301,13 @@ pub fn train(
         .map(|p| phase_iterations(scenario, p))
         .collect();
     let opt: Vec<f64> = tables.iter().map(|t| t.meta.opt.reward).collect();
+    let ceiling: Vec<f64> = tables.iter().map(ceiling_ratio).collect();
     let mut reports = Vec::new();
     for m in methods {
         let mine: Vec<&Vec<CurveRow>> = runs.iter().filter(|r| r.0 == *m).map(|r| &r.1).collect();
         let seconds = runs.iter().filter(|r| r.0 == *m).map(|r| r.2).sum();
         write_curves(&out.join(format!("{}-curves.csv", m.name())), &mine)?;
-        let report = summarise(*m, &mine, &iterations, &opt, seconds);
+        let report = summarise(*m, &mine, &iterations, &opt, &ceiling, seconds);
         write_summary(
             &out.join(format!("{}-summary.csv", m.name())),
             &report.phases,
@@ -297,6 +319,7 @@ pub fn train(
         seeds,
         iterations,
         opt_reward: opt,
+        ceiling_ratio: ceiling,
         methods: reports,
         wall_seconds: started.elapsed().as_secs_f64(),
     };
@@ -305,6 +328,19 @@ pub fn train(
         writeln!(w)
     })?;
     Ok(report)
+}
+
+/// R / Opt of the row that maximises the team objective mean(M1..M3) (the first such row
+/// on ties). Scoring only: called after the runs, never by an agent.
+pub fn ceiling_ratio(table: &PhaseTable) -> f64 {
+    let best = table
+        .rows
+        .iter()
+        .fold(None::<&crate::table::TableRow>, |b, r| match b {
+            Some(b) if team_reward(&b.m) >= team_reward(&r.m) => Some(b),
+            _ => Some(r),
+        });
+    best.map_or(f64::NAN, |r| r.reward / table.meta.opt.reward)
 }
 
 /// Rewards R of seed run `rows` in `phase`, in iteration order.
@@ -320,6 +356,7 @@ fn summarise(
     runs: &[&Vec<CurveRow>],
     iterations: &[usize],
     opt: &[f64],
+    ceiling: &[f64],
     seconds: f64,
 ) -> MethodReport {
     let mut phases = Vec::new();
@@ -327,6 +364,10 @@ fn summarise(
     for (p, &n) in iterations.iter().enumerate() {
         let per_seed: Vec<Vec<f64>> = runs.iter().map(|r| phase_rewards(r, p)).collect();
         let finals: Vec<f64> = per_seed.iter().filter_map(|v| v.last().copied()).collect();
+        let best_finals: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| r.iter().rfind(|c| c.phase == p).map(|c| c.best.reward))
+            .collect();
         let averages: Vec<f64> = per_seed.iter().map(|v| mean(v)).collect();
         let reach: Vec<Option<usize>> = per_seed
             .iter()
@@ -352,6 +393,9 @@ fn summarise(
             },
             never_reached_95: reach.iter().filter(|r| r.is_none()).count(),
             seeds: runs.len(),
+            best_final_mean: mean(&best_finals),
+            best_final_ratio: mean(&best_finals) / opt[p],
+            ceiling_ratio: ceiling.get(p).copied().unwrap_or(f64::NAN),
         });
         curves.push(phase_curve(
             method,
@@ -463,6 +507,8 @@ fn write_curves(path: &Path, runs: &[&Vec<CurveRow>]) -> Result<()> {
             "agent3_reward",
             "epsilon",
             "placement",
+            "best_reward",
+            "best_placement",
         ])?;
         for row in runs.iter().flat_map(|r| r.iter()) {
             let r = &row.record;
@@ -475,6 +521,8 @@ fn write_curves(path: &Path, runs: &[&Vec<CurveRow>]) -> Result<()> {
             rec.extend(r.agent_rewards.iter().map(|x| x.to_string()));
             rec.push(fmt_opt(r.epsilon));
             rec.push(r.obs.index.to_string());
+            rec.push(row.best.reward.to_string());
+            rec.push(row.best.index.to_string());
             c.write_record(rec)?;
         }
         c.flush()
@@ -497,6 +545,9 @@ fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
             "iterations_to_95_mean",
             "never_reached_95",
             "seeds",
+            "best_final_mean",
+            "best_final_ratio",
+            "ceiling_ratio",
         ])?;
         for s in phases {
             let mut rec = vec![s.phase.to_string()];
@@ -517,6 +568,11 @@ fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
             );
             rec.push(s.never_reached_95.to_string());
             rec.push(s.seeds.to_string());
+            rec.extend(
+                [s.best_final_mean, s.best_final_ratio, s.ceiling_ratio]
+                    .iter()
+                    .map(|x| fmt_opt(*x)),
+            );
             c.write_record(rec)?;
         }
         c.flush()

@@ -100,7 +100,11 @@ impl fmt::Display for AdapterReport {
              {} workgroups/dim, {} invocations/workgroup, {} storage buffers/stage",
             self.label(),
             self.driver,
-            if self.hardware { "hardware" } else { "software" },
+            if self.hardware {
+                "hardware"
+            } else {
+                "software"
+            },
             if self.compute { "yes" } else { "no" },
             self.max_storage_buffer_binding_size >> 20,
             self.max_buffer_size >> 20,
@@ -126,7 +130,10 @@ pub fn auto_would_use() -> String {
             rayon::current_num_threads(),
             r.label()
         ),
-        None => format!("cpu: rayon ({} threads); no GPU adapter found", rayon::current_num_threads()),
+        None => format!(
+            "cpu: rayon ({} threads); no GPU adapter found",
+            rayon::current_num_threads()
+        ),
     }
 }
 
@@ -166,9 +173,14 @@ fn report(a: &wgpu::Adapter) -> AdapterReport {
             .join(" "),
         hardware: matches!(
             info.device_type,
-            wgpu::DeviceType::DiscreteGpu | wgpu::DeviceType::IntegratedGpu | wgpu::DeviceType::VirtualGpu
+            wgpu::DeviceType::DiscreteGpu
+                | wgpu::DeviceType::IntegratedGpu
+                | wgpu::DeviceType::VirtualGpu
         ),
-        compute: a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS),
+        compute: a
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS),
         max_storage_buffer_binding_size: l.max_storage_buffer_binding_size as u64,
         max_buffer_size: l.max_buffer_size,
         max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
@@ -185,7 +197,10 @@ fn rank(r: &AdapterReport) -> (u8, u8) {
         "Other" => 3,
         _ => 4,
     };
-    (if r.compute { kind } else { 9 }, if r.backend == "Vulkan" { 0 } else { 1 })
+    (
+        if r.compute { kind } else { 9 },
+        if r.backend == "Vulkan" { 0 } else { 1 },
+    )
 }
 
 fn probe() -> &'static Probe {
@@ -196,14 +211,22 @@ fn probe() -> &'static Probe {
         desc.backends = backends;
         let instance = wgpu::Instance::new(desc);
         // A broken driver can panic inside enumeration; that is "no adapter", not a crash.
-        let found = catch_unwind(AssertUnwindSafe(|| pollster::block_on(instance.enumerate_adapters(backends))))
-            .unwrap_or_default();
-        let mut adapters: Vec<_> = found.into_iter().map(|a| {
-            let r = report(&a);
-            (a, r)
-        }).collect();
+        let found = catch_unwind(AssertUnwindSafe(|| {
+            pollster::block_on(instance.enumerate_adapters(backends))
+        }))
+        .unwrap_or_default();
+        let mut adapters: Vec<_> = found
+            .into_iter()
+            .map(|a| {
+                let r = report(&a);
+                (a, r)
+            })
+            .collect();
         adapters.sort_by_key(|(_, r)| rank(r));
-        Probe { _instance: instance, adapters }
+        Probe {
+            _instance: instance,
+            adapters,
+        }
     })
 }
 
@@ -308,7 +331,11 @@ impl Context {
         });
         let links_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("links"),
-            entries: &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)],
+            entries: &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, false),
+            ],
         });
         let pipeline = |layout: &wgpu::BindGroupLayout, source: String, entry: &str| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -380,19 +407,22 @@ impl Context {
                 self.max_binding() >> 20
             )));
         }
-        Ok(self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents,
-            usage: wgpu::BufferUsages::STORAGE,
-        }))
+        Ok(self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            }))
     }
 
     fn uniform(&self, label: &str, bytes: &[u8]) -> wgpu::Buffer {
-        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytes,
-            usage: wgpu::BufferUsages::UNIFORM,
-        })
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
     }
 
     /// Waits for the queue and maps `staging` for reading.
@@ -403,16 +433,34 @@ impl Context {
         });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(format!("{}: waiting for the dispatch: {e}", self.report.label())))?;
+            .map_err(|e| {
+                Error::Gpu(format!(
+                    "{}: waiting for the dispatch: {e}",
+                    self.report.label()
+                ))
+            })?;
         match rx.try_recv() {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Gpu(format!("{}: mapping the results: {e}", self.report.label()))),
-            Err(_) => return Err(Error::Gpu(format!("{}: the results were never mapped", self.report.label()))),
+            Ok(Err(e)) => {
+                return Err(Error::Gpu(format!(
+                    "{}: mapping the results: {e}",
+                    self.report.label()
+                )))
+            }
+            Err(_) => {
+                return Err(Error::Gpu(format!(
+                    "{}: the results were never mapped",
+                    self.report.label()
+                )))
+            }
         }
         let out = {
-            let view = staging
-                .get_mapped_range(..)
-                .map_err(|e| Error::Gpu(format!("{}: reading the results: {e:?}", self.report.label())))?;
+            let view = staging.get_mapped_range(..).map_err(|e| {
+                Error::Gpu(format!(
+                    "{}: reading the results: {e:?}",
+                    self.report.label()
+                ))
+            })?;
             bytemuck::cast_slice::<u8, T>(&view)[..n].to_vec()
         };
         staging.unmap();
@@ -433,15 +481,18 @@ fn context() -> std::result::Result<&'static Context, String> {
     static CONTEXT: OnceLock<std::result::Result<Context, String>> = OnceLock::new();
     CONTEXT
         .get_or_init(|| {
-            let (adapter, report) = probe()
-                .adapters
-                .first()
-                .ok_or_else(|| format!("no GPU adapter found (wgpu backends {:?})", backends_from_env()))?;
+            let (adapter, report) = probe().adapters.first().ok_or_else(|| {
+                format!(
+                    "no GPU adapter found (wgpu backends {:?})",
+                    backends_from_env()
+                )
+            })?;
             if !report.compute {
                 return Err(format!("{} cannot run compute shaders", report.label()));
             }
-            catch_unwind(AssertUnwindSafe(|| Context::new(adapter, report.clone())))
-                .unwrap_or_else(|_| Err(format!("wgpu panicked while setting up {}", report.label())))
+            catch_unwind(AssertUnwindSafe(|| Context::new(adapter, report.clone()))).unwrap_or_else(
+                |_| Err(format!("wgpu panicked while setting up {}", report.label())),
+            )
         })
         .as_ref()
         .map_err(Clone::clone)
@@ -475,14 +526,25 @@ impl GpuEvaluator {
     /// software adapters, which are slower than the rayon path for this work.
     pub fn new(hardware_only: bool) -> Result<Self> {
         match probe().adapters.first() {
-            None => return Err(Error::Gpu(format!("no GPU adapter found (wgpu backends {:?})", backends_from_env()))),
+            None => {
+                return Err(Error::Gpu(format!(
+                    "no GPU adapter found (wgpu backends {:?})",
+                    backends_from_env()
+                )))
+            }
             Some((_, r)) if hardware_only && !r.hardware => {
-                return Err(Error::Gpu(format!("{} is a software adapter; auto uses the CPU", r.label())))
+                return Err(Error::Gpu(format!(
+                    "{} is a software adapter; auto uses the CPU",
+                    r.label()
+                )))
             }
             Some(_) => {}
         }
         context().map_err(Error::Gpu)?;
-        let max_per_dispatch = std::env::var(MAX_PLACEMENTS_ENV).ok().and_then(|v| v.parse().ok()).filter(|n| *n > 0);
+        let max_per_dispatch = std::env::var(MAX_PLACEMENTS_ENV)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .filter(|n| *n > 0);
         Ok(GpuEvaluator { max_per_dispatch })
     }
 
@@ -499,7 +561,8 @@ impl GpuEvaluator {
 
     /// Placements per dispatch for `scratch_stride` f32 slots of scratch per placement.
     fn chunk_len(&self, ctx: &Context, scratch_stride: usize) -> usize {
-        let by_groups = ctx.limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        let by_groups =
+            ctx.limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
         let per = (scratch_stride * 4).max(size_of::<GpuKpis>()) as u64;
         let by_binding = (ctx.max_binding() / per) as usize;
         let mut n = by_groups.min(by_binding).max(1);
@@ -520,12 +583,20 @@ impl GpuEvaluator {
         guarded(ctx, || self.links_inner(ctx, s, queries))
     }
 
-    fn links_inner(&self, ctx: &Context, s: &Scenario, queries: &[LinkQuery]) -> Result<Vec<LinkResult>> {
+    fn links_inner(
+        &self,
+        ctx: &Context,
+        s: &Scenario,
+        queries: &[LinkQuery],
+    ) -> Result<Vec<LinkResult>> {
         let tr = s.propagation.profile == Profile::Tr38901;
         let n = queries.len();
-        let by_groups = ctx.limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        let by_groups =
+            ctx.limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
         if n > by_groups {
-            return Err(Error::Gpu(format!("{n} links exceed one dispatch ({by_groups})")));
+            return Err(Error::Gpu(format!(
+                "{n} links exceed one dispatch ({by_groups})"
+            )));
         }
         let lp = LinkParams {
             profile: tr as u32,
@@ -560,14 +631,30 @@ impl GpuEvaluator {
             label: Some("links"),
             layout: &ctx.links_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: input.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: input.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: output.as_entire_binding(),
+                },
             ],
         });
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("links") });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("links"),
+            });
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("links"), timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("links"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&ctx.links_pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
@@ -575,8 +662,7 @@ impl GpuEvaluator {
         enc.copy_buffer_to_buffer(&output, 0, &staging, 0, out_bytes);
         ctx.queue.submit([enc.finish()]);
         let r: Vec<GpuLinkResult> = ctx.read_back(&staging, n)?;
-        Ok(r
-            .iter()
+        Ok(r.iter()
             .map(|r| LinkResult {
                 loss: LinkLoss {
                     d2d: r.d2d as f64,
@@ -632,20 +718,50 @@ impl GpuEvaluator {
                 label: Some("evaluate"),
                 layout: &ctx.eval_layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: users.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 2, resource: g_mu.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 3, resource: cand_users.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 4, resource: cands.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 5, resource: g_bh.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 6, resource: out.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 7, resource: scratch.as_entire_binding() },
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: ubuf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: users.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: g_mu.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: cand_users.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: cands.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: g_bh.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: out.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 7,
+                        resource: scratch.as_entire_binding(),
+                    },
                 ],
             });
-            let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("evaluate") });
+            let mut enc = ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("evaluate"),
+                });
             {
-                let mut pass =
-                    enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("evaluate"), timestamp_writes: None });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("evaluate"),
+                    timestamp_writes: None,
+                });
                 pass.set_pipeline(&ctx.eval_pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
@@ -674,8 +790,12 @@ impl GpuEvaluator {
 /// device loss, panic) into `Error::Gpu`.
 fn guarded<T>(ctx: &Context, f: impl FnOnce() -> Result<T>) -> Result<T> {
     let scopes = push_scopes(&ctx.device);
-    let r = catch_unwind(AssertUnwindSafe(f))
-        .unwrap_or_else(|_| Err(Error::Gpu(format!("{}: wgpu panicked during the run", ctx.report.label()))));
+    let r = catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| {
+        Err(Error::Gpu(format!(
+            "{}: wgpu panicked during the run",
+            ctx.report.label()
+        )))
+    });
     let scoped = pop_scopes(scopes);
     ctx.health()?;
     match (r, scoped) {
@@ -730,7 +850,11 @@ impl PhaseInputs {
         }
         let seg_start = [0, seg_len[0], seg_len[0] + seg_len[1], 0];
         let counts = p.counts();
-        let rows = |v: &[f64]| -> [[f32; 4]; 6] { std::array::from_fn(|r| std::array::from_fn(|l| v.get(4 * r + l).map_or(0.0, |x| *x as f32))) };
+        let rows = |v: &[f64]| -> [[f32; 4]; 6] {
+            std::array::from_fn(|r| {
+                std::array::from_fn(|l| v.get(4 * r + l).map_or(0.0, |x| *x as f32))
+            })
+        };
         let params = Params {
             n_users: n as u32,
             n_macro: nc as u32,
@@ -743,16 +867,29 @@ impl PhaseInputs {
             canary_len: 2,
             _pad: [0; 3],
             counts: [counts[0] as u32, counts[1] as u32, counts[2] as u32, 0],
-            offsets: [p.offset(0) as u32, p.offset(1) as u32, p.offset(2) as u32, 0],
+            offsets: [
+                p.offset(0) as u32,
+                p.offset(1) as u32,
+                p.offset(2) as u32,
+                0,
+            ],
             seg_start,
             seg_len,
             power: [kc.p_macro_mw, kc.p_uav_mw, kc.noise_mw, kc.drop_sinr].map(|x| x as f32),
             tdd: kc.tdd.map(|x| x as f32),
             band: [kc.bandwidth_hz as f32, 0.0, 0.0, 0.0],
-            trunc_att_min: [kc.trunc_att[0], kc.trunc_att[1], kc.trunc_min_sinr[0], kc.trunc_min_sinr[1]].map(|x| x as f32),
+            trunc_att_min: [
+                kc.trunc_att[0],
+                kc.trunc_att[1],
+                kc.trunc_min_sinr[0],
+                kc.trunc_min_sinr[1],
+            ]
+            .map(|x| x as f32),
             trunc_max: [kc.trunc_max[0] as f32, kc.trunc_max[1] as f32, 0.0, 0.0],
             ul_macro_users: rows(&g.ul_macro_users_mw),
-            macro_ids: std::array::from_fn(|r| std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))),
+            macro_ids: std::array::from_fn(|r| {
+                std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))
+            }),
         };
         let users = (0..n)
             .map(|u| GpuUser {
@@ -776,7 +913,12 @@ impl PhaseInputs {
                 });
             }
         }
-        let cands = (0..nk).map(|k| GpuCand { donor: g.donor[k], p_bh_ul_mw: g.p_bh_ul_mw[k] as f32 }).collect();
+        let cands = (0..nk)
+            .map(|k| GpuCand {
+                donor: g.donor[k],
+                p_bh_ul_mw: g.p_bh_ul_mw[k] as f32,
+            })
+            .collect();
         debug_assert_eq!(SECTORS * UAVS, 9);
         Ok(PhaseInputs {
             params,
@@ -796,10 +938,17 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn adapter(&self) -> String {
-        context().map(|c| c.report.label()).unwrap_or_else(|e| format!("unavailable: {e}"))
+        context()
+            .map(|c| c.report.label())
+            .unwrap_or_else(|e| format!("unavailable: {e}"))
     }
 
-    fn evaluate_all(&self, g: &PhaseGains, p: &Placements, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PlacementKpis>> {
+    fn evaluate_all(
+        &self,
+        g: &PhaseGains,
+        p: &Placements,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
         guarded(ctx, || self.evaluate_inner(ctx, g, p, progress))

@@ -84,7 +84,9 @@ fn run_both(s: Scenario, phase: usize, ev: &GpuEvaluator) -> Run {
     let p = Placements::new(&s);
     let users = phase_users(&s, phase);
     let g = PhaseGains::new(&s, phase, &users, false, Some(&p));
-    let cpu = CpuEvaluator.evaluate_all(&g, &p, &|_| {}).expect("the CPU path never fails");
+    let cpu = CpuEvaluator
+        .evaluate_all(&g, &p, &|_| {})
+        .expect("the CPU path never fails");
     let gpu = ev.evaluate_all(&g, &p, &|_| {}).expect("GPU evaluation");
     assert_eq!(gpu.len(), p.len());
     Run { s, p, g, cpu, gpu }
@@ -100,16 +102,27 @@ fn compare_group(what: &str, row: usize, n: usize, c: &Kpis, g: &Kpis) -> usize 
     let users = n.max(1) as f64;
     let flips = |a: f64, b: f64| ((a - b).abs() * users).round() as usize;
     let (fd, fu) = (flips(c.drop_dl, g.drop_dl), flips(c.drop_ul, g.drop_ul));
-    for (name, a, b, f) in [("drop_dl", c.drop_dl, g.drop_dl, fd), ("drop_ul", c.drop_ul, g.drop_ul, fu)] {
+    for (name, a, b, f) in [
+        ("drop_dl", c.drop_dl, g.drop_dl, fd),
+        ("drop_ul", c.drop_ul, g.drop_ul, fu),
+    ] {
         assert!(
             f <= MAX_DROP_FLIPS_PER_GROUP && ((a - b).abs() * users - f as f64).abs() < 1e-3,
             "placement {row} {what}.{name}: cpu {a} gpu {b} ({f} of {n} users flipped)"
         );
     }
-    let cols = [("dl_p5", c.dl_p5, g.dl_p5, fd), ("ul_p5", c.ul_p5, g.ul_p5, fu), ("dl_p50", c.dl_p50, g.dl_p50, fd), ("ul_p50", c.ul_p50, g.ul_p50, fu)];
+    let cols = [
+        ("dl_p5", c.dl_p5, g.dl_p5, fd),
+        ("ul_p5", c.ul_p5, g.ul_p5, fu),
+        ("dl_p50", c.dl_p50, g.dl_p50, fd),
+        ("ul_p50", c.ul_p50, g.ul_p50, fu),
+    ];
     for (name, a, b, f) in cols {
         if f == 0 {
-            assert!(close(a, b), "placement {row} {what}.{name}: cpu {a} gpu {b}");
+            assert!(
+                close(a, b),
+                "placement {row} {what}.{name}: cpu {a} gpu {b}"
+            );
         }
     }
     fd.max(fu)
@@ -130,7 +143,13 @@ fn assert_parity(label: &str, r: &Run) -> usize {
     for (i, (c, g)) in r.cpu.iter().zip(&r.gpu).enumerate() {
         let mut flips = compare_group("mc", i, n_mc, &c.mc, &g.mc);
         for m in 0..3 {
-            flips += compare_group(&format!("region{}", m + 1), i, n_region[m], &c.region[m], &g.region[m]);
+            flips += compare_group(
+                &format!("region{}", m + 1),
+                i,
+                n_region[m],
+                &c.region[m],
+                &g.region[m],
+            );
         }
         if flips > 0 {
             flipped_rows += 1;
@@ -164,7 +183,12 @@ fn assert_parity(label: &str, r: &Run) -> usize {
     let (gpu_rows, _) = rows_from_kpis(&r.s, &r.p, &r.gpu);
     let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
     let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
-    assert!(gap <= OPT_REWARD_TOL, "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}", cpu_rows[gi].reward, cpu_rows[ci].reward);
+    assert!(
+        gap <= OPT_REWARD_TOL,
+        "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
+        cpu_rows[gi].reward,
+        cpu_rows[ci].reward
+    );
     note(&format!(
         "{label}: {} placements, {} users ({n_mc} MC), parity ok; worst relative error of bh/mean columns {worst_rel:.2e}; \
          {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
@@ -176,28 +200,68 @@ fn assert_parity(label: &str, r: &Run) -> usize {
 
 #[test]
 fn every_shader_parses_and_validates_with_naga() {
-    let mut sources: Vec<(String, String)> = shaders::FILES.iter().map(|(name, parts)| (name.to_string(), parts.join("\n"))).collect();
+    let mut sources: Vec<(String, String)> = shaders::FILES
+        .iter()
+        .map(|(name, parts)| (name.to_string(), parts.join("\n")))
+        .collect();
     sources.push(("evaluate module".into(), shaders::evaluate_module()));
     sources.push(("links module".into(), shaders::links_module()));
     for (name, src) in sources {
-        let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
     }
 }
 
 #[test]
 fn shader_twins_carry_the_rust_function_names() {
     let link = shaders::LINK;
-    for f in ["spectral_efficiency", "associate", "cell_load", "ul_interference", "backhaul", "macro_dl_power", "uav_dl_power", "macro_user_rates", "uav_user_rates", "percentile", "evaluate"] {
+    for f in [
+        "spectral_efficiency",
+        "associate",
+        "cell_load",
+        "ul_interference",
+        "backhaul",
+        "macro_dl_power",
+        "uav_dl_power",
+        "macro_user_rates",
+        "uav_user_rates",
+        "percentile",
+        "evaluate",
+    ] {
         assert!(link.contains(&format!("fn {f}(")), "link.wgsl lacks {f}");
     }
-    for f in ["c_prime", "los_probability", "path_loss_los", "path_loss_nlos", "path_loss_los_38901", "link_loss", "shadow_sigma_db"] {
-        assert!(shaders::PROPAGATION.contains(&format!("fn {f}(")), "propagation.wgsl lacks {f}");
+    for f in [
+        "c_prime",
+        "los_probability",
+        "path_loss_los",
+        "path_loss_nlos",
+        "path_loss_los_38901",
+        "link_loss",
+        "shadow_sigma_db",
+    ] {
+        assert!(
+            shaders::PROPAGATION.contains(&format!("fn {f}(")),
+            "propagation.wgsl lacks {f}"
+        );
     }
-    for f in ["wrap_deg", "zenith_deg", "azimuth_deg", "element_gain_dbi", "sector_gain_dbi", "rotate_mechanical"] {
-        assert!(shaders::ANTENNA.contains(&format!("fn {f}(")), "antenna.wgsl lacks {f}");
+    for f in [
+        "wrap_deg",
+        "zenith_deg",
+        "azimuth_deg",
+        "element_gain_dbi",
+        "sector_gain_dbi",
+        "rotate_mechanical",
+    ] {
+        assert!(
+            shaders::ANTENNA.contains(&format!("fn {f}(")),
+            "antenna.wgsl lacks {f}"
+        );
     }
 }
 
@@ -219,7 +283,10 @@ fn adapters_report_and_auto_choice_are_consistent() {
     match GpuEvaluator::new(false) {
         Ok(g) => assert!(adapters.first().is_some_and(|a| g.adapter() == a.label())),
         Err(e) => {
-            assert!(adapters.is_empty() || !adapters[0].compute, "gpu failed with an adapter present: {e}");
+            assert!(
+                adapters.is_empty() || !adapters[0].compute,
+                "gpu failed with an adapter present: {e}"
+            );
             assert!(e.to_string().contains("GPU backend"));
         }
     }
@@ -228,41 +295,95 @@ fn adapters_report_and_auto_choice_are_consistent() {
 #[test]
 fn links_kernel_matches_propagation_and_antenna() {
     let Some(ev) = gpu() else { return };
-    for toml in ["", "[propagation]\nprofile = \"38901\"\n[antenna]\nmechanical_tilt = true\n", "[propagation]\nprofile = \"38901\"\n"] {
+    for toml in [
+        "",
+        "[propagation]\nprofile = \"38901\"\n[antenna]\nmechanical_tilt = true\n",
+        "[propagation]\nprofile = \"38901\"\n",
+    ] {
         let s = Scenario::from_toml(toml).expect("scenario");
         let p = Placements::new(&s);
         let users = phase_users(&s, 0);
         let cells = macro_cells(&s, true);
         let mut q = Vec::new();
         for c in &cells {
-            let sector = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
-            q.extend(users.iter().map(|u| LinkQuery { from: c.pos, to: u.pos, sector }));
-            q.extend(p.all().iter().map(|k| LinkQuery { from: c.pos, to: k.pos, sector }));
+            let sector = Sector {
+                azimuth_deg: c.azimuth_deg,
+                downtilt_deg: s.macro_bs.downtilt_deg,
+            };
+            q.extend(users.iter().map(|u| LinkQuery {
+                from: c.pos,
+                to: u.pos,
+                sector,
+            }));
+            q.extend(p.all().iter().map(|k| LinkQuery {
+                from: c.pos,
+                to: k.pos,
+                sector,
+            }));
         }
         for k in p.all() {
             for az in s.layout.sector_azimuths_deg {
-                let sector = Sector { azimuth_deg: az, downtilt_deg: s.uav.downtilt_deg };
-                q.extend(users.iter().step_by(7).map(|u| LinkQuery { from: k.pos, to: u.pos, sector }));
+                let sector = Sector {
+                    azimuth_deg: az,
+                    downtilt_deg: s.uav.downtilt_deg,
+                };
+                q.extend(users.iter().step_by(7).map(|u| LinkQuery {
+                    from: k.pos,
+                    to: u.pos,
+                    sector,
+                }));
             }
         }
         // Co-located ends and the 18 m LOS edge.
-        q.push(LinkQuery { from: DVec3::new(0.0, 0.0, 20.0), to: DVec3::new(0.0, 0.0, 1.5), sector: Sector { azimuth_deg: 30.0, downtilt_deg: 5.0 } });
-        q.push(LinkQuery { from: DVec3::new(0.0, 0.0, 20.0), to: DVec3::new(18.5, 0.0, 1.5), sector: Sector { azimuth_deg: 30.0, downtilt_deg: 5.0 } });
+        q.push(LinkQuery {
+            from: DVec3::new(0.0, 0.0, 20.0),
+            to: DVec3::new(0.0, 0.0, 1.5),
+            sector: Sector {
+                azimuth_deg: 30.0,
+                downtilt_deg: 5.0,
+            },
+        });
+        q.push(LinkQuery {
+            from: DVec3::new(0.0, 0.0, 20.0),
+            to: DVec3::new(18.5, 0.0, 1.5),
+            sector: Sector {
+                azimuth_deg: 30.0,
+                downtilt_deg: 5.0,
+            },
+        });
         let got = ev.links(&s, &q).expect("links kernel");
         let mech = s.antenna.mechanical_tilt;
         for (q, r) in q.iter().zip(&got) {
             let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, q.from, q.to);
             let gdb = sector_gain_dbi(&s.antenna, q.sector, q.from, q.to, mech);
             let ctx = format!("{toml:?} {q:?}: cpu {l:?} {gdb} gpu {r:?}");
-            assert!((l.d2d - r.loss.d2d).abs() <= LINK_REL_TOL * l.d2d.max(1.0), "d2d {ctx}");
-            assert!((l.d3d - r.loss.d3d).abs() <= LINK_REL_TOL * l.d3d, "d3d {ctx}");
-            assert!((l.p_los - r.loss.p_los).abs() <= LINK_PROB_TOL, "p_los {ctx}");
-            assert!((l.pl_los_db - r.loss.pl_los_db).abs() <= LINK_DB_TOL, "pl_los {ctx}");
-            assert!((l.pl_nlos_db - r.loss.pl_nlos_db).abs() <= LINK_DB_TOL, "pl_nlos {ctx}");
+            assert!(
+                (l.d2d - r.loss.d2d).abs() <= LINK_REL_TOL * l.d2d.max(1.0),
+                "d2d {ctx}"
+            );
+            assert!(
+                (l.d3d - r.loss.d3d).abs() <= LINK_REL_TOL * l.d3d,
+                "d3d {ctx}"
+            );
+            assert!(
+                (l.p_los - r.loss.p_los).abs() <= LINK_PROB_TOL,
+                "p_los {ctx}"
+            );
+            assert!(
+                (l.pl_los_db - r.loss.pl_los_db).abs() <= LINK_DB_TOL,
+                "pl_los {ctx}"
+            );
+            assert!(
+                (l.pl_nlos_db - r.loss.pl_nlos_db).abs() <= LINK_DB_TOL,
+                "pl_nlos {ctx}"
+            );
             assert!((l.pl_db - r.loss.pl_db).abs() <= LINK_DB_TOL, "pl {ctx}");
             assert!((gdb - r.gain_dbi).abs() <= LINK_DB_TOL, "gain {ctx}");
         }
-        note(&format!("links kernel: {} links of {toml:?} match the f64 twins", q.len()));
+        note(&format!(
+            "links kernel: {} links of {toml:?} match the f64 twins",
+            q.len()
+        ));
     }
 }
 
@@ -277,14 +398,20 @@ fn parity_paper_phase0() {
 #[test]
 fn parity_other_heights_and_a_later_phase() {
     let Some(ev) = gpu() else { return };
-    let s = Scenario::from_toml(&format!("[candidates]\nz_m = [12.0, 17.0, 22.0]\n{SMALL_GRID}")).expect("scenario");
+    let s = Scenario::from_toml(&format!(
+        "[candidates]\nz_m = [12.0, 17.0, 22.0]\n{SMALL_GRID}"
+    ))
+    .expect("scenario");
     assert_parity("heights 12/17/22 m, phase 3", &run_both(s, 3, &ev));
 }
 
 #[test]
 fn parity_38901_with_shadow_fading() {
     let Some(ev) = gpu() else { return };
-    let s = Scenario::from_toml(&format!("[propagation]\nprofile = \"38901\"\nshadow_fading = true\n{SMALL_GRID}")).expect("scenario");
+    let s = Scenario::from_toml(&format!(
+        "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n{SMALL_GRID}"
+    ))
+    .expect("scenario");
     assert_parity("38901 + shadow fading", &run_both(s, 0, &ev));
 }
 
@@ -312,22 +439,37 @@ fn parity_donor_without_own_users() {
         }
     }
     assert!(hits > 0, "the scenario must have a donor without own users");
-    note(&format!("donor without own users in {hits} of {} placements", r.p.len()));
+    note(&format!(
+        "donor without own users in {hits} of {} placements",
+        r.p.len()
+    ));
     assert_parity("donor without own users", &r);
 }
 
 #[test]
 fn parity_region_without_mc_users() {
     let Some(ev) = gpu() else { return };
-    let s = Scenario::from_toml(&format!("[users]\ncount = 150\n[teams]\ncount = 0\n[mc_area]\nradius_m = 120.0\n{SMALL_GRID}")).expect("scenario");
+    let s = Scenario::from_toml(&format!(
+        "[users]\ncount = 150\n[teams]\ncount = 0\n[mc_area]\nradius_m = 120.0\n{SMALL_GRID}"
+    ))
+    .expect("scenario");
     let users = phase_users(&s, 0);
-    let per: Vec<usize> = (1..=3).map(|r| users.iter().filter(|u| u.region == r).count()).collect();
-    assert!(per.contains(&0) && per.iter().any(|n| *n > 0), "want an empty and a non-empty region, got {per:?}");
+    let per: Vec<usize> = (1..=3)
+        .map(|r| users.iter().filter(|u| u.region == r).count())
+        .collect();
+    assert!(
+        per.contains(&0) && per.iter().any(|n| *n > 0),
+        "want an empty and a non-empty region, got {per:?}"
+    );
     let r = run_both(s, 0, &ev);
     for (c, g) in r.cpu.iter().zip(&r.gpu) {
         for m in 0..3 {
             if per[m] == 0 {
-                assert_eq!(g.region[m], Kpis::default(), "an empty region's KPIs are all 0");
+                assert_eq!(
+                    g.region[m],
+                    Kpis::default(),
+                    "an empty region's KPIs are all 0"
+                );
                 assert_eq!(c.region[m], Kpis::default());
             }
         }
@@ -381,10 +523,11 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
     // build_phase's fallback contract needs exactly that (Err, never a panic).
     let s = Scenario::paper();
     let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), true, None);
-    let e = ev.evaluate_all(&g, &Placements::new(&s), &|_| {}).expect_err("no candidates");
+    let e = ev
+        .evaluate_all(&g, &Placements::new(&s), &|_| {})
+        .expect_err("no candidates");
     assert!(e.to_string().contains("GPU backend"), "{e}");
 }
-
 
 #[test]
 fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
@@ -406,7 +549,10 @@ fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
         }
         Err(e) => {
             assert!(e.to_string().contains("cut placement"), "{e}");
-            note(&format!("30 000 users refused as expected on {}: {e}", ev.adapter()));
+            note(&format!(
+                "30 000 users refused as expected on {}: {e}",
+                ev.adapter()
+            ));
         }
     }
 }

@@ -259,10 +259,14 @@ fn reproduce_report_numbers_match_the_summaries() {
             "does_not_hold" => "no",
             _ => "not measured",
         };
-        assert!(report.contains(&format!(
-            "| [{0}](#{0}) | {verdict} |",
-            c["id"].as_str().unwrap()
-        )));
+        // The overview line: id, headline, verdict; and the claim's own verdict line.
+        let overview = format!(
+            "| [{0}](#{0}) | {1} | {verdict} |",
+            c["id"].as_str().unwrap(),
+            c["headline"].as_str().unwrap()
+        );
+        assert!(report.contains(&overview), "report lacks {overview:?}");
+        assert!(report.contains(&format!("**Holds:** {verdict}\n")));
     }
     for st in s["stages"].as_array().unwrap() {
         assert!(report.contains(&format!(
@@ -292,8 +296,8 @@ fn reproduce_report_numbers_match_the_summaries() {
         decrl[0]["never_reached_95"]
     ));
     let gap = claim(&s, "validation-gap");
-    for p in 1..decrl.len() {
-        let want = 100.0 * (1.0 - decrl[p]["average_mean"] / decrl[p]["opt_reward"]);
+    for (p, row) in decrl.iter().enumerate().skip(1) {
+        let want = 100.0 * (1.0 - row["average_mean"] / row["opt_reward"]);
         assert!(
             same(
                 number(gap, &format!("phase {p}: gap of the average reward to Opt")),
@@ -301,7 +305,7 @@ fn reproduce_report_numbers_match_the_summaries() {
             ),
             "phase {p}"
         );
-        let want = 100.0 * (1.0 - decrl[p]["final_mean"] / decrl[p]["opt_reward"]);
+        let want = 100.0 * (1.0 - row["final_mean"] / row["opt_reward"]);
         assert!(
             same(
                 number(gap, &format!("phase {p}: gap of the final reward to Opt")),
@@ -409,13 +413,13 @@ fn reproduce_kpi_figure_opt_row_is_the_tables_best_row() {
         .collect();
     assert_eq!(finals.len(), SEEDS);
     let rl = kpis_of(&rows["six_macro_3uav_decrl_ae_vas"]);
-    for k in 0..6 {
+    for (k, got) in rl.iter().enumerate() {
         let want = finals
             .iter()
             .map(|&i| t0.rows[i].kpi.mc.to_array()[k])
             .sum::<f64>()
             / SEEDS as f64;
-        assert!(same(rl[k], want), "{}: {} vs {want}", Kpis::NAMES[k], rl[k]);
+        assert!(same(*got, want), "{}: {got} vs {want}", Kpis::NAMES[k]);
     }
 }
 
@@ -431,4 +435,39 @@ fn reproduce_refuses_zero_seeds_and_names_the_option() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds"));
     // Refused before any work: nothing was written.
     assert!(!dir.path().join("out").exists());
+}
+
+#[test]
+fn reproduce_killed_mid_run_leaves_every_promised_file_whole() {
+    let r = run();
+    let listed = files(&summary(&r.out));
+    // A longer rerun (more iterations; the tables stay valid), killed while it trains.
+    let slow = REDUCED.replace("train_iterations = 80", "train_iterations = 5000");
+    let scenario = r.dir.path().join("slow.toml");
+    std::fs::write(&scenario, slow).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+        .args(["reproduce", "--scenario"])
+        .arg(&scenario)
+        .args(["--seeds", "2", "--backend", "cpu", "--out"])
+        .arg(&r.out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // Every promised name holds a whole file, old or new; a killed process may leave only
+    // its temporary files (dot-names), never a truncated file under a promised name.
+    for f in &listed {
+        check_parses(f);
+    }
+    for f in walk(&r.out) {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        assert!(
+            listed.contains(&f) || name.starts_with('.'),
+            "stray file {}",
+            f.display()
+        );
+    }
 }

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# On a machine with a real GPU: build, run the CPU/GPU parity tests and the paper-table bench.
+# The GPU tests print "SKIPPED: no GPU adapter: ..." instead of passing when wgpu finds none,
+# so this script fails loudly in that case. SKYHAUL_WGPU_BACKENDS=vulkan|gl picks backends.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo build --release
+out=$(cargo test --release --test integration gpu -- --nocapture --test-threads=1 2>&1 | tee /dev/stderr)
+if grep -q "SKIPPED: no GPU adapter" <<<"$out"; then
+    echo "gpu-check: no GPU adapter on this machine" >&2
+    exit 1
+fi
+grep -q "^adapter: .*hardware" <<<"$out" || echo "gpu-check: warning: the best adapter is a software one" >&2
+cargo bench --bench table
