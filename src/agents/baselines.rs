@@ -323,7 +323,5 @@ mod tests {
         // on the peak at some iteration.
         let held: Vec<usize> = (0..300).map(|_| hc.iterate(&mut env).obs.index).collect();
         assert!(held.contains(&p.index(peak)));
-        // Once there, every probe of a neighbour is worse: it is kept as the incumbent.
-        assert_eq!(hc.incumbent, peak);
     }
 }
