@@ -9,6 +9,15 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::backend::{self, BackendChoice, Evaluator};
+
+/// `println!` that stops quietly when stdout is closed (`skyhaul … | head`) instead of
+/// panicking on the broken pipe.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
 use crate::oracle::{build_phase, check_phase};
 use crate::scenario::Scenario;
 use crate::table::PhaseTable;
@@ -150,19 +159,19 @@ pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
 fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
     match c {
         ScenarioCmd::Show { scenario } => {
-            print!("{}", load_scenario(&scenario)?.to_toml());
+            say!("{}", load_scenario(&scenario)?.to_toml().trim_end());
         }
         ScenarioCmd::Check { file } => {
             let s = Scenario::from_file(&file)?;
             let n = crate::placement::Placements::new(&s).len();
-            println!("{}: ok ({} placements, {} phases, hash {})", file.display(), n, s.phases.count, &s.model_hash()[..12]);
+            say!("{}: ok ({} placements, {} phases, hash {})", file.display(), n, s.phases.count, &s.model_hash()[..12]);
         }
         ScenarioCmd::Export { scenario, phase, dir } => {
             let s = load_scenario(&scenario)?;
             check_phase(&s, phase)?;
             let files = crate::export::export(&s, phase, &dir)?;
             for f in files {
-                println!("wrote {}", f.display());
+                say!("wrote {}", f.display());
             }
         }
     }
@@ -177,7 +186,7 @@ fn links_cmd(a: LinksArgs) -> Result<()> {
         p => bail!("unknown --profile {p:?}: expected paper or 38901"),
     };
     let n = crate::export::links(&s, &a.input, &a.out)?;
-    println!("wrote {} ({n} links)", a.out.display());
+    say!("wrote {} ({n} links)", a.out.display());
     Ok(())
 }
 
@@ -216,7 +225,7 @@ fn table_cmd(a: TableArgs) -> Result<()> {
     for t in &tables {
         let m = &t.meta;
         let o = &m.opt;
-        println!(
+        say!(
             "phase {}: {} placements in {:.3} s on {} ({}); Opt #{} reward {:.4} at ({}), ({}), ({})",
             m.phase,
             m.placements,
@@ -230,9 +239,9 @@ fn table_cmd(a: TableArgs) -> Result<()> {
             fmt_pos(o.pos[2])
         );
         if let Some(f) = &m.fallback {
-            println!("  note: {f}");
+            say!("  note: {f}");
         }
-        println!(
+        say!(
             "  wrote {} and {}",
             crate::table::csv_path(&a.out, m.phase).display(),
             crate::table::json_path(&a.out, m.phase).display()
@@ -248,13 +257,13 @@ fn fmt_pos(p: [f64; 3]) -> String {
 fn info_cmd() -> Result<()> {
     let adapters = crate::backend::gpu::adapters_report();
     if adapters.is_empty() {
-        println!("no GPU adapter found (install a Vulkan or GL driver; see scripts/setup.sh)");
+        say!("no GPU adapter found (install a Vulkan or GL driver; see scripts/setup.sh)");
     }
     for a in &adapters {
-        println!("{a}");
+        say!("{a}");
     }
-    println!("cpu: rayon with {} threads", rayon::current_num_threads());
-    println!("auto would use: {}", crate::backend::gpu::auto_would_use());
+    say!("cpu: rayon with {} threads", rayon::current_num_threads());
+    say!("auto would use: {}", crate::backend::gpu::auto_would_use());
     Ok(())
 }
 
@@ -273,12 +282,12 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
     let p = crate::placement::Placements::new(&s);
     let users = crate::mobility::phase_users(&s, a.phase);
     let g = crate::gains::PhaseGains::new(&s, a.phase, &users, false, Some(&p));
-    println!("scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs", s.name, a.phase, p.len(), users.len(), a.runs);
+    say!("scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs", s.name, a.phase, p.len(), users.len(), a.runs);
     for c in choices {
         let e = match backend::select(c) {
             Ok(e) => e,
             Err(err) if a.backend == "all" => {
-                println!("{c:?}: skipped ({err})");
+                say!("{c:?}: skipped ({err})");
                 continue;
             }
             Err(err) => return Err(err.into()),
@@ -292,7 +301,7 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
         }
         times.sort_by(f64::total_cmp);
         let med = times[times.len() / 2];
-        println!(
+        say!(
             "{:>4}: median {:8.2} ms  (min {:.2}, max {:.2})  {:>12.0} placements/s  [{}]",
             e.name(),
             med * 1e3,
@@ -346,10 +355,10 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
     let report = train(&s, &tables, &methods, a.seeds, &a.out)?;
-    println!("trained {} method(s) × {} seeds in {:.2} s", report.methods.len(), report.seeds, report.wall_seconds);
+    say!("trained {} method(s) × {} seeds in {:.2} s", report.methods.len(), report.seeds, report.wall_seconds);
     for m in &report.methods {
         for p in &m.phases {
-            println!(
+            say!(
                 "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4}; average {:.4}; 95 % of Opt after {} ({} of {} seeds never)",
                 m.method,
                 p.phase,
@@ -365,7 +374,7 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
             );
         }
     }
-    println!("wrote curves and summaries to {}", a.out.display());
+    say!("wrote curves and summaries to {}", a.out.display());
     Ok(())
 }
 
@@ -378,6 +387,6 @@ fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
         ..Default::default()
     };
     let summary = crate::reproduce::reproduce(&opts)?;
-    print!("{summary}");
+    say!("{}", summary.to_string().trim_end());
     Ok(())
 }

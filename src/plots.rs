@@ -115,6 +115,8 @@ fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
         fig.draw(&root).map_err(|e| draw_error(png, e))?;
         root.present().map_err(|e| draw_error(png, e))?;
     }
+    crate::table::set_readable(tmp.as_file())
+        .map_err(|e| Error::io(format!("writing {}", png.display()), e))?;
     tmp.persist(png)
         .map_err(|e| Error::io(format!("writing {}", png.display()), e.error))?;
     Ok(())

@@ -157,7 +157,21 @@ pub fn write_atomic(path: &Path, contents: impl FnOnce(&mut dyn Write) -> std::i
         contents(&mut w).map_err(|e| Error::io(what(), e))?;
         w.flush().map_err(|e| Error::io(what(), e))?;
     }
+    set_readable(tmp.as_file()).map_err(|e| Error::io(what(), e))?;
     tmp.persist(path).map_err(|e| Error::io(what(), e.error))?;
+    Ok(())
+}
+
+/// Gives a finished temporary file the usual rw-r--r-- mode (temporary files start as 0600,
+/// which would make outputs unreadable to other users after the rename).
+pub fn set_readable(f: &std::fs::File) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        f.set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
+    #[cfg(not(unix))]
+    let _ = f;
     Ok(())
 }
 

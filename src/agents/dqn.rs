@@ -626,4 +626,167 @@ mod tests {
             );
         }
     }
+
+    fn chain_config(reward_scale: f64, output_gain: f64, stay_shaping: bool) -> DqnConfig {
+        DqnConfig {
+            sizes: vec![CHAIN, 16, 16, 2],
+            branches: 1,
+            actions: 2,
+            learning_rate: 1e-3,
+            gamma: 0.9,
+            replay_capacity: 2000,
+            batch_size: 32,
+            target_sync: 50,
+            huber_delta: 1.0,
+            reward_scale,
+            output_gain,
+            stay_shaping,
+        }
+    }
+
+    const CHAIN: usize = 6;
+
+    /// Trains `cfg` on the chain of `dqn_learns_a_chain`, feeding `r_s` = the reward received
+    /// on arriving at the current state (0 at the left end, where every episode starts).
+    fn train_chain(cfg: DqnConfig, seed: u64) -> Dqn {
+        let one_hot = |s: usize| -> Vec<f64> {
+            (0..CHAIN)
+                .map(|i| if i == s { 1.0 } else { 0.0 })
+                .collect()
+        };
+        let mut rng = stream(seed, "test-chain", &[]);
+        let mut dqn = Dqn::new(cfg, &mut rng);
+        let (mut s, mut r_s) = (0, 0.0);
+        for step in 0..6000 {
+            let eps = (1.0 - step as f64 / 3000.0).max(0.1);
+            let g = dqn.greedy(&one_hot(s), &mut rng)[0];
+            let a = epsilon_greedy(g, 2, eps, &mut rng);
+            let s2 = if a == 1 {
+                (s + 1).min(CHAIN - 1)
+            } else {
+                s.saturating_sub(1)
+            };
+            let r = if s2 == CHAIN - 1 { 1.0 } else { 0.0 };
+            dqn.remember(Transition {
+                s: one_hot(s),
+                a: vec![a],
+                r,
+                r_s,
+                s2: one_hot(s2),
+            });
+            dqn.learn(&mut rng);
+            (s, r_s) = if step % 40 == 39 { (0, 0.0) } else { (s2, r) };
+        }
+        dqn
+    }
+
+    /// The defaults' reparametrisation on the chain: with κ = 1 − γ and stay shaping the
+    /// network must learn u(s, a) = (1 − γ)·Q*(s, a) − r(s) and still prefer "right".
+    #[test]
+    fn scaled_and_shaped_dqn_learns_the_chain() {
+        let g: f64 = 0.9;
+        let dqn = train_chain(chain_config(1.0 - g, 0.0, true), 7);
+        for s in 0..CHAIN {
+            let x: Vec<f64> = (0..CHAIN).map(|i| (i == s) as u8 as f64).collect();
+            let q = dqn.q_values(&x);
+            assert!(q[1] > q[0], "state {s}: u = {q:?}");
+            let steps = (CHAIN - 1 - s).max(1) as i32;
+            let q_star = g.powi(steps - 1) / (1.0 - g);
+            let r_s = if s == CHAIN - 1 { 1.0 } else { 0.0 };
+            let exact = (1.0 - g) * q_star - r_s;
+            assert!(
+                (q[1] - exact).abs() < 0.1,
+                "state {s}: u(right) = {} vs {exact}",
+                q[1]
+            );
+        }
+    }
+
+    /// Exact value iteration with `td_target` on a random deterministic MDP: the textbook,
+    /// the (1 − γ)-scaled and the scaled + stay-shaped targets have fixed points Q*,
+    /// (1 − γ)·Q* and (1 − γ)·Q* − r(s), hence the same greedy policy everywhere.
+    #[test]
+    fn scaled_and_shaped_targets_keep_the_greedy_policy() {
+        let mut rng = stream(3, "test-vi", &[]);
+        let (n, na, g) = (12usize, 4usize, 0.99);
+        // next[s][a], and the reward of arriving at each state (a function of the state, as
+        // in the placement tables).
+        let next: Vec<Vec<usize>> = (0..n)
+            .map(|_| (0..na).map(|_| rng.random_range(0..n)).collect())
+            .collect();
+        let reward: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+        let solve = |reward_scale: f64, stay_shaping: bool| -> Vec<Vec<f64>> {
+            let mut cfg = chain_config(reward_scale, 0.0, stay_shaping);
+            cfg.gamma = g;
+            let mut q = vec![vec![0.0; na]; n];
+            for _ in 0..20_000 {
+                let v: Vec<f64> = q
+                    .iter()
+                    .map(|row| row.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+                    .collect();
+                for s in 0..n {
+                    for a in 0..na {
+                        let s2 = next[s][a];
+                        let t = Transition {
+                            s: vec![],
+                            a: vec![a],
+                            r: reward[s2],
+                            r_s: reward[s],
+                            s2: vec![],
+                        };
+                        q[s][a] = td_target(&t, v[s2], &cfg);
+                    }
+                }
+            }
+            q
+        };
+        let plain = solve(1.0, false);
+        let scaled = solve(1.0 - g, false);
+        let shaped = solve(1.0 - g, true);
+        let unscaled_shaped = solve(1.0, true);
+        for s in 0..n {
+            for a in 0..na {
+                assert!((scaled[s][a] - (1.0 - g) * plain[s][a]).abs() < 1e-9);
+                assert!((shaped[s][a] - (scaled[s][a] - reward[s])).abs() < 1e-9);
+                let phi = reward[s] / (1.0 - g);
+                assert!((unscaled_shaped[s][a] - (plain[s][a] - phi)).abs() < 1e-6);
+            }
+            let best = argmax(&plain[s]);
+            // No exact ties in a random MDP, so the argmax is the policy.
+            assert_eq!(argmax(&scaled[s]), best, "state {s}");
+            assert_eq!(argmax(&shaped[s]), best, "state {s}");
+            assert_eq!(argmax(&unscaled_shaped[s]), best, "state {s}");
+        }
+        // The point of scaling: the values live in the rewards' range.
+        let top = scaled.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(top <= 1.0 && plain.iter().flatten().any(|x| *x > 10.0));
+    }
+
+    #[test]
+    fn ties_are_broken_at_random_and_a_zero_output_layer_has_no_direction() {
+        let mut rng = stream(5, "test-ties", &[]);
+        let v = [0.5, 1.0, 0.2, 1.0, 1.0];
+        let mut seen = [0usize; 5];
+        for _ in 0..3000 {
+            seen[argmax_random_ties(&v, &mut rng)] += 1;
+        }
+        assert_eq!((seen[0], seen[2]), (0, 0));
+        for i in [1, 3, 4] {
+            assert!((800..1200).contains(&seen[i]), "{seen:?}");
+        }
+        assert_eq!(argmax_random_ties(&[0.1, 0.3, 0.2], &mut rng), 1);
+        // An untrained network with a zero output layer: every Q is 0 and the greedy move
+        // is uniform over the 27, not move 0 = (-1, -1, -1) every time.
+        let cfg = DqnConfig {
+            sizes: vec![7, 16, 16, 27],
+            actions: 27,
+            ..chain_config(0.01, 0.0, true)
+        };
+        let dqn = Dqn::new(cfg, &mut rng);
+        let x = [0.3; 7];
+        assert!(dqn.q_values(&x).iter().all(|q| *q == 0.0));
+        let picks: std::collections::HashSet<usize> =
+            (0..200).map(|_| dqn.greedy(&x, &mut rng)[0]).collect();
+        assert!(picks.len() > 20, "{picks:?}");
+    }
 }

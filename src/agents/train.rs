@@ -710,6 +710,7 @@ mod tests {
             let hdr: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
             assert_eq!(hdr[3], "reward");
             assert_eq!(hdr[8], "placement");
+            assert_eq!(hdr[9], "best_reward");
             let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
             assert_eq!(rows.len(), 3 * 80);
             for (ph, last_it) in [(0usize, 59usize), (1, 19)] {
@@ -741,5 +742,47 @@ mod tests {
             assert_eq!(summary.lines().count(), 3);
         }
         assert!(dir.path().join("train-report.json").exists());
+    }
+
+    /// Every method's curve is the R of the placement it holds (the searches included), and
+    /// the best-visited column is the held placement with the best team objective so far.
+    #[test]
+    fn curves_score_the_held_placement_and_track_the_best_held() {
+        let (s, tables) = setup();
+        let env = Env::new(&s, &tables).unwrap();
+        for m in Method::all() {
+            let rows = run(&env, &s, m, 2);
+            let mut best: Option<(f64, usize)> = None;
+            for r in &rows {
+                let row = &tables[r.phase].rows[r.record.obs.index];
+                assert_eq!(r.record.obs.reward, row.reward, "{m}");
+                if r.iteration == 0 {
+                    best = None;
+                }
+                let v = team_reward(&row.m);
+                if best.is_none_or(|(b, _)| v > b) {
+                    best = Some((v, r.record.obs.index));
+                }
+                assert_eq!(Some(r.best.index), best.map(|b| b.1), "{m}");
+                assert_eq!(r.best.reward, tables[r.phase].rows[r.best.index].reward);
+            }
+        }
+    }
+
+    #[test]
+    fn ceiling_is_r_over_opt_at_the_team_objectives_argmax() {
+        let (_, tables) = setup();
+        for t in &tables {
+            let arg = t
+                .rows
+                .iter()
+                .max_by(|a, b| team_reward(&a.m).total_cmp(&team_reward(&b.m)))
+                .unwrap();
+            let c = ceiling_ratio(t);
+            assert!((c - arg.reward / t.meta.opt.reward).abs() < 1e-12);
+            assert!(c <= 1.0 + 1e-12);
+        }
+        // In `setup` R weights the UAVs unequally, so the ceiling is below 1.
+        assert!(tables.iter().any(|t| ceiling_ratio(t) < 1.0));
     }
 }
