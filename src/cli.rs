@@ -359,7 +359,7 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
     for m in &report.methods {
         for p in &m.phases {
             say!(
-                "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4}; average {:.4}; 95 % of Opt after {} ({} of {} seeds never)",
+                "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4} (best held {:.1} %, eq.-10 ceiling {:.1} %); average {:.4}; 95 % of Opt after {} ({} of {} seeds never)",
                 m.method,
                 p.phase,
                 p.final_mean,
@@ -367,6 +367,8 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
                 p.final_hi,
                 100.0 * p.final_ratio,
                 p.opt_reward,
+                100.0 * p.best_final_ratio,
+                100.0 * p.ceiling_ratio,
                 p.average_mean,
                 if p.iterations_to_95_mean.is_nan() { "-".to_string() } else { format!("{:.0} it.", p.iterations_to_95_mean) },
                 p.never_reached_95,

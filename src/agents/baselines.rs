@@ -62,7 +62,9 @@ impl Crl {
 
     fn step(&mut self, env: &mut Env) -> Observation {
         let s = env.joint_state();
-        let r_s = *self.r_now.get_or_insert_with(|| team_reward(&env.observe().m));
+        let r_s = *self
+            .r_now
+            .get_or_insert_with(|| team_reward(&env.observe().m));
         // One coin per step: the whole joint move is random or the whole move is greedy.
         let moves: Vec<usize> = if self.rng.random::<f64>() < self.epsilon {
             (0..UAVS).map(|_| self.rng.random_range(0..MOVES)).collect()

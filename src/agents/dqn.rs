@@ -418,7 +418,9 @@ impl Dqn {
         self.adam.step(self.online.params_mut(), grad);
         self.updates += 1;
         if self.updates.is_multiple_of(self.cfg.target_sync.max(1)) {
-            self.target.params_mut().copy_from_slice(self.online.params());
+            self.target
+                .params_mut()
+                .copy_from_slice(self.online.params());
         }
         Some(loss)
     }
@@ -649,11 +651,8 @@ mod tests {
     /// Trains `cfg` on the chain of `dqn_learns_a_chain`, feeding `r_s` = the reward received
     /// on arriving at the current state (0 at the left end, where every episode starts).
     fn train_chain(cfg: DqnConfig, seed: u64) -> Dqn {
-        let one_hot = |s: usize| -> Vec<f64> {
-            (0..CHAIN)
-                .map(|i| if i == s { 1.0 } else { 0.0 })
-                .collect()
-        };
+        let one_hot =
+            |s: usize| -> Vec<f64> { (0..CHAIN).map(|i| if i == s { 1.0 } else { 0.0 }).collect() };
         let mut rng = stream(seed, "test-chain", &[]);
         let mut dqn = Dqn::new(cfg, &mut rng);
         let (mut s, mut r_s) = (0, 0.0);

@@ -52,6 +52,8 @@ pub struct Env<'t> {
     next: [Vec<[usize; MOVES]>; UAVS],
     phase: usize,
     cand: [usize; UAVS],
+    /// Lower corner and extent of the box holding every UAV's candidates [m].
+    frame: ([f64; 3], [f64; 3]),
 }
 
 impl<'t> Env<'t> {
@@ -70,12 +72,14 @@ impl<'t> Env<'t> {
             check_table(t, p, &hash, placements.len())?;
         }
         let next = std::array::from_fn(|m| move_graph(&placements, m));
+        let frame = common_frame(&placements);
         Ok(Env {
             tables,
             placements,
             next,
             phase: 0,
             cand: [0; UAVS],
+            frame,
         })
     }
 
@@ -156,18 +160,12 @@ impl<'t> Env<'t> {
         self.observe()
     }
 
-    /// UAV `m`'s normalised grid position (x, y, z): index / (n - 1), 0 on a one-point axis.
+    /// UAV `m`'s position (x, y, z) normalised to [0, 1] in the box of all UAVs' candidates
+    /// (0 on an axis of one value).
     pub fn normalised(&self, m: usize) -> [f64; 3] {
-        let c = &self.placements.per_uav[m][self.cand[m]];
-        let d = self.placements.grid_dims[m];
-        let f = |i: usize, n: usize| {
-            if n > 1 {
-                i as f64 / (n - 1) as f64
-            } else {
-                0.0
-            }
-        };
-        [f(c.ix, d[0]), f(c.iy, d[1]), f(c.iz, d[2])]
+        let pos = self.placements.per_uav[m][self.cand[m]].pos.to_array();
+        let (lo, span) = self.frame;
+        std::array::from_fn(|i| if span[i] > 0.0 { (pos[i] - lo[i]) / span[i] } else { 0.0 })
     }
 
     /// Agent `m`'s state (Algorithm 3): its own normalised (x, y, z), then — with
@@ -187,6 +185,22 @@ impl<'t> Env<'t> {
     pub fn joint_state(&self) -> Vec<f64> {
         (0..UAVS).flat_map(|m| self.normalised(m)).collect()
     }
+}
+
+/// The box of all UAVs' candidates (min corner, extent) [m]. States are positions in this one
+/// frame rather than per-UAV grid indices: the agents average their weights into one network
+/// (Algorithm 3), and with per-UAV indices UAV1 at its first candidate and UAV2 at its first
+/// would look alike although they are 700 m apart.
+fn common_frame(p: &Placements) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for c in p.per_uav.iter().flatten() {
+        for (i, v) in c.pos.to_array().into_iter().enumerate() {
+            lo[i] = lo[i].min(v);
+            hi[i] = hi[i].max(v);
+        }
+    }
+    (lo, std::array::from_fn(|i| hi[i] - lo[i]))
 }
 
 fn check_table(t: &PhaseTable, p: usize, hash: &str, placements: usize) -> Result<()> {
@@ -406,25 +420,25 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn agent_states_are_normalised_grid_positions() {
+    fn agent_states_are_positions_in_one_common_frame() {
         let s = Scenario::paper();
         let tables = identity_tables(&s, 1);
         let mut env = Env::new(&s, &tables).unwrap();
         let n = env.counts();
         env.place([n[0] - 1, 0, n[2] - 1]);
         let p = env.placements();
-        let last = p.per_uav[2][n[2] - 1];
-        let d = p.grid_dims[2];
+        // The paper's candidates span x -600..600, y -514..514, z 10..20 m.
+        let norm = |v: f64, lo: f64, hi: f64| (v - lo) / (hi - lo);
+        let last = p.per_uav[2][n[2] - 1].pos;
         let s0 = env.agent_state(0, true);
         assert_eq!(s0.len(), 7);
         assert_eq!(s0[2], 1.0); // UAV1's last candidate is at the top height
-        assert_eq!(
-            &s0[5..7],
-            &[
-                last.ix as f64 / (d[0] - 1) as f64,
-                last.iy as f64 / (d[1] - 1) as f64
-            ]
-        );
+        assert!((s0[5] - norm(last.x, -600.0, 600.0)).abs() < 1e-12);
+        assert!((s0[6] - norm(last.y, -514.0, 514.0)).abs() < 1e-12);
+        // First candidates of UAV1 and UAV2 are far apart, and their states say so.
+        env.place([0, 0, 0]);
+        let (a, b) = (env.normalised(0), env.normalised(1));
+        assert!((a[0] - b[0]).abs() > 0.5, "{a:?} vs {b:?}");
         assert_eq!(env.agent_state(1, false).len(), 3);
         assert_eq!(env.joint_state().len(), 9);
         assert!(env.joint_state().iter().all(|x| (0.0..=1.0).contains(x)));

@@ -3,8 +3,9 @@
 //! here, after the runs, to score them.
 //!
 //! Files written into `out` (each atomically):
-//! - `<method>-curves.csv`: seed, phase, iteration, reward, agent1_reward..agent3_reward,
-//!   epsilon (empty for the non-learning baselines), placement;
+//! - `<method>-curves.csv`: seed, phase, iteration, reward (R of the placement held, for
+//!   every method), agent1_reward..agent3_reward, epsilon (empty for the non-learning
+//!   baselines), placement, best_reward, best_placement (`CurveRow::best`);
 //! - `<method>-summary.csv`: one row per phase (see `PhaseSummary`);
 //! - `train-report.json`: the `TrainReport`.
 
@@ -782,7 +783,19 @@ mod tests {
             assert!((c - arg.reward / t.meta.opt.reward).abs() < 1e-12);
             assert!(c <= 1.0 + 1e-12);
         }
-        // In `setup` R weights the UAVs unequally, so the ceiling is below 1.
-        assert!(tables.iter().any(|t| ceiling_ratio(t) < 1.0));
+        // A table whose R penalises what the team objective rewards (UAV2 at its peak):
+        // the objectives disagree and the ceiling falls below 1.
+        let s = Scenario::paper();
+        let p = Placements::new(&s);
+        let t = synthetic_table(&s, 0, |c| {
+            let m: [f64; UAVS] = std::array::from_fn(|u| {
+                let k = &p.per_uav[u][c[u]];
+                1.0 / (1.0 + k.ix as f64 + k.iy as f64 + k.iz as f64)
+            });
+            (1.0 + m[0] - 0.5 * m[1], m)
+        });
+        let at = t.rows[p.index([0, 0, 0])].reward; // every UAV at its first candidate
+        assert!((ceiling_ratio(&t) - at / t.meta.opt.reward).abs() < 1e-12);
+        assert!(ceiling_ratio(&t) < 0.9);
     }
 }
