@@ -53,7 +53,13 @@ pub fn element_gain_dbi(p: &Antenna, theta_deg: f64, phi_deg: f64, downtilt_deg:
 /// With `mechanical` (profile `38901` option), the panel is rotated by the downtilt (38.901
 /// eq. 7.1-7/8) and the pattern evaluated untilted in the rotated frame; otherwise the tilt is
 /// electrical (TR 36.873 form).
-pub fn sector_gain_dbi(p: &Antenna, sector: Sector, from: DVec3, to: DVec3, mechanical: bool) -> f64 {
+pub fn sector_gain_dbi(
+    p: &Antenna,
+    sector: Sector,
+    from: DVec3,
+    to: DVec3,
+    mechanical: bool,
+) -> f64 {
     let theta = zenith_deg(from, to);
     let phi = wrap_deg(azimuth_deg(from, to) - sector.azimuth_deg);
     if !mechanical {
@@ -66,7 +72,11 @@ pub fn sector_gain_dbi(p: &Antenna, sector: Sector, from: DVec3, to: DVec3, mech
 /// 38.901 eq. 7.1-7/8 with bearing α = 0 (already removed), downtilt β, slant γ = 0:
 /// angles in the panel's local frame [deg].
 pub fn rotate_mechanical(theta_deg: f64, phi_deg: f64, downtilt_deg: f64) -> (f64, f64) {
-    let (t, f, b) = (theta_deg.to_radians(), phi_deg.to_radians(), downtilt_deg.to_radians());
+    let (t, f, b) = (
+        theta_deg.to_radians(),
+        phi_deg.to_radians(),
+        downtilt_deg.to_radians(),
+    );
     let cos_t = (b.cos() * t.cos() + b.sin() * f.cos() * t.sin()).clamp(-1.0, 1.0);
     let local_phi = (f.sin() * t.sin()).atan2(b.cos() * f.cos() * t.sin() - b.sin() * t.cos());
     (cos_t.acos().to_degrees(), local_phi.to_degrees())

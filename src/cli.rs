@@ -164,9 +164,19 @@ fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
         ScenarioCmd::Check { file } => {
             let s = Scenario::from_file(&file)?;
             let n = crate::placement::Placements::new(&s).len();
-            say!("{}: ok ({} placements, {} phases, hash {})", file.display(), n, s.phases.count, &s.model_hash()[..12]);
+            say!(
+                "{}: ok ({} placements, {} phases, hash {})",
+                file.display(),
+                n,
+                s.phases.count,
+                &s.model_hash()[..12]
+            );
         }
-        ScenarioCmd::Export { scenario, phase, dir } => {
+        ScenarioCmd::Export {
+            scenario,
+            phase,
+            dir,
+        } => {
             let s = load_scenario(&scenario)?;
             check_phase(&s, phase)?;
             let files = crate::export::export(&s, phase, &dir)?;
@@ -195,7 +205,13 @@ fn parse_backend(s: &str) -> Result<BackendChoice> {
 }
 
 /// Builds and writes the tables of `phases`; returns them.
-pub fn build_tables(s: &Scenario, phases: &[usize], backend: &dyn Evaluator, auto: bool, out: &Path) -> Result<Vec<PhaseTable>> {
+pub fn build_tables(
+    s: &Scenario,
+    phases: &[usize],
+    backend: &dyn Evaluator,
+    auto: bool,
+    out: &Path,
+) -> Result<Vec<PhaseTable>> {
     let n = crate::placement::Placements::new(s).len() as u64;
     let pb = progress_bar(n * phases.len() as u64, "tables");
     let mut tables = Vec::new();
@@ -221,7 +237,13 @@ fn table_cmd(a: TableArgs) -> Result<()> {
         check_phase(&s, p)?;
     }
     let backend = backend::select(choice)?;
-    let tables = build_tables(&s, &phases, backend.as_ref(), choice == BackendChoice::Auto, &a.out)?;
+    let tables = build_tables(
+        &s,
+        &phases,
+        backend.as_ref(),
+        choice == BackendChoice::Auto,
+        &a.out,
+    )?;
     for t in &tables {
         let m = &t.meta;
         let o = &m.opt;
@@ -282,7 +304,14 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
     let p = crate::placement::Placements::new(&s);
     let users = crate::mobility::phase_users(&s, a.phase);
     let g = crate::gains::PhaseGains::new(&s, a.phase, &users, false, Some(&p));
-    say!("scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs", s.name, a.phase, p.len(), users.len(), a.runs);
+    say!(
+        "scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs",
+        s.name,
+        a.phase,
+        p.len(),
+        users.len(),
+        a.runs
+    );
     for c in choices {
         let e = match backend::select(c) {
             Ok(e) => e,
@@ -355,7 +384,12 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
     let report = train(&s, &tables, &methods, a.seeds, &a.out)?;
-    say!("trained {} method(s) × {} seeds in {:.2} s", report.methods.len(), report.seeds, report.wall_seconds);
+    say!(
+        "trained {} method(s) × {} seeds in {:.2} s",
+        report.methods.len(),
+        report.seeds,
+        report.wall_seconds
+    );
     for m in &report.methods {
         for p in &m.phases {
             say!(

@@ -41,16 +41,25 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// An I/O error with what was being done.
     pub fn io(what: impl Into<String>, source: std::io::Error) -> Self {
-        Error::Io { what: what.into(), err: source }
+        Error::Io {
+            what: what.into(),
+            err: source,
+        }
     }
 
     /// Wraps the error with the file it concerns.
     pub fn in_file(self, path: &Path) -> Self {
-        Error::InFile { path: path.to_path_buf(), inner: Box::new(self) }
+        Error::InFile {
+            path: path.to_path_buf(),
+            inner: Box::new(self),
+        }
     }
 
     /// A table problem.
     pub fn table(path: &Path, problem: impl Into<String>) -> Self {
-        Error::Table { path: path.to_path_buf(), problem: problem.into() }
+        Error::Table {
+            path: path.to_path_buf(),
+            problem: problem.into(),
+        }
     }
 }

@@ -63,11 +63,32 @@ pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
         })
         .collect();
     let cp = dir.join("cells.csv");
-    csv_file(&cp, &["id", "kind", "site", "x", "y", "z", "azimuth_deg", "downtilt_deg", "power_dbm"], rows)?;
+    csv_file(
+        &cp,
+        &[
+            "id",
+            "kind",
+            "site",
+            "x",
+            "y",
+            "z",
+            "azimuth_deg",
+            "downtilt_deg",
+            "power_dbm",
+        ],
+        rows,
+    )?;
     let rows = Placements::new(s)
         .all()
         .iter()
-        .map(|c| vec![(c.uav + 1).to_string(), c.pos.x.to_string(), c.pos.y.to_string(), c.pos.z.to_string()])
+        .map(|c| {
+            vec![
+                (c.uav + 1).to_string(),
+                c.pos.x.to_string(),
+                c.pos.y.to_string(),
+                c.pos.z.to_string(),
+            ]
+        })
         .collect();
     let kp = dir.join("candidates.csv");
     csv_file(&kp, &["uav", "x", "y", "z"], rows)?;
@@ -82,7 +103,12 @@ const LINK_INPUT: [&str; 6] = ["bs_x", "bs_y", "bs_h", "ut_x", "ut_y", "ut_h"];
 pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
     let bad = |m: String| Error::Links(m).in_file(input);
     let mut rd = csv::Reader::from_path(input).map_err(|e| bad(e.to_string()))?;
-    let hdr: Vec<String> = rd.headers().map_err(|e| bad(e.to_string()))?.iter().map(|h| h.trim().to_string()).collect();
+    let hdr: Vec<String> = rd
+        .headers()
+        .map_err(|e| bad(e.to_string()))?
+        .iter()
+        .map(|h| h.trim().to_string())
+        .collect();
     let col = |name: &str| hdr.iter().position(|h| h == name);
     let mut idx = Vec::new();
     for name in LINK_INPUT {
@@ -99,15 +125,29 @@ pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
         let rec = rec.map_err(|e| bad(e.to_string()))?;
         let num = |c: usize, name: &str| -> Result<f64> {
             let v = rec.get(c).unwrap_or("").trim();
-            v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad(format!("row {}: `{name}` is not a number: {v:?}", i + 1)))
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad(format!("row {}: `{name}` is not a number: {v:?}", i + 1)))
         };
-        let v: Vec<f64> = idx.iter().zip(LINK_INPUT).map(|(c, n)| num(*c, n)).collect::<Result<_>>()?;
+        let v: Vec<f64> = idx
+            .iter()
+            .zip(LINK_INPUT)
+            .map(|(c, n)| num(*c, n))
+            .collect::<Result<_>>()?;
         let (bs, ut) = (DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5]));
         let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, bs, ut);
         let mut row: Vec<String> = rec.iter().map(str::to_string).collect();
-        row.extend([l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db].iter().map(|x| x.to_string()));
+        row.extend(
+            [l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db]
+                .iter()
+                .map(|x| x.to_string()),
+        );
         if let Some((a, t)) = sector {
-            let sec = Sector { azimuth_deg: num(a, "az_deg")?, downtilt_deg: num(t, "downtilt_deg")? };
+            let sec = Sector {
+                azimuth_deg: num(a, "az_deg")?,
+                downtilt_deg: num(t, "downtilt_deg")?,
+            };
             row.push(sector_gain_dbi(&s.antenna, sec, bs, ut, mech).to_string());
         }
         rows.push(row);

@@ -52,8 +52,9 @@ pub struct LinkConsts {
 impl LinkConsts {
     /// The constants of a scenario.
     pub fn new(s: &Scenario) -> Self {
-        let noise_dbm =
-            s.layout.noise_psd_dbm_hz + 10.0 * s.layout.bandwidth_hz.log10() + s.layout.noise_figure_db;
+        let noise_dbm = s.layout.noise_psd_dbm_hz
+            + 10.0 * s.layout.bandwidth_hz.log10()
+            + s.layout.noise_figure_db;
         LinkConsts {
             p_macro_mw: dbm_to_mw(s.macro_bs.power_dbm),
             p_uav_mw: dbm_to_mw(s.uav.power_dbm),
@@ -114,13 +115,24 @@ fn shadow_db(s: &Scenario, phase: usize, kind: u64, a: usize, b: usize, p_los: f
         return 0.0;
     }
     let mut rng = stream(s.seed, "shadow", &[phase as u64, kind, a as u64, b as u64]);
-    let sigma = shadow_sigma_db(p_los, s.propagation.sigma_los_db, s.propagation.sigma_nlos_db);
+    let sigma = shadow_sigma_db(
+        p_los,
+        s.propagation.sigma_los_db,
+        s.propagation.sigma_nlos_db,
+    );
     sigma * standard_normal(&mut rng)
 }
 
 /// Channel gain between a BS sector and a 0 dBi end, or between two sectors (`rx_gain_dbi`)
 /// [linear]: 10^((G_tx + G_rx - PL - SF)/10) (SPEC.md 5).
-fn gain(s: &Scenario, tx_gain_dbi: f64, rx_gain_dbi: f64, a: DVec3, b: DVec3, sf: impl Fn(f64) -> f64) -> f64 {
+fn gain(
+    s: &Scenario,
+    tx_gain_dbi: f64,
+    rx_gain_dbi: f64,
+    a: DVec3,
+    b: DVec3,
+    sf: impl Fn(f64) -> f64,
+) -> f64 {
     let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, a, b);
     db_to_lin(tx_gain_dbi + rx_gain_dbi - l.pl_db - sf(l.p_los))
 }
@@ -134,16 +146,27 @@ pub fn ul_power_mw(s: &Scenario, p_max_dbm: f64, g: f64) -> f64 {
 impl PhaseGains {
     /// The gains of `users` with the macro cells on air (`centre_on` for the "7 macro" case)
     /// and, if given, the UAV candidates of `placements`.
-    pub fn new(s: &Scenario, phase: usize, users: &[User], centre_on: bool, placements: Option<&Placements>) -> Self {
+    pub fn new(
+        s: &Scenario,
+        phase: usize,
+        users: &[User],
+        centre_on: bool,
+        placements: Option<&Placements>,
+    ) -> Self {
         let mech = s.antenna.mechanical_tilt && s.propagation.profile == Profile::Tr38901;
         let cells = macro_cells(s, centre_on);
         let n_users = users.len();
         let mut g_mu = Vec::with_capacity(cells.len() * n_users);
         for c in &cells {
-            let sector = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
+            let sector = Sector {
+                azimuth_deg: c.azimuth_deg,
+                downtilt_deg: s.macro_bs.downtilt_deg,
+            };
             for u in users {
                 let tx = sector_gain_dbi(&s.antenna, sector, c.pos, u.pos, mech);
-                g_mu.push(gain(s, tx, 0.0, c.pos, u.pos, |p| shadow_db(s, phase, 0, c.site, u.id, p)));
+                g_mu.push(gain(s, tx, 0.0, c.pos, u.pos, |p| {
+                    shadow_db(s, phase, 0, c.site, u.id, p)
+                }));
             }
         }
         let cands = placements.map(Placements::all).unwrap_or_default();
@@ -205,11 +228,15 @@ impl PhaseGains {
                     best = c;
                 }
             }
-            let other: f64 = (0..nc).filter(|c| *c != best).map(|c| pm * self.g_mu(c, u)).sum();
+            let other: f64 = (0..nc)
+                .filter(|c| *c != best)
+                .map(|c| pm * self.g_mu(c, u))
+                .sum();
             self.best_macro.push(best as u32);
             self.rsrp_macro_mw.push(pm * self.g_mu(best, u));
             self.dl_other_macro_mw.push(other);
-            self.p_ul_macro_mw.push(ul_power_mw(s, s.users.max_power_dbm, self.g_mu(best, u)));
+            self.p_ul_macro_mw
+                .push(ul_power_mw(s, s.users.max_power_dbm, self.g_mu(best, u)));
         }
         self.ul_macro_users_mw = (0..nc)
             .map(|v| {
@@ -236,13 +263,18 @@ impl PhaseGains {
             .layout
             .sector_azimuths_deg
             .iter()
-            .map(|az| Sector { azimuth_deg: *az, downtilt_deg: s.uav.downtilt_deg })
+            .map(|az| Sector {
+                azimuth_deg: *az,
+                downtilt_deg: s.uav.downtilt_deg,
+            })
             .collect();
         let first = self.g_au.len();
         for sec in &sectors {
             for u in users {
                 let tx = sector_gain_dbi(&s.antenna, *sec, pos, u.pos, mech);
-                self.g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| shadow_db(s, phase, 1, k, u.id, p)));
+                self.g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| {
+                    shadow_db(s, phase, 1, k, u.id, p)
+                }));
             }
         }
         let n = self.n_users;
@@ -250,17 +282,23 @@ impl PhaseGains {
             let gs = |sec: usize| self.g_au[first + sec * n + u];
             let best = (1..SECTORS).fold(0, |b, sec| if gs(sec) > gs(b) { sec } else { b });
             self.best_sector.push(best as u32);
-            self.p_ul_uav_mw.push(ul_power_mw(s, s.users.max_power_dbm, gs(best)));
+            self.p_ul_uav_mw
+                .push(ul_power_mw(s, s.users.max_power_dbm, gs(best)));
         }
         // Backhaul: [c][s] gains; the donor maximises received power over cells and sectors.
         let bh: Vec<[f64; SECTORS]> = cells
             .iter()
             .map(|c| {
-                let msec = Sector { azimuth_deg: c.azimuth_deg, downtilt_deg: s.macro_bs.downtilt_deg };
+                let msec = Sector {
+                    azimuth_deg: c.azimuth_deg,
+                    downtilt_deg: s.macro_bs.downtilt_deg,
+                };
                 let tx = sector_gain_dbi(&s.antenna, msec, c.pos, pos, mech);
                 std::array::from_fn(|i| {
                     let rx = sector_gain_dbi(&s.antenna, sectors[i], pos, c.pos, mech);
-                    gain(s, tx, rx, c.pos, pos, |p| shadow_db(s, phase, 2, c.site, k, p))
+                    gain(s, tx, rx, c.pos, pos, |p| {
+                        shadow_db(s, phase, 2, c.site, k, p)
+                    })
                 })
             })
             .collect();
@@ -273,7 +311,11 @@ impl PhaseGains {
             }
         }
         self.donor.push(donor as u32);
-        self.p_bh_ul_mw.push(ul_power_mw(s, s.uav.backhaul_max_power_dbm, bh[donor][dsec]));
+        self.p_bh_ul_mw.push(ul_power_mw(
+            s,
+            s.uav.backhaul_max_power_dbm,
+            bh[donor][dsec],
+        ));
         self.g_bh.extend(bh.iter().map(|row| row[dsec]));
     }
 }

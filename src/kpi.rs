@@ -19,16 +19,31 @@ pub struct Kpis {
 
 impl Kpis {
     /// Column names, in table order.
-    pub const NAMES: [&'static str; 6] = ["drop_dl", "drop_ul", "dl_p5", "ul_p5", "dl_p50", "ul_p50"];
+    pub const NAMES: [&'static str; 6] =
+        ["drop_dl", "drop_ul", "dl_p5", "ul_p5", "dl_p50", "ul_p50"];
 
     /// Values in `NAMES` order.
     pub fn to_array(&self) -> [f64; 6] {
-        [self.drop_dl, self.drop_ul, self.dl_p5, self.ul_p5, self.dl_p50, self.ul_p50]
+        [
+            self.drop_dl,
+            self.drop_ul,
+            self.dl_p5,
+            self.ul_p5,
+            self.dl_p50,
+            self.ul_p50,
+        ]
     }
 
     /// From values in `NAMES` order.
     pub fn from_array(a: [f64; 6]) -> Self {
-        Kpis { drop_dl: a[0], drop_ul: a[1], dl_p5: a[2], ul_p5: a[3], dl_p50: a[4], ul_p50: a[5] }
+        Kpis {
+            drop_dl: a[0],
+            drop_ul: a[1],
+            dl_p5: a[2],
+            ul_p5: a[3],
+            dl_p50: a[4],
+            ul_p50: a[5],
+        }
     }
 }
 

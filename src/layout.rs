@@ -113,7 +113,9 @@ pub fn mc_region(s: &Scenario, p: DVec2) -> u32 {
 
 /// Whether a point keeps the minimum 2-D distance to all seven macro sites.
 pub fn clear_of_sites(s: &Scenario, p: DVec2) -> bool {
-    site_positions(s).iter().all(|q| p.distance(*q) >= s.users.min_site_distance_m)
+    site_positions(s)
+        .iter()
+        .all(|q| p.distance(*q) >= s.users.min_site_distance_m)
 }
 
 /// One uniform draw over the layout, clear of the sites (rejection sampling).

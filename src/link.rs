@@ -111,7 +111,12 @@ pub fn associate(g: &PhaseGains, cand: &[usize], u: usize) -> (u32, f64) {
 /// Cell loads from the association, with each UAV's users booked on its donor.
 pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
     let nc = g.n_macro();
-    let mut l = Load { n_macro: [0; MAX_MACRO], n_uav: [0; UAV_CELLS], b: [0; UAVS], b_donor: [0; MAX_MACRO] };
+    let mut l = Load {
+        n_macro: [0; MAX_MACRO],
+        n_uav: [0; UAV_CELLS],
+        b: [0; UAVS],
+        b_donor: [0; MAX_MACRO],
+    };
     for &c in cell {
         let c = c as usize;
         if c < nc {
@@ -129,9 +134,19 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
 
 /// UL interference at every receiver: start from all users at their macro power, then move
 /// the UAV users (they leave UL1 and change power in UL2) and add the UAVs' UL1 backhaul.
-pub fn ul_interference(g: &PhaseGains, cand: &[usize], load: &Load, cell: &[u32], p_ul: &[f64]) -> UlInterference {
+pub fn ul_interference(
+    g: &PhaseGains,
+    cand: &[usize],
+    load: &Load,
+    cell: &[u32],
+    p_ul: &[f64],
+) -> UlInterference {
     let nc = g.n_macro();
-    let mut ui = UlInterference { i1: [0.0; MAX_MACRO], i2: [0.0; MAX_MACRO], i2_uav: [0.0; UAV_CELLS] };
+    let mut ui = UlInterference {
+        i1: [0.0; MAX_MACRO],
+        i2: [0.0; MAX_MACRO],
+        i2_uav: [0.0; UAV_CELLS],
+    };
     ui.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
     ui.i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
     for u in 0..g.n_users {
@@ -170,19 +185,37 @@ pub fn ul_interference(g: &PhaseGains, cand: &[usize], load: &Load, cell: &[u32]
 
 /// UL2 power at UAV sector (k, s) from every user outside `own_cell` [mW]. Four partial
 /// sums, because one accumulator makes the loop wait on each addition.
-fn ul_sector_interference(g: &PhaseGains, k: usize, s: usize, own_cell: u32, cell: &[u32], p_ul: &[f64]) -> f64 {
+fn ul_sector_interference(
+    g: &PhaseGains,
+    k: usize,
+    s: usize,
+    own_cell: u32,
+    cell: &[u32],
+    p_ul: &[f64],
+) -> f64 {
     let n = g.n_users;
     let row = &g.g_au[(k * SECTORS + s) * n..][..n];
     let mut acc = [0.0; 4];
-    let mut chunks = row.chunks_exact(4).zip(p_ul[..n].chunks_exact(4)).zip(cell[..n].chunks_exact(4));
+    let mut chunks = row
+        .chunks_exact(4)
+        .zip(p_ul[..n].chunks_exact(4))
+        .zip(cell[..n].chunks_exact(4));
     for ((gr, pr), cr) in chunks.by_ref() {
         for i in 0..4 {
-            acc[i] += if cr[i] != own_cell { pr[i] * gr[i] } else { 0.0 };
+            acc[i] += if cr[i] != own_cell {
+                pr[i] * gr[i]
+            } else {
+                0.0
+            };
         }
     }
     let tail = n - n % 4;
     for u in tail..n {
-        acc[0] += if cell[u] != own_cell { p_ul[u] * row[u] } else { 0.0 };
+        acc[0] += if cell[u] != own_cell {
+            p_ul[u] * row[u]
+        } else {
+            0.0
+        };
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
@@ -195,7 +228,10 @@ pub fn backhaul(g: &PhaseGains, load: &Load, ui: &UlInterference, m: usize, k: u
     let kc = &g.consts;
     let d = g.donor[k] as usize;
     let s = kc.p_macro_mw * g.g_bh(k, d);
-    let i: f64 = (0..g.n_macro()).filter(|j| *j != d && load.active_backhaul(*j)).map(|j| kc.p_macro_mw * g.g_bh(k, j)).sum();
+    let i: f64 = (0..g.n_macro())
+        .filter(|j| *j != d && load.active_backhaul(*j))
+        .map(|j| kc.p_macro_mw * g.g_bh(k, j))
+        .sum();
     let sinr_dl = s / (i + kc.noise_mw);
     let share = load.b[m] as f64 / (load.n_macro[d] + load.b_donor[d]) as f64;
     let sinr_ul = g.p_bh_ul_mw[k] * g.g_bh(k, d) / (share * (ui.i1[d] + kc.noise_mw));
@@ -261,7 +297,12 @@ pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
 pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u32]) -> f64 {
     let pm = g.consts.p_macro_mw;
     let best = g.best_macro[u];
-    let mut p = g.dl_other_macro_mw[u] + if include_best { g.rsrp_macro_mw[u] } else { 0.0 };
+    let mut p = g.dl_other_macro_mw[u]
+        + if include_best {
+            g.rsrp_macro_mw[u]
+        } else {
+            0.0
+        };
     for &c in silent {
         if include_best || c != best {
             p -= pm * g.g_mu(c as usize, u);
@@ -284,23 +325,34 @@ pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
 }
 
 /// DL and UL rate of a macro user on cell c [bit/s], None when dropped (SPEC.md 7).
-pub fn macro_user_rates(g: &PhaseGains, q: &Silent, load: &Load, ui: &UlInterference, u: usize, c: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
+pub fn macro_user_rates(
+    g: &PhaseGains,
+    q: &Silent,
+    load: &Load,
+    ui: &UlInterference,
+    u: usize,
+    c: usize,
+    p_ul: f64,
+) -> (Option<f64>, Option<f64>) {
     let kc = &g.consts;
     let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
     let s = g.rsrp_macro_mw[u];
     let i_dl1 = macro_dl_power(g, u, false, &q.backhaul[..q.n_backhaul]);
-    let i_dl2 = macro_dl_power(g, u, false, &q.access[..q.n_access]) + uav_dl_power(g, q, u, UAV_CELLS);
+    let i_dl2 =
+        macro_dl_power(g, u, false, &q.access[..q.n_access]) + uav_dl_power(g, q, u, UAV_CELLS);
     let (sinr1, sinr2) = (s / (i_dl1 + n0), s / (i_dl2 + n0));
     let share1 = 1.0 / (load.n_macro[c] + load.b_donor[c]) as f64;
     let share2 = 1.0 / load.n_macro[c] as f64;
     let dl = (sinr1.min(sinr2) >= kc.drop_sinr).then(|| {
-        w * (kc.tdd[0] * share1 * spectral_efficiency(kc, sinr1, 0) + kc.tdd[1] * share2 * spectral_efficiency(kc, sinr2, 0))
+        w * (kc.tdd[0] * share1 * spectral_efficiency(kc, sinr1, 0)
+            + kc.tdd[1] * share2 * spectral_efficiency(kc, sinr2, 0))
     });
     let rx = p_ul * g.g_mu(c, u);
     let ul1 = rx / (share1 * (ui.i1[c] + n0));
     let ul2 = rx / (share2 * (ui.i2[c] + n0));
     let ul = (ul1.min(ul2) >= kc.drop_sinr).then(|| {
-        w * (kc.tdd[2] * share1 * spectral_efficiency(kc, ul1, 1) + kc.tdd[3] * share2 * spectral_efficiency(kc, ul2, 1))
+        w * (kc.tdd[2] * share1 * spectral_efficiency(kc, ul1, 1)
+            + kc.tdd[3] * share2 * spectral_efficiency(kc, ul2, 1))
     });
     (dl, ul)
 }
@@ -308,7 +360,17 @@ pub fn macro_user_rates(g: &PhaseGains, q: &Silent, load: &Load, ui: &UlInterfer
 /// DL and UL rate of a user on UAV m's sector s [bit/s]: min(access, backhaul per user), None
 /// when the access or the backhaul SINR is below Υmin (SPEC.md 7).
 #[allow(clippy::too_many_arguments)]
-pub fn uav_user_rates(g: &PhaseGains, cand: &[usize], q: &Silent, load: &Load, ui: &UlInterference, bh: &Backhaul, u: usize, j: usize, p_ul: f64) -> (Option<f64>, Option<f64>) {
+pub fn uav_user_rates(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent,
+    load: &Load,
+    ui: &UlInterference,
+    bh: &Backhaul,
+    u: usize,
+    j: usize,
+    p_ul: f64,
+) -> (Option<f64>, Option<f64>) {
     let kc = &g.consts;
     let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
     let (m, s) = (j / SECTORS, j % SECTORS);
@@ -318,11 +380,13 @@ pub fn uav_user_rates(g: &PhaseGains, cand: &[usize], q: &Silent, load: &Load, u
     let sinr_dl = kc.p_uav_mw * gain / (i_dl + n0);
     let share = 1.0 / load.n_uav[j] as f64;
     let per_user = load.b[m] as f64;
-    let dl = (sinr_dl >= kc.drop_sinr && bh.sinr_dl >= kc.drop_sinr)
-        .then(|| (kc.tdd[1] * w * share * spectral_efficiency(kc, sinr_dl, 0)).min(bh.rate_dl / per_user));
+    let dl = (sinr_dl >= kc.drop_sinr && bh.sinr_dl >= kc.drop_sinr).then(|| {
+        (kc.tdd[1] * w * share * spectral_efficiency(kc, sinr_dl, 0)).min(bh.rate_dl / per_user)
+    });
     let sinr_ul = p_ul * gain / (share * (ui.i2_uav[j] + n0));
-    let ul = (sinr_ul >= kc.drop_sinr && bh.sinr_ul >= kc.drop_sinr)
-        .then(|| (kc.tdd[3] * w * share * spectral_efficiency(kc, sinr_ul, 1)).min(bh.rate_ul / per_user));
+    let ul = (sinr_ul >= kc.drop_sinr && bh.sinr_ul >= kc.drop_sinr).then(|| {
+        (kc.tdd[3] * w * share * spectral_efficiency(kc, sinr_ul, 1)).min(bh.rate_ul / per_user)
+    });
     (dl, ul)
 }
 
@@ -350,7 +414,17 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
         let (dl, ul) = if c < nc {
             macro_user_rates(g, &q, &load, &ui, u, c, sc.p_ul[u])
         } else {
-            uav_user_rates(g, cand, &q, &load, &ui, &bh[(c - nc) / SECTORS], u, c - nc, sc.p_ul[u])
+            uav_user_rates(
+                g,
+                cand,
+                &q,
+                &load,
+                &ui,
+                &bh[(c - nc) / SECTORS],
+                u,
+                c - nc,
+                sc.p_ul[u],
+            )
         };
         let (dl, ul) = (dl.map(|r| r / 1e6), ul.map(|r| r / 1e6));
         sum_dl += dl.unwrap_or(0.0);
@@ -375,4 +449,3 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
     }
     k
 }
-

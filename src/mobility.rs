@@ -37,7 +37,12 @@ pub fn phase_users(s: &Scenario, phase: usize) -> Vec<User> {
     let mut users: Vec<User> = (0..n_static)
         .map(|id| {
             let p = uniform_user_point(s, &mut rng);
-            User { id, pos: p.extend(h), region: mc_region(s, p), team: None }
+            User {
+                id,
+                pos: p.extend(h),
+                region: mc_region(s, p),
+                team: None,
+            }
         })
         .collect();
     for team in 0..s.teams.count {
@@ -46,12 +51,16 @@ pub fn phase_users(s: &Scenario, phase: usize) -> Vec<User> {
         for _ in 0..s.teams.size {
             let p = member_point(s, &mut rng, centre);
             let id = users.len();
-            users.push(User { id, pos: p.extend(h), region: mc_region(s, p), team: Some(team) });
+            users.push(User {
+                id,
+                pos: p.extend(h),
+                region: mc_region(s, p),
+                team: Some(team),
+            });
         }
     }
     users
 }
-
 
 /// Radius of the disc the team centres roam, so that members stay in the MC area [m].
 fn roam_radius(s: &Scenario) -> f64 {
@@ -92,7 +101,11 @@ fn member_point(s: &Scenario, rng: &mut impl Rng, centre: DVec2) -> DVec2 {
     for q in crate::layout::site_positions(s) {
         let d = p - q;
         if d.length() < min {
-            let dir = if d.length() > 0.0 { d.normalize() } else { DVec2::X };
+            let dir = if d.length() > 0.0 {
+                d.normalize()
+            } else {
+                DVec2::X
+            };
             p = q + dir * min;
         }
     }

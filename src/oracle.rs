@@ -17,7 +17,10 @@ use crate::table::{PhaseTable, ReferenceKpis, References, TableMeta, TableRow};
 /// Fails unless `phase` exists in the scenario.
 pub fn check_phase(s: &Scenario, phase: usize) -> Result<()> {
     if phase >= s.phases.count {
-        return Err(Error::NoSuchPhase { phase, last: s.phases.count - 1 });
+        return Err(Error::NoSuchPhase {
+            phase,
+            last: s.phases.count - 1,
+        });
     }
     Ok(())
 }
@@ -27,11 +30,20 @@ pub fn reference_case(s: &Scenario, phase: usize, centre_on: bool) -> ReferenceK
     let users = phase_users(s, phase);
     let g = PhaseGains::new(s, phase, &users, centre_on, None);
     let k = evaluate(&g, &[], &mut Scratch::default());
-    ReferenceKpis { mc: k.mc, region: k.region, mean_dl_all: k.mean_dl_all, mean_ul_all: k.mean_ul_all }
+    ReferenceKpis {
+        mc: k.mc,
+        region: k.region,
+        mean_dl_all: k.mean_dl_all,
+        mean_ul_all: k.mean_ul_all,
+    }
 }
 
 /// The table rows of evaluated KPIs: positions, rewards and local metrics added.
-pub fn rows_from_kpis(s: &Scenario, p: &Placements, kpis: &[PlacementKpis]) -> (Vec<TableRow>, Normalisation) {
+pub fn rows_from_kpis(
+    s: &Scenario,
+    p: &Placements,
+    kpis: &[PlacementKpis],
+) -> (Vec<TableRow>, Normalisation) {
     let norm = Normalisation::over(kpis);
     let rows = kpis
         .iter()
@@ -40,7 +52,13 @@ pub fn rows_from_kpis(s: &Scenario, p: &Placements, kpis: &[PlacementKpis]) -> (
             let c = p.decode(index);
             let pos = std::array::from_fn(|m| p.per_uav[m][c[m]].pos.to_array());
             let (reward, m) = rewards(k, &norm, &s.reward);
-            TableRow { index, pos, kpi: *k, reward, m }
+            TableRow {
+                index,
+                pos,
+                kpi: *k,
+                reward,
+                m,
+            }
         })
         .collect();
     (rows, norm)
@@ -48,7 +66,9 @@ pub fn rows_from_kpis(s: &Scenario, p: &Placements, kpis: &[PlacementKpis]) -> (
 
 /// Index of the highest reward (the first on ties).
 pub fn argmax_reward(rows: &[TableRow]) -> usize {
-    rows.iter().enumerate().fold(0, |b, (i, r)| if r.reward > rows[b].reward { i } else { b })
+    rows.iter()
+        .enumerate()
+        .fold(0, |b, (i, r)| if r.reward > rows[b].reward { i } else { b })
 }
 
 /// The table of one phase through `backend`; a failure of a GPU backend under `auto`
@@ -65,12 +85,21 @@ pub fn build_phase(
     let users = phase_users(s, phase);
     let t0 = Instant::now();
     let gains = PhaseGains::new(s, phase, &users, false, Some(&placements));
-    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&gains, &placements, progress) {
+    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&gains, &placements, progress)
+    {
         Ok(k) => (k, backend.name(), backend.adapter(), None),
         Err(e) if fallback_to_cpu && backend.name() != "cpu" => {
             let cpu = CpuEvaluator;
             let k = cpu.evaluate_all(&gains, &placements, progress)?;
-            (k, cpu.name(), cpu.adapter(), Some(format!("{} failed ({e}); finished on the CPU", backend.adapter())))
+            (
+                k,
+                cpu.name(),
+                cpu.adapter(),
+                Some(format!(
+                    "{} failed ({e}); finished on the CPU",
+                    backend.adapter()
+                )),
+            )
         }
         Err(e) => return Err(e),
     };
@@ -84,7 +113,10 @@ pub fn build_phase(
         phase,
         placements: rows.len(),
         opt,
-        reference: References { seven_macro: reference_case(s, phase, true), six_macro: reference_case(s, phase, false) },
+        reference: References {
+            seven_macro: reference_case(s, phase, true),
+            six_macro: reference_case(s, phase, false),
+        },
         normalisation,
         backend: name.to_string(),
         adapter,

@@ -38,7 +38,13 @@ impl Placements {
             let mut v = Vec::new();
             for (ix, iy, p) in ground_points(s, m) {
                 for (iz, z) in s.candidates.z_m.iter().enumerate() {
-                    v.push(Candidate { uav: m, ix, iy, iz, pos: p.extend(*z) });
+                    v.push(Candidate {
+                        uav: m,
+                        ix,
+                        iy,
+                        iz,
+                        pos: p.extend(*z),
+                    });
                 }
             }
             v
@@ -89,7 +95,9 @@ impl Placements {
 
     /// Candidate index of UAV `m` at grid indices, or None if excluded or off the grid.
     pub fn find(&self, m: usize, ix: usize, iy: usize, iz: usize) -> Option<usize> {
-        self.per_uav[m].iter().position(|c| c.ix == ix && c.iy == iy && c.iz == iz)
+        self.per_uav[m]
+            .iter()
+            .position(|c| c.ix == ix && c.iy == iy && c.iz == iz)
     }
 }
 

@@ -80,17 +80,29 @@ pub fn link_loss(profile: Profile, fc_ghz: f64, a: DVec3, b: DVec3) -> LinkLoss 
     if profile == Profile::Tr38901 {
         d2d = d2d.max(UMA_MIN_D2D_M);
     }
-    let d3d = (d2d * d2d + (h_bs - h_ut) * (h_bs - h_ut)).sqrt().max(MIN_D3D_M);
+    let d3d = (d2d * d2d + (h_bs - h_ut) * (h_bs - h_ut))
+        .sqrt()
+        .max(MIN_D3D_M);
     let p_los = los_probability(d2d, h_ut);
     let (pl_los_db, pl_nlos_db) = match profile {
-        Profile::Paper => (path_loss_los(d3d, fc_ghz), path_loss_nlos(d3d, fc_ghz, h_ut)),
+        Profile::Paper => (
+            path_loss_los(d3d, fc_ghz),
+            path_loss_nlos(d3d, fc_ghz, h_ut),
+        ),
         Profile::Tr38901 => {
             let los = path_loss_los_38901(d2d, d3d, fc_ghz, h_bs, h_ut);
             (los, los.max(path_loss_nlos(d3d, fc_ghz, h_ut)))
         }
     };
     let pl_db = p_los * pl_los_db + (1.0 - p_los) * pl_nlos_db;
-    LinkLoss { d2d, d3d, p_los, pl_los_db, pl_nlos_db, pl_db }
+    LinkLoss {
+        d2d,
+        d3d,
+        p_los,
+        pl_los_db,
+        pl_nlos_db,
+        pl_db,
+    }
 }
 
 /// Shadow-fading standard deviation of a link with LOS probability `p_los` [dB]: the LOS and

@@ -32,7 +32,10 @@ impl Bounds {
                 max[i] = max[i].max(v);
             }
         }
-        Bounds { min: Kpis::from_array(min), max: Kpis::from_array(max) }
+        Bounds {
+            min: Kpis::from_array(min),
+            max: Kpis::from_array(max),
+        }
     }
 
     /// `k` min-max normalised; a constant column normalises to 0.

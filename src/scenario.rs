@@ -290,7 +290,11 @@ impl Default for Layout {
 
 impl Default for MacroBs {
     fn default() -> Self {
-        MacroBs { height_m: 32.0, power_dbm: 46.0, downtilt_deg: 10.0 }
+        MacroBs {
+            height_m: 32.0,
+            power_dbm: 46.0,
+            downtilt_deg: 10.0,
+        }
     }
 }
 
@@ -318,7 +322,12 @@ impl Default for Antenna {
 
 impl Default for Users {
     fn default() -> Self {
-        Users { count: 500, height_m: 1.5, max_power_dbm: 23.0, min_site_distance_m: 30.0 }
+        Users {
+            count: 500,
+            height_m: 1.5,
+            max_power_dbm: 23.0,
+            min_site_distance_m: 30.0,
+        }
     }
 }
 
@@ -330,13 +339,21 @@ impl Default for McArea {
 
 impl Default for Teams {
     fn default() -> Self {
-        Teams { count: 4, size: 15, speed_kmh: 3.0, member_radius_m: 50.0 }
+        Teams {
+            count: 4,
+            size: 15,
+            speed_kmh: 3.0,
+            member_radius_m: 50.0,
+        }
     }
 }
 
 impl Default for Phases {
     fn default() -> Self {
-        Phases { count: 6, interval_s: 120.0 }
+        Phases {
+            count: 6,
+            interval_s: 120.0,
+        }
     }
 }
 
@@ -374,13 +391,21 @@ impl Default for Propagation {
 
 impl Default for Tdd {
     fn default() -> Self {
-        Tdd { dl1: 3.0 / 8.0, dl2: 3.0 / 8.0, ul1: 1.0 / 8.0, ul2: 1.0 / 8.0 }
+        Tdd {
+            dl1: 3.0 / 8.0,
+            dl2: 3.0 / 8.0,
+            ul1: 1.0 / 8.0,
+            ul2: 1.0 / 8.0,
+        }
     }
 }
 
 impl Default for PowerControl {
     fn default() -> Self {
-        PowerControl { p0_dbm: -60.0, alpha: 0.8 }
+        PowerControl {
+            p0_dbm: -60.0,
+            alpha: 0.8,
+        }
     }
 }
 
@@ -398,7 +423,11 @@ impl Default for Link {
 
 impl Default for RewardWeights {
     fn default() -> Self {
-        RewardWeights { drop: 0.5, p5: 0.3, p50: 0.2 }
+        RewardWeights {
+            drop: 0.5,
+            p5: 0.3,
+            p50: 0.2,
+        }
     }
 }
 
@@ -479,14 +508,28 @@ impl Scenario {
         }
         positive("macro_bs.height_m", self.macro_bs.height_m)?;
         finite("macro_bs.power_dbm", self.macro_bs.power_dbm)?;
-        in_range("macro_bs.downtilt_deg", self.macro_bs.downtilt_deg, -90.0, 90.0)?;
+        in_range(
+            "macro_bs.downtilt_deg",
+            self.macro_bs.downtilt_deg,
+            -90.0,
+            90.0,
+        )?;
         finite("uav.power_dbm", self.uav.power_dbm)?;
         in_range("uav.downtilt_deg", self.uav.downtilt_deg, -90.0, 90.0)?;
-        finite("uav.backhaul_max_power_dbm", self.uav.backhaul_max_power_dbm)?;
-        finite("uav.range_expansion_bias_db", self.uav.range_expansion_bias_db)?;
+        finite(
+            "uav.backhaul_max_power_dbm",
+            self.uav.backhaul_max_power_dbm,
+        )?;
+        finite(
+            "uav.range_expansion_bias_db",
+            self.uav.range_expansion_bias_db,
+        )?;
         finite("antenna.max_gain_dbi", self.antenna.max_gain_dbi)?;
         positive("antenna.beamwidth_deg", self.antenna.beamwidth_deg)?;
-        non_negative("antenna.max_attenuation_db", self.antenna.max_attenuation_db)?;
+        non_negative(
+            "antenna.max_attenuation_db",
+            self.antenna.max_attenuation_db,
+        )?;
         self.validate_users()?;
         self.validate_candidates()?;
         self.validate_propagation()?;
@@ -504,7 +547,10 @@ impl Scenario {
         finite("users.max_power_dbm", u.max_power_dbm)?;
         non_negative("users.min_site_distance_m", u.min_site_distance_m)?;
         if u.min_site_distance_m >= self.layout.isd_m / 2.0 {
-            return Err(field("users.min_site_distance_m", "must be below half the ISD"));
+            return Err(field(
+                "users.min_site_distance_m",
+                "must be below half the ISD",
+            ));
         }
         positive("mc_area.radius_m", self.mc_area.radius_m)?;
         if self.team_users() > u.count {
@@ -520,7 +566,10 @@ impl Scenario {
         non_negative("teams.speed_kmh", self.teams.speed_kmh)?;
         non_negative("teams.member_radius_m", self.teams.member_radius_m)?;
         if self.teams.count > 0 && self.teams.member_radius_m >= self.mc_area.radius_m {
-            return Err(field("teams.member_radius_m", "must be below mc_area.radius_m"));
+            return Err(field(
+                "teams.member_radius_m",
+                "must be below mc_area.radius_m",
+            ));
         }
         if self.phases.count == 0 {
             return Err(field("phases.count", "must be at least 1"));
@@ -539,7 +588,10 @@ impl Scenario {
         axis("candidates.z_m", &c.z_m)?;
         for z in &c.z_m {
             if *z <= self.users.height_m {
-                return Err(field("candidates.z_m", "every height must exceed users.height_m"));
+                return Err(field(
+                    "candidates.z_m",
+                    "every height must exceed users.height_m",
+                ));
             }
             if *z > MAX_UAV_HEIGHT_M {
                 return Err(field(
@@ -584,36 +636,62 @@ impl Scenario {
 
     fn validate_link(&self) -> Result<()> {
         let t = &self.tdd;
-        for (name, v) in [("tdd.dl1", t.dl1), ("tdd.dl2", t.dl2), ("tdd.ul1", t.ul1), ("tdd.ul2", t.ul2)]
-        {
+        for (name, v) in [
+            ("tdd.dl1", t.dl1),
+            ("tdd.dl2", t.dl2),
+            ("tdd.ul1", t.ul1),
+            ("tdd.ul2", t.ul2),
+        ] {
             in_range(name, v, 0.0, 1.0)?;
         }
         let sum = t.dl1 + t.dl2 + t.ul1 + t.ul2;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field("tdd", &format!("the four time fractions sum to {sum:.6}, not 1")));
+            return Err(field(
+                "tdd",
+                &format!("the four time fractions sum to {sum:.6}, not 1"),
+            ));
         }
         finite("power_control.p0_dbm", self.power_control.p0_dbm)?;
         in_range("power_control.alpha", self.power_control.alpha, 0.0, 1.0)?;
         finite("link.drop_threshold_db", self.link.drop_threshold_db)?;
         for i in 0..2 {
-            positive(&format!("link.truncated_attenuation[{i}]"), self.link.truncated_attenuation[i])?;
-            finite(&format!("link.truncated_sinr_min_db[{i}]"), self.link.truncated_sinr_min_db[i])?;
-            positive(&format!("link.truncated_max_bps_hz[{i}]"), self.link.truncated_max_bps_hz[i])?;
+            positive(
+                &format!("link.truncated_attenuation[{i}]"),
+                self.link.truncated_attenuation[i],
+            )?;
+            finite(
+                &format!("link.truncated_sinr_min_db[{i}]"),
+                self.link.truncated_sinr_min_db[i],
+            )?;
+            positive(
+                &format!("link.truncated_max_bps_hz[{i}]"),
+                self.link.truncated_max_bps_hz[i],
+            )?;
         }
         let w = &self.reward;
-        for (name, v) in [("reward.drop", w.drop), ("reward.p5", w.p5), ("reward.p50", w.p50)] {
+        for (name, v) in [
+            ("reward.drop", w.drop),
+            ("reward.p5", w.p5),
+            ("reward.p50", w.p50),
+        ] {
             in_range(name, v, 0.0, 1.0)?;
         }
         let sum = w.drop + w.p5 + w.p50;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field("reward", &format!("the weights sum to {sum:.6}, not 1")));
+            return Err(field(
+                "reward",
+                &format!("the weights sum to {sum:.6}, not 1"),
+            ));
         }
         Ok(())
     }
 }
 
 fn field(name: &str, problem: &str) -> Error {
-    Error::Field { field: name.to_string(), problem: problem.to_string() }
+    Error::Field {
+        field: name.to_string(),
+        problem: problem.to_string(),
+    }
 }
 
 fn finite(name: &str, v: f64) -> Result<()> {

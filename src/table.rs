@@ -117,7 +117,11 @@ fn record(r: &TableRow) -> Vec<String> {
     v.extend(r.kpi.bh_dl.iter().map(|x| x.to_string()));
     v.extend(r.kpi.bh_ul.iter().map(|x| x.to_string()));
     v.extend(r.kpi.donor.iter().map(|x| x.to_string()));
-    v.extend([r.kpi.mean_dl_all, r.kpi.mean_ul_all, r.reward].iter().map(|x| x.to_string()));
+    v.extend(
+        [r.kpi.mean_dl_all, r.kpi.mean_ul_all, r.reward]
+            .iter()
+            .map(|x| x.to_string()),
+    );
     v.extend(r.m.iter().map(|x| x.to_string()));
     v
 }
@@ -125,12 +129,24 @@ fn record(r: &TableRow) -> Vec<String> {
 fn parse_record(rec: &csv::StringRecord) -> std::result::Result<TableRow, String> {
     let f = |i: usize| -> std::result::Result<f64, String> {
         let s = rec.get(i).ok_or_else(|| format!("missing column {i}"))?;
-        s.parse::<f64>().map_err(|_| format!("column {} is not a number: {s:?}", header()[i]))
+        s.parse::<f64>()
+            .map_err(|_| format!("column {} is not a number: {s:?}", header()[i]))
     };
     let kpis = |at: usize| -> std::result::Result<Kpis, String> {
-        Ok(Kpis::from_array([f(at)?, f(at + 1)?, f(at + 2)?, f(at + 3)?, f(at + 4)?, f(at + 5)?]))
+        Ok(Kpis::from_array([
+            f(at)?,
+            f(at + 1)?,
+            f(at + 2)?,
+            f(at + 3)?,
+            f(at + 4)?,
+            f(at + 5)?,
+        ]))
     };
-    let index = rec.get(0).unwrap_or("").parse::<usize>().map_err(|_| "bad index".to_string())?;
+    let index = rec
+        .get(0)
+        .unwrap_or("")
+        .parse::<usize>()
+        .map_err(|_| "bad index".to_string())?;
     let mut pos = [[0.0; 3]; UAVS];
     for (m, p) in pos.iter_mut().enumerate() {
         for (a, v) in p.iter_mut().enumerate() {
@@ -142,14 +158,35 @@ fn parse_record(rec: &csv::StringRecord) -> std::result::Result<TableRow, String
     let bh_dl = [f(34)?, f(35)?, f(36)?];
     let bh_ul = [f(37)?, f(38)?, f(39)?];
     let donor = [f(40)? as u32, f(41)? as u32, f(42)? as u32];
-    let kpi = PlacementKpis { mc, region, bh_dl, bh_ul, donor, mean_dl_all: f(43)?, mean_ul_all: f(44)? };
-    Ok(TableRow { index, pos, kpi, reward: f(45)?, m: [f(46)?, f(47)?, f(48)?] })
+    let kpi = PlacementKpis {
+        mc,
+        region,
+        bh_dl,
+        bh_ul,
+        donor,
+        mean_dl_all: f(43)?,
+        mean_ul_all: f(44)?,
+    };
+    Ok(TableRow {
+        index,
+        pos,
+        kpi,
+        reward: f(45)?,
+        m: [f(46)?, f(47)?, f(48)?],
+    })
 }
 
 /// Writes `contents` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, contents: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+pub fn write_atomic(
+    path: &Path,
+    contents: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     let what = || format!("writing {}", path.display());
     let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(what(), e))?;
     {
@@ -197,8 +234,10 @@ impl PhaseTable {
     /// scenario.
     pub fn read(dir: &Path, p: usize, expected_hash: Option<&str>) -> Result<Self> {
         let jp = json_path(dir, p);
-        let text = std::fs::read_to_string(&jp).map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
-        let meta: TableMeta = serde_json::from_str(&text).map_err(|e| Error::table(&jp, e.to_string()))?;
+        let text = std::fs::read_to_string(&jp)
+            .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
+        let meta: TableMeta =
+            serde_json::from_str(&text).map_err(|e| Error::table(&jp, e.to_string()))?;
         if let Some(h) = expected_hash {
             if meta.scenario_hash != h {
                 return Err(Error::table(
@@ -220,14 +259,21 @@ impl PhaseTable {
         let mut rows = Vec::with_capacity(meta.placements);
         for (i, rec) in rd.records().enumerate() {
             let rec = rec.map_err(|e| Error::table(&cp, e.to_string()))?;
-            let row = parse_record(&rec).map_err(|e| Error::table(&cp, format!("row {}: {e}", i + 1)))?;
+            let row =
+                parse_record(&rec).map_err(|e| Error::table(&cp, format!("row {}: {e}", i + 1)))?;
             if row.index != i {
-                return Err(Error::table(&cp, format!("row {} has index {}", i + 1, row.index)));
+                return Err(Error::table(
+                    &cp,
+                    format!("row {} has index {}", i + 1, row.index),
+                ));
             }
             rows.push(row);
         }
         if rows.len() != meta.placements {
-            return Err(Error::table(&cp, format!("{} rows, {} expected", rows.len(), meta.placements)));
+            return Err(Error::table(
+                &cp,
+                format!("{} rows, {} expected", rows.len(), meta.placements),
+            ));
         }
         Ok(PhaseTable { meta, rows })
     }

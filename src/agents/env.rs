@@ -165,7 +165,13 @@ impl<'t> Env<'t> {
     pub fn normalised(&self, m: usize) -> [f64; 3] {
         let pos = self.placements.per_uav[m][self.cand[m]].pos.to_array();
         let (lo, span) = self.frame;
-        std::array::from_fn(|i| if span[i] > 0.0 { (pos[i] - lo[i]) / span[i] } else { 0.0 })
+        std::array::from_fn(|i| {
+            if span[i] > 0.0 {
+                (pos[i] - lo[i]) / span[i]
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Agent `m`'s state (Algorithm 3): its own normalised (x, y, z), then — with

@@ -32,17 +32,25 @@ impl Evaluator for CpuEvaluator {
         format!("rayon ({} threads)", rayon::current_num_threads())
     }
 
-    fn evaluate_all(&self, g: &PhaseGains, p: &Placements, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PlacementKpis>> {
+    fn evaluate_all(
+        &self,
+        g: &PhaseGains,
+        p: &Placements,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
         let n = p.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let mut out = vec![PlacementKpis::default(); n];
-        out.par_chunks_mut(CHUNK).enumerate().for_each_init(Scratch::default, |sc, (ci, chunk)| {
-            for (j, row) in chunk.iter_mut().enumerate() {
-                *row = evaluate(g, &global_candidates(p, ci * CHUNK + j), sc);
-            }
-            let d = done.fetch_add(chunk.len(), std::sync::atomic::Ordering::Relaxed) + chunk.len();
-            progress(d);
-        });
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each_init(Scratch::default, |sc, (ci, chunk)| {
+                for (j, row) in chunk.iter_mut().enumerate() {
+                    *row = evaluate(g, &global_candidates(p, ci * CHUNK + j), sc);
+                }
+                let d =
+                    done.fetch_add(chunk.len(), std::sync::atomic::Ordering::Relaxed) + chunk.len();
+                progress(d);
+            });
         Ok(out)
     }
 }

@@ -20,7 +20,12 @@ pub trait Evaluator: Send + Sync {
     fn adapter(&self) -> String;
     /// KPIs of every placement, in index order. `progress(done)` is called now and then with
     /// the number of placements finished.
-    fn evaluate_all(&self, g: &PhaseGains, p: &Placements, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<PlacementKpis>>;
+    fn evaluate_all(
+        &self,
+        g: &PhaseGains,
+        p: &Placements,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>>;
 }
 
 /// The `--backend` option.
@@ -41,7 +46,9 @@ impl FromStr for BackendChoice {
             "auto" => Ok(BackendChoice::Auto),
             "gpu" => Ok(BackendChoice::Gpu),
             "cpu" => Ok(BackendChoice::Cpu),
-            other => Err(Error::Invalid(format!("unknown backend {other:?}: expected auto, gpu or cpu"))),
+            other => Err(Error::Invalid(format!(
+                "unknown backend {other:?}: expected auto, gpu or cpu"
+            ))),
         }
     }
 }

@@ -21,11 +21,20 @@ uav3 = { x_m = [-85.0, 85.0], y_m = [171.0, 342.0] }
 "#;
 
 pub fn skyhaul(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyhaul")).args(args).current_dir(dir).output().expect("run skyhaul")
+    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run skyhaul")
 }
 
 fn ok(out: &Output) -> String {
-    assert!(out.status.success(), "failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "failed: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -37,7 +46,9 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 fn files_in(dir: &Path) -> Vec<String> {
     match std::fs::read_dir(dir) {
-        Ok(rd) => rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect(),
+        Ok(rd) => rd
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect(),
         Err(_) => Vec::new(),
     }
 }
@@ -55,7 +66,10 @@ fn scenario_show_output_is_a_valid_scenario_file() {
 #[test]
 fn scenario_export_writes_users_cells_candidates() {
     let t = tempfile::tempdir().unwrap();
-    ok(&skyhaul(&["scenario", "export", "--phase", "1", "--dir", "out"], t.path()));
+    ok(&skyhaul(
+        &["scenario", "export", "--phase", "1", "--dir", "out"],
+        t.path(),
+    ));
     let users = std::fs::read_to_string(t.path().join("out/users.csv")).unwrap();
     assert!(users.starts_with("id,x,y,z,mc,region,team\n"));
     assert_eq!(users.lines().count(), 501);
@@ -70,12 +84,36 @@ fn scenario_export_writes_users_cells_candidates() {
 fn links_evaluates_both_profiles_and_sector_gain() {
     let t = tempfile::tempdir().unwrap();
     write(t.path(), "in.csv", "bs_x,bs_y,bs_h,ut_x,ut_y,ut_h,az_deg,downtilt_deg\n0,0,32,18,0,1.5,30,10\n0,0,32,2000,0,1.5,30,10\n");
-    ok(&skyhaul(&["links", "--profile", "paper", "--input", "in.csv", "--out", "paper.csv"], t.path()));
-    ok(&skyhaul(&["links", "--profile", "38901", "--input", "in.csv", "--out", "tr.csv"], t.path()));
+    ok(&skyhaul(
+        &[
+            "links",
+            "--profile",
+            "paper",
+            "--input",
+            "in.csv",
+            "--out",
+            "paper.csv",
+        ],
+        t.path(),
+    ));
+    ok(&skyhaul(
+        &[
+            "links",
+            "--profile",
+            "38901",
+            "--input",
+            "in.csv",
+            "--out",
+            "tr.csv",
+        ],
+        t.path(),
+    ));
     let rows = |f: &str| -> Vec<Vec<f64>> {
         let mut rd = csv::Reader::from_path(t.path().join(f)).unwrap();
         assert_eq!(rd.headers().unwrap().len(), 15);
-        rd.records().map(|r| r.unwrap().iter().map(|x| x.parse().unwrap()).collect()).collect()
+        rd.records()
+            .map(|r| r.unwrap().iter().map(|x| x.parse().unwrap()).collect())
+            .collect()
     };
     let (p, tr) = (rows("paper.csv"), rows("tr.csv"));
     // pl_db by hand (SPEC.md 4): d2D = 18 m is LOS, 28 + 22·log10(35.4154) + 20·log10(3.5).
@@ -85,7 +123,8 @@ fn links_evaluates_both_profiles_and_sector_gain() {
     assert!((tr[1][13] - 153.12173546044758).abs() < 1e-9);
     // 38901 Table 7.3-1 with 10° tilt, 18 m away, 30° off boresight.
     let theta = 90.0 + (30.5f64 / 18.0).atan().to_degrees();
-    let want = 8.0 - (12.0 * ((theta - 100.0) / 65.0f64).powi(2) + 12.0 * (30.0 / 65.0f64).powi(2)).min(30.0);
+    let want = 8.0
+        - (12.0 * ((theta - 100.0) / 65.0f64).powi(2) + 12.0 * (30.0 / 65.0f64).powi(2)).min(30.0);
     assert!((p[0][14] - want).abs() < 1e-9);
 }
 
@@ -93,18 +132,65 @@ fn links_evaluates_both_profiles_and_sector_gain() {
 fn table_is_byte_identical_for_a_seed_and_differs_for_another() {
     let t = tempfile::tempdir().unwrap();
     write(t.path(), "small.toml", SMALL);
-    write(t.path(), "other.toml", &SMALL.replace("seed = 11", "seed = 12"));
-    let out = ok(&skyhaul(&["table", "--scenario", "small.toml", "--all-phases", "--backend", "cpu", "--out", "a"], t.path()));
+    write(
+        t.path(),
+        "other.toml",
+        &SMALL.replace("seed = 11", "seed = 12"),
+    );
+    let out = ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            "small.toml",
+            "--all-phases",
+            "--backend",
+            "cpu",
+            "--out",
+            "a",
+        ],
+        t.path(),
+    ));
     assert!(out.contains("phase 1: 512 placements"), "{out}");
-    ok(&skyhaul(&["table", "--scenario", "small.toml", "--phase", "1", "--backend", "cpu", "--out", "b"], t.path()));
-    ok(&skyhaul(&["table", "--scenario", "other.toml", "--phase", "1", "--backend", "cpu", "--out", "c"], t.path()));
+    ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            "small.toml",
+            "--phase",
+            "1",
+            "--backend",
+            "cpu",
+            "--out",
+            "b",
+        ],
+        t.path(),
+    ));
+    ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            "other.toml",
+            "--phase",
+            "1",
+            "--backend",
+            "cpu",
+            "--out",
+            "c",
+        ],
+        t.path(),
+    ));
     let read = |p: &str| std::fs::read(t.path().join(p)).unwrap();
     assert_eq!(read("a/phase1.csv"), read("b/phase1.csv"));
     assert_ne!(read("a/phase1.csv"), read("c/phase1.csv"));
     let meta: serde_json::Value = serde_json::from_slice(&read("a/phase0.json")).unwrap();
     assert_eq!(meta["backend"], "cpu");
     assert_eq!(meta["placements"], 512);
-    assert!(meta["reference"]["seven_macro"]["mc"]["dl_p50"].as_f64().unwrap() > 0.0);
+    assert!(
+        meta["reference"]["seven_macro"]["mc"]["dl_p50"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
     // The Opt row is the CSV's row of highest reward.
     let table = skyhaul::table::PhaseTable::read(&t.path().join("a"), 0, None).unwrap();
     let best = table.rows.iter().map(|r| r.reward).fold(f64::MIN, f64::max);
@@ -112,7 +198,8 @@ fn table_is_byte_identical_for_a_seed_and_differs_for_another() {
     assert_eq!(table.rows[table.meta.opt.index], table.meta.opt);
     // A reader refuses a table of another scenario.
     let other = skyhaul::Scenario::from_toml(&SMALL.replace("seed = 11", "seed = 12")).unwrap();
-    let err = skyhaul::table::PhaseTable::read(&t.path().join("a"), 0, Some(&other.model_hash())).unwrap_err();
+    let err = skyhaul::table::PhaseTable::read(&t.path().join("a"), 0, Some(&other.model_hash()))
+        .unwrap_err();
     assert!(err.to_string().contains("different scenario"), "{err}");
 }
 
@@ -123,10 +210,16 @@ fn bad_scenarios_name_the_field_exit_non_zero_and_write_nothing() {
         ("[macro_bs]\nheight_m = -32.0\n", "macro_bs.height_m"),
         ("[users]\ncount = -5\n", "count"),
         ("[candidates]\nz_m = []\n", "candidates.z_m"),
-        ("[candidates]\nuav1 = { x_m = [], y_m = [0.0] }\n", "candidates.uav1.x_m"),
+        (
+            "[candidates]\nuav1 = { x_m = [], y_m = [0.0] }\n",
+            "candidates.uav1.x_m",
+        ),
         ("[users]\ncolour = 3\n", "colour"),
         ("[reward]\ndrop = 0.6\n", "reward"),
-        ("[candidates]\nmin_site_separation_m = 5000.0\n", "candidates.min_site_separation_m"),
+        (
+            "[candidates]\nmin_site_separation_m = 5000.0\n",
+            "candidates.min_site_separation_m",
+        ),
         ("[tdd]\ndl1 = 0.5\n", "tdd"),
         ("[propagation]\nprofile = \"itu\"\n", "profile"),
         ("[candidates]\nz_m = [10.0, 50.0]\n", "candidates.z_m"),
@@ -136,14 +229,28 @@ fn bad_scenarios_name_the_field_exit_non_zero_and_write_nothing() {
         let t = tempfile::tempdir().unwrap();
         write(t.path(), "bad.toml", toml);
         for args in [
-            vec!["table", "--scenario", "bad.toml", "--backend", "cpu", "--out", "out"],
+            vec![
+                "table",
+                "--scenario",
+                "bad.toml",
+                "--backend",
+                "cpu",
+                "--out",
+                "out",
+            ],
             vec!["scenario", "check", "bad.toml"],
         ] {
             let out = skyhaul(&args, t.path());
             let err = String::from_utf8_lossy(&out.stderr);
             assert!(!out.status.success(), "{toml} was accepted");
-            assert!(err.contains(field), "{toml}: error does not name `{field}`: {err}");
-            assert!(err.contains("bad.toml"), "{toml}: error does not name the file: {err}");
+            assert!(
+                err.contains(field),
+                "{toml}: error does not name `{field}`: {err}"
+            );
+            assert!(
+                err.contains("bad.toml"),
+                "{toml}: error does not name the file: {err}"
+            );
             assert!(files_in(&t.path().join("out")).is_empty());
         }
     }
@@ -152,11 +259,17 @@ fn bad_scenarios_name_the_field_exit_non_zero_and_write_nothing() {
 #[test]
 fn a_phase_that_does_not_exist_is_refused_before_any_output() {
     let t = tempfile::tempdir().unwrap();
-    let out = skyhaul(&["table", "--phase", "6", "--backend", "cpu", "--out", "out"], t.path());
+    let out = skyhaul(
+        &["table", "--phase", "6", "--backend", "cpu", "--out", "out"],
+        t.path(),
+    );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("phase 6 does not exist"));
     assert!(files_in(&t.path().join("out")).is_empty());
-    let out = skyhaul(&["scenario", "export", "--phase", "7", "--dir", "x"], t.path());
+    let out = skyhaul(
+        &["scenario", "export", "--phase", "7", "--dir", "x"],
+        t.path(),
+    );
     assert!(!out.status.success());
     assert!(files_in(&t.path().join("x")).is_empty());
 }
@@ -164,11 +277,19 @@ fn a_phase_that_does_not_exist_is_refused_before_any_output() {
 #[test]
 fn bad_links_input_names_the_column() {
     let t = tempfile::tempdir().unwrap();
-    write(t.path(), "in.csv", "bs_x,bs_y,bs_h,ut_x,ut_y\n0,0,32,18,0\n");
+    write(
+        t.path(),
+        "in.csv",
+        "bs_x,bs_y,bs_h,ut_x,ut_y\n0,0,32,18,0\n",
+    );
     let out = skyhaul(&["links", "--input", "in.csv", "--out", "o.csv"], t.path());
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("ut_h"));
-    write(t.path(), "in2.csv", "bs_x,bs_y,bs_h,ut_x,ut_y,ut_h\n0,0,32,18,0,abc\n");
+    write(
+        t.path(),
+        "in2.csv",
+        "bs_x,bs_y,bs_h,ut_x,ut_y,ut_h\n0,0,32,18,0,abc\n",
+    );
     let out = skyhaul(&["links", "--input", "in2.csv", "--out", "o.csv"], t.path());
     assert!(String::from_utf8_lossy(&out.stderr).contains("row 1"));
     assert!(!t.path().join("o.csv").exists());
@@ -178,7 +299,18 @@ fn bad_links_input_names_the_column() {
 fn bench_prints_placements_per_second() {
     let t = tempfile::tempdir().unwrap();
     write(t.path(), "small.toml", SMALL);
-    let out = ok(&skyhaul(&["bench", "--scenario", "small.toml", "--backend", "cpu", "--runs", "2"], t.path()));
+    let out = ok(&skyhaul(
+        &[
+            "bench",
+            "--scenario",
+            "small.toml",
+            "--backend",
+            "cpu",
+            "--runs",
+            "2",
+        ],
+        t.path(),
+    ));
     assert!(out.contains("placements/s"), "{out}");
     ok(&skyhaul(&["info"], t.path()));
 }

@@ -30,7 +30,15 @@ fn assert_finite(t: &PhaseTable) {
             assert!((0.0..=1.0).contains(&d));
         }
     }
-    for x in t.meta.reference.six_macro.mc.to_array().iter().chain(&t.meta.reference.seven_macro.mc.to_array()) {
+    for x in t
+        .meta
+        .reference
+        .six_macro
+        .mc
+        .to_array()
+        .iter()
+        .chain(&t.meta.reference.seven_macro.mc.to_array())
+    {
         assert!(x.is_finite());
     }
 }
@@ -39,7 +47,13 @@ fn axis(values: Vec<i32>) -> String {
     let mut v = values;
     v.sort_unstable();
     v.dedup();
-    format!("[{}]", v.iter().map(|x| format!("{x}.0")).collect::<Vec<_>>().join(", "))
+    format!(
+        "[{}]",
+        v.iter()
+            .map(|x| format!("{x}.0"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
 }
 
 prop_compose! {
