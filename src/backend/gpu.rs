@@ -143,9 +143,12 @@ struct Probe {
     adapters: Vec<(wgpu::Adapter, AdapterReport)>,
 }
 
-fn backends_from_env() -> wgpu::Backends {
+/// The backends to probe, in turn: the env var's choice, or Vulkan and then GL only if
+/// Vulkan has no adapter (probing GL through EGL on a headless box prints driver noise such
+/// as "XDG_RUNTIME_DIR is invalid" and adds nothing when Vulkan already answered).
+fn backends_from_env() -> Vec<wgpu::Backends> {
     match std::env::var(BACKENDS_ENV) {
-        Ok(v) => v
+        Ok(v) => vec![v
             .split(['|', ','])
             .map(|b| match b.trim().to_ascii_lowercase().as_str() {
                 "vulkan" | "vk" => wgpu::Backends::VULKAN,
@@ -153,8 +156,8 @@ fn backends_from_env() -> wgpu::Backends {
                 "all" => wgpu::Backends::all(),
                 _ => wgpu::Backends::empty(),
             })
-            .fold(wgpu::Backends::empty(), |a, b| a | b),
-        Err(_) => wgpu::Backends::VULKAN | wgpu::Backends::GL,
+            .fold(wgpu::Backends::empty(), |a, b| a | b)],
+        Err(_) => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
     }
 }
 
@@ -206,27 +209,37 @@ fn rank(r: &AdapterReport) -> (u8, u8) {
 fn probe() -> &'static Probe {
     static PROBE: OnceLock<Probe> = OnceLock::new();
     PROBE.get_or_init(|| {
-        let backends = backends_from_env();
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = backends;
-        let instance = wgpu::Instance::new(desc);
-        // A broken driver can panic inside enumeration; that is "no adapter", not a crash.
-        let found = catch_unwind(AssertUnwindSafe(|| {
-            pollster::block_on(instance.enumerate_adapters(backends))
-        }))
-        .unwrap_or_default();
-        let mut adapters: Vec<_> = found
-            .into_iter()
-            .map(|a| {
-                let r = report(&a);
-                (a, r)
-            })
-            .collect();
-        adapters.sort_by_key(|(_, r)| rank(r));
-        Probe {
-            _instance: instance,
-            adapters,
+        let mut last = None;
+        for backends in backends_from_env() {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+            desc.backends = backends;
+            let instance = wgpu::Instance::new(desc);
+            // A broken driver can panic inside enumeration; that is "no adapter", not a crash.
+            let found = catch_unwind(AssertUnwindSafe(|| {
+                pollster::block_on(instance.enumerate_adapters(backends))
+            }))
+            .unwrap_or_default();
+            let mut adapters: Vec<_> = found
+                .into_iter()
+                .map(|a| {
+                    let r = report(&a);
+                    (a, r)
+                })
+                .collect();
+            adapters.sort_by_key(|(_, r)| rank(r));
+            let probe = Probe {
+                _instance: instance,
+                adapters,
+            };
+            if probe.adapters.iter().any(|(_, r)| r.compute) {
+                return probe;
+            }
+            last = Some(probe);
         }
+        last.unwrap_or(Probe {
+            _instance: wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle()),
+            adapters: Vec::new(),
+        })
     })
 }
 
