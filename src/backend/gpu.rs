@@ -144,8 +144,8 @@ struct Probe {
 }
 
 /// The backends to probe, in turn: the env var's choice, or Vulkan and then GL only if
-/// Vulkan has no adapter (probing GL through EGL on a headless box prints driver noise such
-/// as "XDG_RUNTIME_DIR is invalid" and adds nothing when Vulkan already answered).
+/// Vulkan has no adapter (a second driver stack costs start-up time and adds nothing when
+/// Vulkan already answered).
 fn backends_from_env() -> Vec<wgpu::Backends> {
     match std::env::var(BACKENDS_ENV) {
         Ok(v) => vec![v
