@@ -11,6 +11,24 @@
 //! `scenario` → `layout`/`mobility` (users per phase) → `propagation`/`antenna` → `gains`
 //! (placement-independent, once per phase) → `link` (one placement) → `kpi` → `reward` →
 //! `oracle` (all placements through a `backend`) → `table` → `agents`.
+//!
+//! ```
+//! use skyhaul::{backend::cpu::CpuEvaluator, oracle::build_phase, Scenario};
+//!
+//! // The paper scenario with a 2 × 2 grid per UAV: 2·2·2 candidates each, 512 placements.
+//! let s = Scenario::from_toml(r#"
+//!     [candidates]
+//!     uav1 = { x_m = [257.0, 428.0], y_m = [-342.0, -171.0] }
+//!     uav2 = { x_m = [-428.0, -257.0], y_m = [-342.0, -171.0] }
+//!     uav3 = { x_m = [-85.0, 85.0], y_m = [171.0, 342.0] }
+//! "#)?;
+//! let table = build_phase(&s, 0, &CpuEvaluator, false, &|_| {})?;
+//! assert_eq!(table.rows.len(), 512);
+//! let opt = &table.meta.opt;
+//! assert!(table.rows.iter().all(|r| r.reward <= opt.reward));
+//! println!("Opt #{} at {:?}: reward {:.4}", opt.index, opt.pos, opt.reward);
+//! # Ok::<(), skyhaul::Error>(())
+//! ```
 
 pub mod agents;
 pub mod antenna;
