@@ -562,3 +562,43 @@ fn reward_normalises_each_column_and_applies_the_weights() {
     assert!((agent_reward(&[0.3, 0.6, 0.9], 0, &[1, 2]) - 0.6).abs() < 1e-12);
     assert!((agent_reward(&[0.3, 0.6, 0.9], 2, &[]) - 0.9).abs() < 1e-12);
 }
+
+/// A GPU backend that fails mid-run, as a lost device would.
+struct LostDevice;
+
+impl skyhaul::backend::Evaluator for LostDevice {
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+    fn adapter(&self) -> String {
+        "test adapter".into()
+    }
+    fn evaluate_all(
+        &self,
+        _g: &PhaseGains,
+        _p: &Placements,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> skyhaul::Result<Vec<PlacementKpis>> {
+        progress(1);
+        Err(skyhaul::Error::Gpu("device lost".into()))
+    }
+}
+
+#[test]
+fn a_gpu_failure_under_auto_finishes_on_the_cpu_and_says_so() {
+    let s = Scenario::from_toml(crate::cli::SMALL).unwrap();
+    let cpu =
+        skyhaul::oracle::build_phase(&s, 0, &skyhaul::backend::cpu::CpuEvaluator, false, &|_| {})
+            .unwrap();
+    let t = skyhaul::oracle::build_phase(&s, 0, &LostDevice, true, &|_| {}).unwrap();
+    assert_eq!(t.meta.backend, "cpu");
+    let note = t.meta.fallback.as_deref().unwrap();
+    assert!(
+        note.contains("test adapter") && note.contains("device lost"),
+        "{note}"
+    );
+    assert_eq!(t.rows, cpu.rows);
+    // Forced `gpu` (no fallback) reports the failure instead.
+    let err = skyhaul::oracle::build_phase(&s, 0, &LostDevice, false, &|_| {}).unwrap_err();
+    assert!(err.to_string().contains("device lost"));
+}
