@@ -92,6 +92,8 @@ pub struct PhaseGains {
     pub p_ul_macro_mw: Vec<f64>,
     /// [c][u] macro cell ↔ user channel gain [linear].
     pub g_mu: Vec<f64>,
+    /// [u][c] the same gains transposed, for the per-user loops over cells [linear].
+    pub g_um: Vec<f64>,
     /// [c] UL power received at macro c from all users whose best macro is another cell, at
     /// their macro UL power [mW].
     pub ul_macro_users_mw: Vec<f64>,
@@ -101,6 +103,12 @@ pub struct PhaseGains {
     pub best_sector: Vec<u32>,
     /// [k][u] UL transmit power towards that sector [mW].
     pub p_ul_uav_mw: Vec<f64>,
+    /// [k][u] RSRP of that sector with the range-expansion bias, what association compares
+    /// [mW].
+    pub rsrp_uav_mw: Vec<f64>,
+    /// [k][s] UL power received at UAV sector (k, s) from every user at its macro UL power
+    /// [mW] (the UL2 total that `link::ul_interference` corrects per placement).
+    pub ul_sector_macro_mw: Vec<f64>,
     /// [k] donor macro cell (index into `macro_ids`).
     pub donor: Vec<u32>,
     /// [k] UL backhaul transmit power [mW].
@@ -180,11 +188,17 @@ impl PhaseGains {
             rsrp_macro_mw: Vec::new(),
             dl_other_macro_mw: Vec::new(),
             p_ul_macro_mw: Vec::new(),
+            g_um: (0..n_users)
+                .flat_map(|u| (0..cells.len()).map(move |c| (c, u)))
+                .map(|(c, u)| g_mu[c * n_users + u])
+                .collect(),
             g_mu,
             ul_macro_users_mw: Vec::new(),
             g_au: Vec::new(),
             best_sector: Vec::new(),
             p_ul_uav_mw: Vec::new(),
+            rsrp_uav_mw: Vec::new(),
+            ul_sector_macro_mw: Vec::new(),
             donor: Vec::new(),
             p_bh_ul_mw: Vec::new(),
             g_bh: Vec::new(),
@@ -284,6 +298,17 @@ impl PhaseGains {
             self.best_sector.push(best as u32);
             self.p_ul_uav_mw
                 .push(ul_power_mw(s, s.users.max_power_dbm, gs(best)));
+            self.rsrp_uav_mw
+                .push(self.consts.p_uav_mw * self.consts.bias * gs(best));
+        }
+        for sec in 0..SECTORS {
+            let row = &self.g_au[first + sec * n..first + (sec + 1) * n];
+            let total = row
+                .iter()
+                .zip(&self.p_ul_macro_mw)
+                .map(|(g, p)| g * p)
+                .sum();
+            self.ul_sector_macro_mw.push(total);
         }
         // Backhaul: [c][s] gains; the donor maximises received power over cells and sectors.
         let bh: Vec<[f64; SECTORS]> = cells

@@ -36,6 +36,11 @@ pub struct Load {
     pub b: [u32; UAVS],
     /// b(d): users attached to the UAVs whose donor is macro d.
     pub b_donor: [u32; MAX_MACRO],
+    /// A macro user's share of the band in the backhaul slots, 1/(n(c) + b(c)), and in the
+    /// access slots, 1/n(c); a UAV user's, 1/n(m, s) (SPEC.md 7). Once per cell, not per user.
+    pub share_bh: [f64; MAX_MACRO],
+    pub share_acc: [f64; MAX_MACRO],
+    pub share_uav: [f64; UAV_CELLS],
 }
 
 impl Load {
@@ -97,11 +102,10 @@ pub fn associate(g: &PhaseGains, cand: &[usize], u: usize) -> (u32, f64) {
     let mut cell = g.best_macro[u];
     let mut p_ul = g.p_ul_macro_mw[u];
     for (m, &k) in cand.iter().enumerate() {
-        let s = g.best_sector[k * n + u] as usize;
-        let rsrp = g.consts.p_uav_mw * g.consts.bias * g.g_au(k, s, u);
+        let rsrp = g.rsrp_uav_mw[k * n + u];
         if rsrp > best {
             best = rsrp;
-            cell = (g.n_macro() + SECTORS * m + s) as u32;
+            cell = (g.n_macro() + SECTORS * m + g.best_sector[k * n + u] as usize) as u32;
             p_ul = g.p_ul_uav_mw[k * n + u];
         }
     }
@@ -116,6 +120,9 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
         n_uav: [0; UAV_CELLS],
         b: [0; UAVS],
         b_donor: [0; MAX_MACRO],
+        share_bh: [0.0; MAX_MACRO],
+        share_acc: [0.0; MAX_MACRO],
+        share_uav: [0.0; UAV_CELLS],
     };
     for &c in cell {
         let c = c as usize;
@@ -129,15 +136,27 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
         l.b[m] = l.n_uav[SECTORS * m..SECTORS * (m + 1)].iter().sum();
         l.b_donor[g.donor[k] as usize] += l.b[m];
     }
+    let inv = |n: u32| if n > 0 { 1.0 / n as f64 } else { 0.0 };
+    for c in 0..nc {
+        l.share_bh[c] = inv(l.n_macro[c] + l.b_donor[c]);
+        l.share_acc[c] = inv(l.n_macro[c]);
+    }
+    for j in 0..UAV_CELLS {
+        l.share_uav[j] = inv(l.n_uav[j]);
+    }
     l
 }
 
-/// UL interference at every receiver: start from all users at their macro power, then move
-/// the UAV users (they leave UL1 and change power in UL2) and add the UAVs' UL1 backhaul.
+/// UL interference at every receiver: start from all users at their macro power (the
+/// phase's totals), then move the UAV users — they leave UL1, change power in UL2, and at
+/// their own UAV sector are no interference at all — and add the UAVs' UL1 backhaul. Only the
+/// UAV users are visited, which is what keeps this cheap; the totals are f64 sums, so taking a
+/// sector's own (strong) users back out of them loses nothing that matters.
 pub fn ul_interference(
     g: &PhaseGains,
     cand: &[usize],
     load: &Load,
+    q: &Silent,
     cell: &[u32],
     p_ul: &[f64],
 ) -> UlInterference {
@@ -149,18 +168,30 @@ pub fn ul_interference(
     };
     ui.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
     ui.i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
+    let on = &q.uav_on[..q.n_uav_on];
+    for &(row, j) in on {
+        ui.i2_uav[j] = g.ul_sector_macro_mw[row / g.n_users];
+    }
     for u in 0..g.n_users {
         if (cell[u] as usize) < nc {
             continue;
         }
-        for v in 0..nc {
-            let gv = g.g_mu(v, u);
-            if g.best_macro[u] as usize != v {
-                let t = g.p_ul_macro_mw[u] * gv;
-                ui.i1[v] -= t;
-                ui.i2[v] -= t;
-            }
-            ui.i2[v] += p_ul[u] * gv;
+        // Take u out at its macro power everywhere, put it back where it never was (its own
+        // best cell: the totals leave a cell's own users out), and add it at its UAV power in
+        // UL2. Branch-free over contiguous gains, so the loop vectorises.
+        let (pm, pu) = (g.p_ul_macro_mw[u], p_ul[u]);
+        let gains = &g.g_um[u * nc..(u + 1) * nc];
+        for ((i1, i2), gv) in ui.i1[..nc].iter_mut().zip(&mut ui.i2[..nc]).zip(gains) {
+            *i1 -= pm * gv;
+            *i2 += (pu - pm) * gv;
+        }
+        let b = g.best_macro[u] as usize;
+        ui.i1[b] += pm * gains[b];
+        ui.i2[b] += pm * gains[b];
+        let own = cell[u] as usize - nc;
+        for &(row, j) in on {
+            let gv = g.g_au[row + u];
+            ui.i2_uav[j] += if j == own { -pm * gv } else { (pu - pm) * gv };
         }
     }
     for (m, &k) in cand.iter().enumerate() {
@@ -172,52 +203,7 @@ pub fn ul_interference(
             ui.i1[v] += g.p_bh_ul_mw[k] * g.g_bh(k, v);
         }
     }
-    for (m, &k) in cand.iter().enumerate() {
-        for s in 0..SECTORS {
-            let own = SECTORS * m + s;
-            if load.n_uav[own] > 0 {
-                ui.i2_uav[own] = ul_sector_interference(g, k, s, (nc + own) as u32, cell, p_ul);
-            }
-        }
-    }
     ui
-}
-
-/// UL2 power at UAV sector (k, s) from every user outside `own_cell` [mW]. Four partial
-/// sums, because one accumulator makes the loop wait on each addition.
-fn ul_sector_interference(
-    g: &PhaseGains,
-    k: usize,
-    s: usize,
-    own_cell: u32,
-    cell: &[u32],
-    p_ul: &[f64],
-) -> f64 {
-    let n = g.n_users;
-    let row = &g.g_au[(k * SECTORS + s) * n..][..n];
-    let mut acc = [0.0; 4];
-    let mut chunks = row
-        .chunks_exact(4)
-        .zip(p_ul[..n].chunks_exact(4))
-        .zip(cell[..n].chunks_exact(4));
-    for ((gr, pr), cr) in chunks.by_ref() {
-        for i in 0..4 {
-            acc[i] += if cr[i] != own_cell {
-                pr[i] * gr[i]
-            } else {
-                0.0
-            };
-        }
-    }
-    let tail = n - n % 4;
-    for u in tail..n {
-        acc[0] += if cell[u] != own_cell {
-            p_ul[u] * row[u]
-        } else {
-            0.0
-        };
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 /// DL1 and UL1 backhaul of UAV `m` at candidate `k` (SPEC.md 7).
@@ -254,8 +240,8 @@ pub struct Silent {
     /// Macro cells without users (silent in DL2).
     pub access: [u32; MAX_MACRO],
     pub n_access: usize,
-    /// UAV sectors with users, as (candidate k, sector s, UAV cell j).
-    pub uav_on: [(u32, u32, u32); UAV_CELLS],
+    /// UAV sectors with users, as (offset of the sector's row in `g_au`, UAV cell j).
+    pub uav_on: [(usize, usize); UAV_CELLS],
     pub n_uav_on: usize,
 }
 
@@ -266,7 +252,7 @@ pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
         n_backhaul: 0,
         access: [0; MAX_MACRO],
         n_access: 0,
-        uav_on: [(0, 0, 0); UAV_CELLS],
+        uav_on: [(0, 0); UAV_CELLS],
         n_uav_on: 0,
     };
     for c in 0..g.n_macro() {
@@ -283,7 +269,7 @@ pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
         for s in 0..SECTORS {
             let j = SECTORS * m + s;
             if load.n_uav[j] > 0 {
-                q.uav_on[q.n_uav_on] = (k as u32, s as u32, j as u32);
+                q.uav_on[q.n_uav_on] = ((k * SECTORS + s) * g.n_users, j);
                 q.n_uav_on += 1;
             }
         }
@@ -316,9 +302,9 @@ pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u3
 #[inline]
 pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
     let mut p = 0.0;
-    for &(k, s, j) in &q.uav_on[..q.n_uav_on] {
-        if j as usize != own {
-            p += g.g_au(k as usize, s as usize, u);
+    for &(row, j) in &q.uav_on[..q.n_uav_on] {
+        if j != own {
+            p += g.g_au[row + u];
         }
     }
     g.consts.p_uav_mw * p
@@ -341,8 +327,7 @@ pub fn macro_user_rates(
     let i_dl2 =
         macro_dl_power(g, u, false, &q.access[..q.n_access]) + uav_dl_power(g, q, u, UAV_CELLS);
     let (sinr1, sinr2) = (s / (i_dl1 + n0), s / (i_dl2 + n0));
-    let share1 = 1.0 / (load.n_macro[c] + load.b_donor[c]) as f64;
-    let share2 = 1.0 / load.n_macro[c] as f64;
+    let (share1, share2) = (load.share_bh[c], load.share_acc[c]);
     let dl = (sinr1.min(sinr2) >= kc.drop_sinr).then(|| {
         w * (kc.tdd[0] * share1 * spectral_efficiency(kc, sinr1, 0)
             + kc.tdd[1] * share2 * spectral_efficiency(kc, sinr2, 0))
@@ -378,7 +363,7 @@ pub fn uav_user_rates(
     let gain = g.g_au(k, s, u);
     let i_dl = macro_dl_power(g, u, true, &q.access[..q.n_access]) + uav_dl_power(g, q, u, j);
     let sinr_dl = kc.p_uav_mw * gain / (i_dl + n0);
-    let share = 1.0 / load.n_uav[j] as f64;
+    let share = load.share_uav[j];
     let per_user = load.b[m] as f64;
     let dl = (sinr_dl >= kc.drop_sinr && bh.sinr_dl >= kc.drop_sinr).then(|| {
         (kc.tdd[1] * w * share * spectral_efficiency(kc, sinr_dl, 0)).min(bh.rate_dl / per_user)
@@ -400,12 +385,12 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
         (sc.cell[u], sc.p_ul[u]) = associate(g, cand, u);
     }
     let load = cell_load(g, cand, &sc.cell);
-    let ui = ul_interference(g, cand, &load, &sc.cell, &sc.p_ul);
+    let q = silent_cells(g, cand, &load);
+    let ui = ul_interference(g, cand, &load, &q, &sc.cell, &sc.p_ul);
     let mut bh = [Backhaul::default(); UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
     }
-    let q = silent_cells(g, cand, &load);
     sc.acc.iter_mut().for_each(KpiAccumulator::clear);
     let (mut sum_dl, mut sum_ul) = (0.0, 0.0);
     let nc = g.n_macro();

@@ -456,11 +456,16 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         dl_other_macro_mw: vec![0.0; 3],
         p_ul_macro_mw: vec![0.5, 2.0, 1.0],
         g_mu: vec![0.1, 0.001, 0.002],
+        g_um: vec![0.1, 0.001, 0.002],
         // Every user's best macro is the only cell, so nobody interferes in UL at their macro power.
         ul_macro_users_mw: vec![0.0],
         g_au: vec![0.01, 0.3, 0.7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         best_sector: vec![0, 0, 0],
         p_ul_uav_mw: vec![5.0, 1.0, 0.5],
+        // RSRP = 10 mW · g_au of sector 0.
+        rsrp_uav_mw: vec![0.1, 3.0, 7.0],
+        // Σ_u p_ul_macro · g_au per sector: 0.5·0.01 + 2·0.3 + 1·0.7 = 1.305; the others 0.
+        ul_sector_macro_mw: vec![1.305, 0.0, 0.0],
         donor: vec![0],
         p_bh_ul_mw: vec![100.0],
         g_bh: vec![g_bh],
