@@ -236,6 +236,9 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
             "reproduce needs decrl-ae-vas among the methods".into(),
         ));
     }
+    // Asked before anything is written: a rerun over a committed reference run rewrites
+    // tracked files, which would otherwise read as uncommitted changes of the code.
+    let commit = git_commit();
     let mut files = Vec::new();
     let mut stages = Vec::new();
     let t = Instant::now();
@@ -279,7 +282,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     let m0 = &tables[0].meta;
     let mut summary = ReproduceSummary {
         command: opts.command(),
-        git_commit: git_commit(),
+        git_commit: commit,
         scenario_name: scenario.name.clone(),
         scenario_hash: m0.scenario_hash.clone(),
         placements: m0.placements,
