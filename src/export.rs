@@ -12,18 +12,7 @@ use crate::mobility::phase_users;
 use crate::placement::Placements;
 use crate::propagation::link_loss;
 use crate::scenario::{Profile, Scenario};
-use crate::table::write_atomic;
-
-fn csv_file(path: &Path, header: &[&str], rows: Vec<Vec<String>>) -> Result<()> {
-    write_atomic(path, |w| {
-        let mut c = csv::Writer::from_writer(w);
-        c.write_record(header)?;
-        for r in rows {
-            c.write_record(r)?;
-        }
-        c.flush()
-    })
-}
+use crate::table::write_csv as csv_file;
 
 /// Writes users.csv, cells.csv and candidates.csv of `phase` into `dir`; returns the paths.
 pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {

@@ -474,14 +474,7 @@ fn csv_rows(
     rows: Vec<Vec<String>>,
     files: &mut Vec<PathBuf>,
 ) -> Result<()> {
-    write_atomic(path, |w| {
-        let mut c = csv::Writer::from_writer(w);
-        c.write_record(header)?;
-        for r in rows {
-            c.write_record(r)?;
-        }
-        c.flush()
-    })?;
+    crate::table::write_csv(path, header, rows)?;
     files.push(path.to_path_buf());
     Ok(())
 }

@@ -199,6 +199,18 @@ pub fn write_atomic(
     Ok(())
 }
 
+/// Writes a CSV file (header, then rows) atomically.
+pub fn write_csv(path: &Path, header: &[&str], rows: Vec<Vec<String>>) -> Result<()> {
+    write_atomic(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(header)?;
+        for r in rows {
+            c.write_record(r)?;
+        }
+        c.flush()
+    })
+}
+
 /// Gives a finished temporary file the usual rw-r--r-- mode (temporary files start as 0600,
 /// which would make outputs unreadable to other users after the rename).
 pub fn set_readable(f: &std::fs::File) -> std::io::Result<()> {
