@@ -151,7 +151,9 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
 /// phase's totals), then move the UAV users — they leave UL1, change power in UL2, and at
 /// their own UAV sector are no interference at all — and add the UAVs' UL1 backhaul. Only the
 /// UAV users are visited, which is what keeps this cheap; the totals are f64 sums, so taking a
-/// sector's own (strong) users back out of them loses nothing that matters.
+/// sector's own (strong) users back out of them loses nothing that matters. (The f32 twin in
+/// `shaders/link.wgsl` sums a sector's interference directly instead: there the cancellation
+/// would matter.)
 pub fn ul_interference(
     g: &PhaseGains,
     cand: &[usize],
