@@ -8,6 +8,7 @@
 use glam::DVec3;
 
 use crate::antenna::{sector_gain_dbi, Sector};
+use crate::kpi::McGroups;
 use crate::layout::{macro_cells, SECTORS};
 use crate::mobility::User;
 use crate::placement::Placements;
@@ -82,10 +83,19 @@ pub struct PhaseGains {
     pub consts: LinkConsts,
     /// [u] MC region (0 = not MC).
     pub region: Vec<u32>,
+    /// The MC users by region, what the KPIs read.
+    pub mc: McGroups,
     /// [u] strongest macro cell (the user's cell when it does not attach to a UAV).
     pub best_macro: Vec<u32>,
     /// [u] RSRP of the best macro [mW].
     pub rsrp_macro_mw: Vec<f64>,
+    /// [u] channel gain to the best macro, g_mu(best_macro, u) as a row [linear].
+    pub g_best_macro: Vec<f64>,
+    /// [u] DL1 SINR on the best macro with every macro cell on air [linear], and its
+    /// log2(1 + SINR) [bit/s/Hz]: a macro user's DL1 in every placement that leaves no macro
+    /// cell silent in the backhaul slots (nearly all of them).
+    pub sinr_dl1_macro: Vec<f64>,
+    pub shannon_dl1_macro: Vec<f64>,
     /// [u] DL power received from every other macro cell, all on air [mW].
     pub dl_other_macro_mw: Vec<f64>,
     /// [u] UL transmit power towards the best macro [mW].
@@ -184,8 +194,12 @@ impl PhaseGains {
             n_cand: cands.len(),
             consts: LinkConsts::new(s),
             region: users.iter().map(|u| u.region).collect(),
+            mc: McGroups::new(&users.iter().map(|u| u.region).collect::<Vec<_>>()),
             best_macro: Vec::new(),
             rsrp_macro_mw: Vec::new(),
+            g_best_macro: Vec::new(),
+            sinr_dl1_macro: Vec::new(),
+            shannon_dl1_macro: Vec::new(),
             dl_other_macro_mw: Vec::new(),
             p_ul_macro_mw: Vec::new(),
             g_um: (0..n_users)
@@ -248,7 +262,11 @@ impl PhaseGains {
                 .sum();
             self.best_macro.push(best as u32);
             self.rsrp_macro_mw.push(pm * self.g_mu(best, u));
+            self.g_best_macro.push(self.g_mu(best, u));
             self.dl_other_macro_mw.push(other);
+            let sinr = pm * self.g_mu(best, u) / (other + self.consts.noise_mw);
+            self.sinr_dl1_macro.push(sinr);
+            self.shannon_dl1_macro.push(crate::log2::log2_1p(sinr));
             self.p_ul_macro_mw
                 .push(ul_power_mw(s, s.users.max_power_dbm, self.g_mu(best, u)));
         }

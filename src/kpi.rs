@@ -77,53 +77,146 @@ pub fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + frac * (sorted[hi] - sorted[lo])
 }
 
-/// Accumulates per-user results of one placement into `Kpis`, for one group of users.
-#[derive(Debug, Default, Clone)]
-pub struct KpiAccumulator {
-    users: usize,
-    dropped_dl: usize,
-    dropped_ul: usize,
-    served_dl: Vec<f64>,
-    served_ul: Vec<f64>,
+/// Position of percentile `p` [%] among n ascending values: (rank below, fraction to the
+/// next rank), the arithmetic of `percentile`.
+fn rank(n: usize, p: f64) -> (usize, f64) {
+    let pos = p / 100.0 * (n - 1) as f64;
+    let lo = pos.floor();
+    (lo as usize, pos - lo)
 }
 
-impl KpiAccumulator {
-    /// Forgets everything, keeping the buffers.
-    pub fn clear(&mut self) {
-        self.users = 0;
-        self.dropped_dl = 0;
-        self.dropped_ul = 0;
-        self.served_dl.clear();
-        self.served_ul.clear();
-    }
+/// The 5th and 50th percentiles of `v` (values ≥ 0) as `percentile` gives them for `v`
+/// sorted. Reorders `v`.
+pub fn p5_p50(v: &mut [f64]) -> (f64, f64) {
+    let mut keys: Vec<u64> = v.iter().map(|&x| key(x)).collect();
+    p5_p50_keys(&mut keys)
+}
 
-    /// Adds one user: its DL and UL throughput [Mbps], or None when dropped.
-    pub fn push(&mut self, dl: Option<f64>, ul: Option<f64>) {
-        self.users += 1;
-        match dl {
-            Some(r) => self.served_dl.push(r),
-            None => self.dropped_dl += 1,
-        }
-        match ul {
-            Some(r) => self.served_ul.push(r),
-            None => self.dropped_ul += 1,
-        }
-    }
+/// The sort key of a rate ≥ 0: for non-negative floats the bit patterns order like the
+/// values, and integer compares are cheaper than `f64::total_cmp` (+ 0.0 turns -0 into 0).
+#[inline(always)]
+fn key(x: f64) -> u64 {
+    (x + 0.0).to_bits()
+}
 
-    /// The KPIs of the users pushed so far (drop rates 0 for an empty group).
-    pub fn finish(&mut self) -> Kpis {
-        let n = self.users.max(1) as f64;
-        self.served_dl.sort_unstable_by(f64::total_cmp);
-        self.served_ul.sort_unstable_by(f64::total_cmp);
-        Kpis {
-            drop_dl: self.dropped_dl as f64 / n,
-            drop_ul: self.dropped_ul as f64 / n,
-            dl_p5: percentile(&self.served_dl, 5.0),
-            ul_p5: percentile(&self.served_ul, 5.0),
-            dl_p50: percentile(&self.served_dl, 50.0),
-            ul_p50: percentile(&self.served_ul, 50.0),
+/// `p5_p50` of rates given as `key`s, without sorting: two selections and two minimum
+/// scans, O(n) instead of O(n log n).
+fn p5_p50_keys(v: &mut [u64]) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let next_min = |rest: &[u64], at: u64| rest.iter().copied().fold(at, u64::min);
+    let (lo50, f50) = rank(n, 50.0);
+    let (lo5, f5) = rank(n, 5.0);
+    // After selecting rank lo50, everything before it is ≤ and everything after it ≥.
+    let (below, &mut a50, above) = v.select_nth_unstable(lo50);
+    let b50 = if above.is_empty() {
+        a50
+    } else {
+        next_min(above, u64::MAX)
+    };
+    let (a5, b5) = if lo5 == lo50 {
+        (a50, b50)
+    } else {
+        let (_, &mut a5, between) = below.select_nth_unstable(lo5);
+        (a5, next_min(between, a50))
+    };
+    let lerp = |a: u64, b: u64, f: f64| {
+        let (a, b) = (f64::from_bits(a), f64::from_bits(b));
+        a + f * (b - a)
+    };
+    (lerp(a5, b5, f5), lerp(a50, b50, f50))
+}
+
+/// Rate of a dropped user in the per-user rate rows [Mbps]; rates themselves are ≥ 0.
+pub const DROPPED: f64 = -1.0;
+
+/// The MC users grouped by region (SPEC.md 8): R1's, then R2's, then R3's, ascending
+/// within each, so that the KPIs read only them and never test a region.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct McGroups {
+    pub users: Vec<u32>,
+    /// Region r + 1 is `users[start[r]..start[r + 1]]`.
+    pub start: [usize; 1 + UAVS],
+}
+
+impl McGroups {
+    /// From each user's MC region (0 = not MC).
+    pub fn new(region: &[u32]) -> Self {
+        let mut g = McGroups::default();
+        for r in 1..=UAVS as u32 {
+            g.users.extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
+            g.start[r as usize] = g.users.len();
+        }
+        g
+    }
+}
+
+/// Reusable buffers of `mc_kpis`.
+#[derive(Debug, Default, Clone)]
+pub struct KpiBuffers {
+    /// The served rates of one direction as sort keys, region after region.
+    served: Vec<u64>,
+}
+
+/// The six KPIs of every MC user, then of R1..R3 (SPEC.md 8), from every user's DL and UL
+/// rate [Mbps] (`DROPPED` when dropped).
+#[inline(always)]
+pub fn mc_kpis(mc: &McGroups, dl: &[f64], ul: &[f64], b: &mut KpiBuffers) -> [Kpis; 1 + UAVS] {
+    let mut out = [[0.0; 6]; 1 + UAVS];
+    for (dir, rates) in [dl, ul].into_iter().enumerate() {
+        for (r, [drop, p5, p50]) in group_kpis(mc, rates, b).into_iter().enumerate() {
+            out[r][dir] = drop;
+            out[r][2 + dir] = p5;
+            out[r][4 + dir] = p50;
         }
     }
+    out.map(Kpis::from_array)
+}
+
+/// (drop rate, p5, p50) of one direction for all MC users and each region.
+#[inline(always)]
+fn group_kpis(mc: &McGroups, rates: &[f64], b: &mut KpiBuffers) -> [[f64; 3]; 1 + UAVS] {
+    b.served.resize(mc.users.len(), 0);
+    // Every rate is written to the next slot; only served ones advance it.
+    let mut len = 0;
+    let mut end = [0usize; 1 + UAVS];
+    for r in 0..UAVS {
+        for &u in &mc.users[mc.start[r]..mc.start[r + 1]] {
+            let x = rates[u as usize];
+            b.served[len.min(mc.users.len() - 1)] = key(x);
+            len += (x >= 0.0) as usize;
+        }
+        end[r + 1] = len;
+    }
+    let users = |r: usize| mc.start[r + 1] - mc.start[r];
+    let kpis = |served: &mut [u64], users: usize| {
+        let (p5, p50) = p5_p50_keys(served);
+        [(users - served.len()) as f64 / users.max(1) as f64, p5, p50]
+    };
+    // Regions first: selecting inside a region's segment keeps the union's values.
+    let mut out = [[0.0; 3]; 1 + UAVS];
+    for r in 0..UAVS {
+        out[r + 1] = kpis(&mut b.served[end[r]..end[r + 1]], users(r));
+    }
+    out[0] = kpis(&mut b.served[..len], mc.users.len());
+    out
+}
+
+/// Σ max(x, 0) in four interleaved partial sums: a fixed order (same result every run) that
+/// the compiler can keep in SIMD registers, unlike one running sum.
+#[inline(always)]
+pub fn served_sum(rates: &[f64]) -> f64 {
+    let mut lanes = [0.0; 4];
+    let mut chunks = rates.chunks_exact(4);
+    for c in &mut chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l += x.max(0.0);
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x.max(0.0)).sum();
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
 }
 
 #[cfg(test)]
@@ -141,16 +234,46 @@ mod tests {
     }
 
     #[test]
-    fn accumulator_counts_drops_and_ignores_them_in_percentiles() {
-        let mut acc = KpiAccumulator::default();
-        acc.push(Some(10.0), None);
-        acc.push(None, Some(4.0));
-        acc.push(Some(20.0), Some(8.0));
-        acc.push(Some(30.0), Some(6.0));
-        let k = acc.finish();
-        assert_eq!(k.drop_dl, 0.25);
-        assert_eq!(k.drop_ul, 0.25);
-        assert!((k.dl_p50 - 20.0).abs() < 1e-12);
-        assert!((k.ul_p5 - (4.0 + 0.1 * 2.0)).abs() < 1e-12);
+    fn drops_are_counted_and_left_out_of_the_percentiles() {
+        // Users: region 1 ×3, region 2 ×1, not MC ×1 (its rates must not count).
+        let mc = McGroups::new(&[1, 1, 0, 2, 1]);
+        assert_eq!(mc.users, [0, 1, 4, 3]);
+        assert_eq!(mc.start, [0, 3, 4, 4]);
+        let dl = [10.0, DROPPED, 99.0, 20.0, 30.0];
+        let ul = [DROPPED, 4.0, 99.0, 8.0, 6.0];
+        let k = mc_kpis(&mc, &dl, &ul, &mut KpiBuffers::default());
+        // All MC: 4 users, DL served 10, 20, 30 (one drop), UL served 4, 6, 8.
+        assert_eq!(k[0].drop_dl, 0.25);
+        assert_eq!(k[0].drop_ul, 0.25);
+        assert!((k[0].dl_p50 - 20.0).abs() < 1e-12);
+        assert!((k[0].ul_p5 - (4.0 + 0.1 * 2.0)).abs() < 1e-12);
+        // R1: DL 10, 30 of 3 users; UL 4, 6.
+        assert!((k[1].drop_dl - 1.0 / 3.0).abs() < 1e-15);
+        assert!((k[1].dl_p50 - 20.0).abs() < 1e-12);
+        assert!((k[1].ul_p5 - 4.1).abs() < 1e-12);
+        // R2: one user served; R3: nobody, so drop rate 0 and throughputs 0.
+        assert_eq!((k[2].drop_dl, k[2].dl_p5, k[2].ul_p50), (0.0, 20.0, 8.0));
+        assert_eq!(k[3], Kpis::default());
+    }
+
+    #[test]
+    fn served_sum_counts_drops_as_zero() {
+        let x = [1.0, DROPPED, 2.5, 3.0, 0.5, DROPPED, 4.0];
+        assert_eq!(served_sum(&x), 11.0);
+        assert_eq!(served_sum(&[]), 0.0);
+    }
+
+    #[test]
+    fn selection_gives_the_sorted_percentiles() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for n in (0..60).chain([199, 500, 1001]) {
+            // Repeated values too: ties must not move a rank.
+            let mut v: Vec<f64> = (0..n).map(|_| rng.random_range(0..40) as f64 * 0.5).collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let want = (percentile(&sorted, 5.0), percentile(&sorted, 50.0));
+            assert_eq!(p5_p50(&mut v), want, "n = {n}");
+        }
     }
 }

@@ -40,6 +40,7 @@ pub mod gains;
 pub mod kpi;
 pub mod layout;
 pub mod link;
+pub mod log2;
 pub mod mobility;
 pub mod oracle;
 pub mod placement;

@@ -6,23 +6,38 @@
 //! the reference (f64).
 
 use crate::gains::{LinkConsts, PhaseGains};
-use crate::kpi::{KpiAccumulator, PlacementKpis};
+use crate::kpi::{mc_kpis, served_sum, KpiBuffers, PlacementKpis, DROPPED};
 use crate::layout::{SECTORS, SITES, UAVS};
+use crate::log2::{log2_1p, log2_1p_into};
 
 /// Most macro cells a scenario can have on air.
 pub const MAX_MACRO: usize = SITES * SECTORS;
 /// UAV cells: three UAVs of three sectors.
 pub const UAV_CELLS: usize = UAVS * SECTORS;
 
-/// Per-thread buffers, reused across placements.
+/// Per-thread buffers, reused across placements. Rows are [u]-indexed so that the passes
+/// over the users are straight loops the compiler vectorises.
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
     /// [u] serving cell: macro index c < C, or C + 3·m + s for UAV m's sector s.
     cell: Vec<u32>,
     /// [u] UL transmit power towards the serving cell [mW].
     p_ul: Vec<f64>,
-    /// KPI accumulators: all MC users, then R1..R3.
-    acc: [KpiAccumulator; 1 + UAVS],
+    /// [u] RSRP of the serving cell, UAV cells biased [mW] (association's running best).
+    rsrp: Vec<f64>,
+    /// The users attached to a UAV, ascending.
+    uav_users: Vec<u32>,
+    /// [u] DL gain sum of the UAV sectors on air, own sector included [linear].
+    uav_dl: Vec<f64>,
+    /// [slot][u] DL power of the other macro cells on air in DL1 and DL2 [mW].
+    i_dl: Vec<f64>,
+    /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`).
+    sinr: Vec<f64>,
+    /// [slot][u] log2(1 + SINR) of `sinr` [bit/s/Hz].
+    shannon: Vec<f64>,
+    /// [dir][u] DL and UL rate [Mbps], `kpi::DROPPED` when dropped.
+    rate: Vec<f64>,
+    kpi: KpiBuffers,
 }
 
 /// Users per cell (SPEC.md 6-7), counted at attachment (before drops).
@@ -82,7 +97,12 @@ pub struct Backhaul {
 /// Spectral efficiency [bit/s/Hz] (eq. 7, or TR 36.942 A.2 truncated); `dir` 0 = DL, 1 = UL.
 #[inline]
 pub fn spectral_efficiency(k: &LinkConsts, sinr: f64, dir: usize) -> f64 {
-    let shannon = (1.0 + sinr).log2();
+    truncate(k, sinr, log2_1p(sinr), dir)
+}
+
+/// The rate model applied to `shannon` = log2(1 + sinr) [bit/s/Hz].
+#[inline]
+fn truncate(k: &LinkConsts, sinr: f64, shannon: f64, dir: usize) -> f64 {
     if !k.truncated {
         return shannon;
     }
@@ -112,7 +132,44 @@ pub fn associate(g: &PhaseGains, cand: &[usize], u: usize) -> (u32, f64) {
     (cell, p_ul)
 }
 
+/// `associate` of every user into `sc.cell`, `sc.p_ul`, one candidate at a time over
+/// contiguous rows (so that it vectorises), then the list of UAV users.
+#[inline(always)]
+fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) {
+    let (n, nc) = (g.n_users, g.n_macro());
+    sc.cell.clear();
+    sc.cell.extend_from_slice(&g.best_macro);
+    sc.p_ul.clear();
+    sc.p_ul.extend_from_slice(&g.p_ul_macro_mw);
+    sc.rsrp.clear();
+    sc.rsrp.extend_from_slice(&g.rsrp_macro_mw);
+    for (m, &k) in cand.iter().enumerate() {
+        let rows = k * n..(k + 1) * n;
+        let base = (nc + SECTORS * m) as u32;
+        let cand_rows = g.rsrp_uav_mw[rows.clone()]
+            .iter()
+            .zip(&g.best_sector[rows.clone()])
+            .zip(&g.p_ul_uav_mw[rows]);
+        let best = sc.rsrp.iter_mut().zip(&mut sc.cell).zip(&mut sc.p_ul);
+        for (((rsrp, cell), p_ul), ((&r, &s), &p)) in best.zip(cand_rows) {
+            // Strictly greater: ties stay on the cell found first, as in `associate`.
+            let better = r > *rsrp;
+            *rsrp = if better { r } else { *rsrp };
+            *cell = if better { base + s } else { *cell };
+            *p_ul = if better { p } else { *p_ul };
+        }
+    }
+    sc.uav_users.resize(n, 0);
+    let mut len = 0;
+    for (u, &c) in sc.cell.iter().enumerate() {
+        sc.uav_users[len.min(n - 1)] = u as u32;
+        len += (c >= nc as u32) as usize;
+    }
+    sc.uav_users.truncate(len);
+}
+
 /// Cell loads from the association, with each UAV's users booked on its donor.
+#[inline(always)]
 pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
     let nc = g.n_macro();
     let mut l = Load {
@@ -124,12 +181,19 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
         share_acc: [0.0; MAX_MACRO],
         share_uav: [0.0; UAV_CELLS],
     };
-    for &c in cell {
-        let c = c as usize;
+    // Four interleaved histograms over the cell index (macro cells, then UAV cells): no
+    // branch, and neighbouring users do not wait on each other's increments.
+    const CELLS: usize = MAX_MACRO + UAV_CELLS;
+    let mut count = [[0u32; CELLS]; 4];
+    for (i, &c) in cell.iter().enumerate() {
+        count[i % 4][(c as usize).min(CELLS - 1)] += 1;
+    }
+    for c in 0..nc + UAV_CELLS {
+        let n: u32 = count.iter().map(|h| h[c]).sum();
         if c < nc {
-            l.n_macro[c] += 1;
+            l.n_macro[c] = n;
         } else {
-            l.n_uav[c - nc] += 1;
+            l.n_uav[c - nc] = n;
         }
     }
     for (m, &k) in cand.iter().enumerate() {
@@ -154,11 +218,13 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
 /// sector's own (strong) users back out of them loses nothing that matters. (The f32 twin in
 /// `shaders/link.wgsl` sums a sector's interference directly instead: there the cancellation
 /// would matter.)
+#[inline(always)]
 pub fn ul_interference(
     g: &PhaseGains,
     cand: &[usize],
     load: &Load,
     q: &Silent,
+    uav_users: &[u32],
     cell: &[u32],
     p_ul: &[f64],
 ) -> UlInterference {
@@ -170,14 +236,8 @@ pub fn ul_interference(
     };
     ui.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
     ui.i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
-    let on = &q.uav_on[..q.n_uav_on];
-    for &(row, j) in on {
-        ui.i2_uav[j] = g.ul_sector_macro_mw[row / g.n_users];
-    }
-    for u in 0..g.n_users {
-        if (cell[u] as usize) < nc {
-            continue;
-        }
+    for &u in uav_users {
+        let u = u as usize;
         // Take u out at its macro power everywhere, put it back where it never was (its own
         // best cell: the totals leave a cell's own users out), and add it at its UAV power in
         // UL2. Branch-free over contiguous gains, so the loop vectorises.
@@ -190,11 +250,9 @@ pub fn ul_interference(
         let b = g.best_macro[u] as usize;
         ui.i1[b] += pm * gains[b];
         ui.i2[b] += pm * gains[b];
-        let own = cell[u] as usize - nc;
-        for &(row, j) in on {
-            let gv = g.g_au[row + u];
-            ui.i2_uav[j] += if j == own { -pm * gv } else { (pu - pm) * gv };
-        }
+    }
+    if !cand.is_empty() {
+        ui.i2_uav = ul_uav_sectors(g, cand, q, uav_users, cell, p_ul);
     }
     for (m, &k) in cand.iter().enumerate() {
         if load.b[m] == 0 {
@@ -208,7 +266,44 @@ pub fn ul_interference(
     ui
 }
 
+/// UL2 interference at the nine UAV sectors, 0 at those without users: the phase's total
+/// at macro power, with each UAV user moved to its UAV power and taken out of its own
+/// sector. All nine sums at once in registers (a fixed nine rows), so that a user's nine
+/// updates do not wait on each other through memory.
+#[inline(always)]
+fn ul_uav_sectors(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent,
+    uav_users: &[u32],
+    cell: &[u32],
+    p_ul: &[f64],
+) -> [f64; UAV_CELLS] {
+    let (n, nc) = (g.n_users, g.n_macro());
+    // Fewer than three UAVs (hand-made cases) borrow a real row for the missing sectors,
+    // which are never on air.
+    let row: [usize; UAV_CELLS] = std::array::from_fn(|j| match cand.get(j / SECTORS) {
+        Some(k) => k * SECTORS + j % SECTORS,
+        None => 0,
+    });
+    let mut i2: [f64; UAV_CELLS] = std::array::from_fn(|j| g.ul_sector_macro_mw[row[j]]);
+    for &u in uav_users {
+        let u = u as usize;
+        let (pm, pu, own) = (g.p_ul_macro_mw[u], p_ul[u], cell[u] as usize - nc);
+        for j in 0..UAV_CELLS {
+            let gv = g.g_au[row[j] * n + u];
+            i2[j] += if j == own { -pm * gv } else { (pu - pm) * gv };
+        }
+    }
+    let mut out = [0.0; UAV_CELLS];
+    for &(_, j) in &q.uav_on[..q.n_uav_on] {
+        out[j] = i2[j];
+    }
+    out
+}
+
 /// DL1 and UL1 backhaul of UAV `m` at candidate `k` (SPEC.md 7).
+#[inline(always)]
 pub fn backhaul(g: &PhaseGains, load: &Load, ui: &UlInterference, m: usize, k: usize) -> Backhaul {
     if load.b[m] == 0 {
         return Backhaul::default();
@@ -248,6 +343,7 @@ pub struct Silent {
 }
 
 /// The silent macro cells and the UAV sectors on air of a placement.
+#[inline(always)]
 pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
     let mut q = Silent {
         backhaul: [0; MAX_MACRO],
@@ -299,9 +395,8 @@ pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u3
     p
 }
 
-/// DL2 power at user `u` from the UAV sectors on air, less UAV cell `own` (UAV_CELLS for
-/// none) [mW].
-#[inline]
+/// DL2 gain sum at user `u` of the UAV sectors on air, less UAV cell `own` [linear].
+#[inline(always)]
 pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
     let mut p = 0.0;
     for &(row, j) in &q.uav_on[..q.n_uav_on] {
@@ -309,124 +404,290 @@ pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
             p += g.g_au[row + u];
         }
     }
-    g.consts.p_uav_mw * p
+    p
 }
 
-/// DL and UL rate of a macro user on cell c [bit/s], None when dropped (SPEC.md 7).
-pub fn macro_user_rates(
-    g: &PhaseGains,
-    q: &Silent,
-    load: &Load,
-    ui: &UlInterference,
-    u: usize,
-    c: usize,
-    p_ul: f64,
-) -> (Option<f64>, Option<f64>) {
-    let kc = &g.consts;
-    let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
-    let s = g.rsrp_macro_mw[u];
-    let i_dl1 = macro_dl_power(g, u, false, &q.backhaul[..q.n_backhaul]);
-    let i_dl2 =
-        macro_dl_power(g, u, false, &q.access[..q.n_access]) + uav_dl_power(g, q, u, UAV_CELLS);
-    let (sinr1, sinr2) = (s / (i_dl1 + n0), s / (i_dl2 + n0));
-    let (share1, share2) = (load.share_bh[c], load.share_acc[c]);
-    let dl = (sinr1.min(sinr2) >= kc.drop_sinr).then(|| {
-        w * (kc.tdd[0] * share1 * spectral_efficiency(kc, sinr1, 0)
-            + kc.tdd[1] * share2 * spectral_efficiency(kc, sinr2, 0))
-    });
-    let rx = p_ul * g.g_mu(c, u);
-    let ul1 = rx / (share1 * (ui.i1[c] + n0));
-    let ul2 = rx / (share2 * (ui.i2[c] + n0));
-    let ul = (ul1.min(ul2) >= kc.drop_sinr).then(|| {
-        w * (kc.tdd[2] * share1 * spectral_efficiency(kc, ul1, 1)
-            + kc.tdd[3] * share2 * spectral_efficiency(kc, ul2, 1))
-    });
-    (dl, ul)
+/// `uav_dl_power` of every user with no cell left out, a row at a time (contiguous, so it
+/// vectorises; same order of additions).
+#[inline(always)]
+fn uav_dl_power_all(g: &PhaseGains, q: &Silent, out: &mut Vec<f64>) {
+    let n = g.n_users;
+    out.clear();
+    out.resize(n, 0.0);
+    for &(row, _) in &q.uav_on[..q.n_uav_on] {
+        for (p, gv) in out.iter_mut().zip(&g.g_au[row..row + n]) {
+            *p += gv;
+        }
+    }
 }
 
-/// DL and UL rate of a user on UAV m's sector s [bit/s]: min(access, backhaul per user), None
-/// when the access or the backhaul SINR is below Υmin (SPEC.md 7).
+/// The DL power every user gets from the other macro cells on air in DL1 and DL2 [mW]
+/// (`macro_dl_power` without the best cell) into `sc.i_dl`: the phase's totals, less the
+/// silent cells one row at a time.
+#[inline(always)]
+fn macro_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
+    let (n, pm) = (g.n_users, g.consts.p_macro_mw);
+    sc.i_dl.clear();
+    sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
+    sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
+    let (dl1, dl2) = sc.i_dl.split_at_mut(n);
+    for (row, silent) in [(dl1, &q.backhaul[..q.n_backhaul]), (dl2, &q.access[..q.n_access])] {
+        for &c in silent {
+            let gains = &g.g_mu[c as usize * n..(c as usize + 1) * n];
+            for ((p, gv), &b) in row.iter_mut().zip(gains).zip(&g.best_macro) {
+                *p -= if b != c { pm * gv } else { 0.0 };
+            }
+        }
+    }
+}
+
+/// A macro user's SINR in DL1, DL2, UL1, UL2 [linear] (SPEC.md 7) from its RSRP `s` [mW],
+/// the UL power its cell receives from it `rx` [mW], its DL interference from the other
+/// macro cells in DL1/DL2 `i_dl` [mW] and `uav_dl` (its `uav_dl_power`, no cell left out);
+/// `den` = share · (I + N) of its cell in UL1 and UL2 [mW].
+#[inline(always)]
+pub fn macro_user_sinrs(
+    kc: &LinkConsts,
+    s: f64,
+    rx: f64,
+    i_dl: [f64; 2],
+    uav_dl: f64,
+    den: [f64; 2],
+) -> [f64; 4] {
+    let n0 = kc.noise_mw;
+    [
+        s / (i_dl[0] + n0),
+        s / (i_dl[1] + kc.p_uav_mw * uav_dl + n0),
+        rx / den[0],
+        rx / den[1],
+    ]
+}
+
+/// A UAV user's access SINR on UAV cell j, DL and UL [linear] (SPEC.md 7).
 #[allow(clippy::too_many_arguments)]
-pub fn uav_user_rates(
+#[inline(always)]
+pub fn uav_user_sinrs(
     g: &PhaseGains,
     cand: &[usize],
     q: &Silent,
     load: &Load,
     ui: &UlInterference,
-    bh: &Backhaul,
     u: usize,
     j: usize,
     p_ul: f64,
-) -> (Option<f64>, Option<f64>) {
+) -> [f64; 2] {
     let kc = &g.consts;
-    let (w, n0) = (kc.bandwidth_hz, kc.noise_mw);
-    let (m, s) = (j / SECTORS, j % SECTORS);
-    let k = cand[m];
-    let gain = g.g_au(k, s, u);
-    let i_dl = macro_dl_power(g, u, true, &q.access[..q.n_access]) + uav_dl_power(g, q, u, j);
-    let sinr_dl = kc.p_uav_mw * gain / (i_dl + n0);
-    let share = load.share_uav[j];
-    let per_user = load.b[m] as f64;
-    let dl = (sinr_dl >= kc.drop_sinr && bh.sinr_dl >= kc.drop_sinr).then(|| {
-        (kc.tdd[1] * w * share * spectral_efficiency(kc, sinr_dl, 0)).min(bh.rate_dl / per_user)
-    });
-    let sinr_ul = p_ul * gain / (share * (ui.i2_uav[j] + n0));
-    let ul = (sinr_ul >= kc.drop_sinr && bh.sinr_ul >= kc.drop_sinr).then(|| {
-        (kc.tdd[3] * w * share * spectral_efficiency(kc, sinr_ul, 1)).min(bh.rate_ul / per_user)
-    });
-    (dl, ul)
+    let gain = g.g_au(cand[j / SECTORS], j % SECTORS, u);
+    let i_dl = macro_dl_power(g, u, true, &q.access[..q.n_access])
+        + kc.p_uav_mw * uav_dl_power(g, q, u, j);
+    [
+        kc.p_uav_mw * gain / (i_dl + kc.noise_mw),
+        p_ul * gain / (load.share_uav[j] * (ui.i2_uav[j] + kc.noise_mw)),
+    ]
+}
+
+/// Every user's SINRs into `sc.sinr`, slot-major (DL1, DL2, UL1, UL2), and their log2(1 +
+/// SINR) into `sc.shannon` in one bulk pass. All users first go through the macro formula
+/// (branch-free, so it vectorises); then the UAV users are overwritten with their access DL
+/// in the DL2 row and access UL in the UL2 row (the slots they are served in); their DL1 and
+/// UL1 entries keep finite macro values nobody reads.
+#[inline(always)]
+fn user_sinrs(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent,
+    load: &Load,
+    ui: &UlInterference,
+    sc: &mut Scratch,
+) {
+    let n = g.n_users;
+    uav_dl_power_all(g, q, &mut sc.uav_dl);
+    macro_dl_power_all(g, q, sc);
+    let n0 = g.consts.noise_mw;
+    // A cell without users has share 0; only UAV users read it here, and they are
+    // overwritten, so any finite denominator keeps the bulk log2 on its fast path.
+    let den = |share: f64, i: f64| if share > 0.0 { share * (i + n0) } else { 1.0 };
+    let den1: [f64; MAX_MACRO] = std::array::from_fn(|c| den(load.share_bh[c], ui.i1[c]));
+    let den2: [f64; MAX_MACRO] = std::array::from_fn(|c| den(load.share_acc[c], ui.i2[c]));
+    sc.sinr.resize(4 * n, 0.0);
+    let (dl1, rest) = sc.sinr.split_at_mut(n);
+    let (dl2, rest) = rest.split_at_mut(n);
+    let (ul1, ul2) = rest.split_at_mut(n);
+    let (i_dl1, i_dl2) = sc.i_dl.split_at(n);
+    let (kc, top) = (&g.consts, MAX_MACRO - 1);
+    let rows = dl1.iter_mut().zip(dl2.iter_mut()).zip(ul1.iter_mut().zip(ul2.iter_mut()));
+    let user = (g.rsrp_macro_mw.iter().zip(&g.p_ul_macro_mw))
+        .zip(g.g_best_macro.iter().zip(&g.best_macro))
+        .zip(i_dl1.iter().zip(i_dl2).zip(&sc.uav_dl));
+    for (((dl1, dl2), (ul1, ul2)), (((&s, &p), (&gb, &c)), ((&i1, &i2), &pu))) in rows.zip(user) {
+        // (With every macro cell on air, DL1 is overwritten by the phase's value below; the
+        // division is cheaper than a second loop.)
+        // `min` proves the index in bounds, which keeps the loop vectorisable.
+        let c = (c as usize).min(top);
+        let rx = p * gb;
+        [*dl1, *dl2, *ul1, *ul2] = macro_user_sinrs(kc, s, rx, [i1, i2], pu, [den1[c], den2[c]]);
+    }
+    let nc = g.n_macro();
+    for &u in &sc.uav_users {
+        let u = u as usize;
+        let j = sc.cell[u] as usize - nc;
+        [dl2[u], ul2[u]] = uav_user_sinrs(g, cand, q, load, ui, u, j, sc.p_ul[u]);
+    }
+    if dl1_cached(g, q) {
+        dl1.copy_from_slice(&g.sinr_dl1_macro);
+    }
+    sc.shannon.resize(4 * n, 0.0);
+    let from = if dl1_cached(g, q) {
+        sc.shannon[..n].copy_from_slice(&g.shannon_dl1_macro);
+        n
+    } else {
+        0
+    };
+    log2_1p_into(&sc.sinr[from..], &mut sc.shannon[from..]);
+}
+
+/// Whether the macro users' DL1 is the phase's (`PhaseGains::sinr_dl1_macro`): no macro
+/// cell silent in the backhaul slots.
+#[inline(always)]
+fn dl1_cached(g: &PhaseGains, q: &Silent) -> bool {
+    q.n_backhaul == 0 && g.sinr_dl1_macro.len() == g.n_users
+}
+
+/// DL and UL rate of a macro user [Mbps] from its cell's shares in the backhaul and access
+/// slots, its four SINRs and their log2(1 + SINR), `DROPPED` when dropped (SPEC.md 7).
+#[inline(always)]
+pub fn macro_user_rates(
+    kc: &LinkConsts,
+    share: [f64; 2],
+    sinr: [f64; 4],
+    shannon: [f64; 4],
+) -> [f64; 2] {
+    let w = kc.bandwidth_hz / 1e6;
+    let se = |slot: usize, dir: usize| truncate(kc, sinr[slot], shannon[slot], dir);
+    let dl = w * (kc.tdd[0] * share[0] * se(0, 0) + kc.tdd[1] * share[1] * se(1, 0));
+    let ul = w * (kc.tdd[2] * share[0] * se(2, 1) + kc.tdd[3] * share[1] * se(3, 1));
+    [
+        if sinr[0].min(sinr[1]) >= kc.drop_sinr { dl } else { DROPPED },
+        if sinr[2].min(sinr[3]) >= kc.drop_sinr { ul } else { DROPPED },
+    ]
+}
+
+/// DL and UL rate of a user on UAV cell j [Mbps] from its access SINRs and their log2(1 +
+/// SINR): min(access, backhaul per user), `DROPPED` when the access or the backhaul SINR is
+/// below Υmin (SPEC.md 7).
+#[inline]
+pub fn uav_user_rates(
+    g: &PhaseGains,
+    load: &Load,
+    bh: &Backhaul,
+    j: usize,
+    sinr: [f64; 2],
+    shannon: [f64; 2],
+) -> [f64; 2] {
+    let kc = &g.consts;
+    let access = kc.bandwidth_hz / 1e6 * load.share_uav[j];
+    let per_user = 1e6 * load.b[j / SECTORS] as f64;
+    let rate = |dir: usize, slot: usize, bh_sinr: f64, bh_rate: f64| {
+        let se = truncate(kc, sinr[dir], shannon[dir], dir);
+        let ok = sinr[dir] >= kc.drop_sinr && bh_sinr >= kc.drop_sinr;
+        if ok {
+            (kc.tdd[slot] * access * se).min(bh_rate / per_user)
+        } else {
+            DROPPED
+        }
+    };
+    [rate(0, 1, bh.sinr_dl, bh.rate_dl), rate(1, 3, bh.sinr_ul, bh.rate_ul)]
+}
+
+/// The four slot rows of a [slot][u] buffer, a user at a time.
+#[inline(always)]
+fn slot_rows(v: &[f64], n: usize) -> impl Iterator<Item = [f64; 4]> + '_ {
+    let (a, r) = v.split_at(n);
+    let (b, r) = r.split_at(n);
+    let (c, d) = r.split_at(n);
+    a.iter().zip(b).zip(c.iter().zip(d)).map(|((a, b), (c, d))| [*a, *b, *c, *d])
+}
+
+/// Every user's DL and UL rate into `sc.rate` [Mbps]: the macro formula for all (vectorised),
+/// then the UAV users overwritten.
+#[inline(always)]
+fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scratch) {
+    let n = g.n_users;
+    sc.rate.resize(2 * n, 0.0);
+    let (dl, ul) = sc.rate.split_at_mut(n);
+    let at = |v: &[f64], u: usize| std::array::from_fn::<f64, 4, _>(|slot| v[slot * n + u]);
+    let top = MAX_MACRO - 1;
+    let shares = |c: u32| {
+        let c = (c as usize).min(top);
+        [load.share_bh[c], load.share_acc[c]]
+    };
+    let user = slot_rows(&sc.sinr, n).zip(slot_rows(&sc.shannon, n)).zip(&g.best_macro);
+    for ((dl, ul), ((sinr, shannon), &c)) in dl.iter_mut().zip(ul.iter_mut()).zip(user) {
+        [*dl, *ul] = macro_user_rates(&g.consts, shares(c), sinr, shannon);
+    }
+    let nc = g.n_macro();
+    for &u in &sc.uav_users {
+        let u = u as usize;
+        let j = sc.cell[u] as usize - nc;
+        let pick = |x: [f64; 4]| [x[1], x[3]];
+        let (sinr, shannon) = (pick(at(&sc.sinr, u)), pick(at(&sc.shannon, u)));
+        [dl[u], ul[u]] = uav_user_rates(g, load, &bh[j / SECTORS], j, sinr, shannon);
+    }
 }
 
 /// Evaluates one placement: `cand[m]` is UAV m's global candidate index (an empty slice for
-/// the reference cases without UAVs).
+/// the reference cases without UAVs). Each step is one short pass over the users or cells.
+///
+/// Compiled twice, for plain x86-64 and for AVX2 (picked at run time): the passes are
+/// written for SIMD, and the baseline's SSE2 has half the width and no gathers. Neither
+/// build fuses multiply-adds, so both give the same bits.
 pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
-    let n = g.n_users;
-    sc.cell.resize(n, 0);
-    sc.p_ul.resize(n, 0.0);
-    for u in 0..n {
-        (sc.cell[u], sc.p_ul[u]) = associate(g, cand, u);
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has just been checked for AVX-512F.
+        return unsafe { evaluate_avx512(g, cand, sc) };
     }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has just been checked for AVX2.
+        return unsafe { evaluate_avx2(g, cand, sc) };
+    }
+    evaluate_passes(g, cand, sc)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn evaluate_avx512(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    evaluate_passes(g, cand, sc)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn evaluate_avx2(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    evaluate_passes(g, cand, sc)
+}
+
+#[inline(always)]
+fn evaluate_passes(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    associate_all(g, cand, sc);
     let load = cell_load(g, cand, &sc.cell);
     let q = silent_cells(g, cand, &load);
-    let ui = ul_interference(g, cand, &load, &q, &sc.cell, &sc.p_ul);
+    let ui = ul_interference(g, cand, &load, &q, &sc.uav_users, &sc.cell, &sc.p_ul);
     let mut bh = [Backhaul::default(); UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
     }
-    sc.acc.iter_mut().for_each(KpiAccumulator::clear);
-    let (mut sum_dl, mut sum_ul) = (0.0, 0.0);
-    let nc = g.n_macro();
-    for u in 0..n {
-        let c = sc.cell[u] as usize;
-        let (dl, ul) = if c < nc {
-            macro_user_rates(g, &q, &load, &ui, u, c, sc.p_ul[u])
-        } else {
-            uav_user_rates(
-                g,
-                cand,
-                &q,
-                &load,
-                &ui,
-                &bh[(c - nc) / SECTORS],
-                u,
-                c - nc,
-                sc.p_ul[u],
-            )
-        };
-        let (dl, ul) = (dl.map(|r| r / 1e6), ul.map(|r| r / 1e6));
-        sum_dl += dl.unwrap_or(0.0);
-        sum_ul += ul.unwrap_or(0.0);
-        let region = g.region[u] as usize;
-        if region > 0 {
-            sc.acc[0].push(dl, ul);
-            sc.acc[region].push(dl, ul);
-        }
-    }
+    user_sinrs(g, cand, &q, &load, &ui, sc);
+    user_rates(g, &load, &bh, sc);
+
+    let n = g.n_users;
+    let (dl, ul) = sc.rate.split_at(n);
+    let [mc, r1, r2, r3] = mc_kpis(&g.mc, dl, ul, &mut sc.kpi);
     let mut k = PlacementKpis {
-        mc: sc.acc[0].finish(),
-        region: [sc.acc[1].finish(), sc.acc[2].finish(), sc.acc[3].finish()],
-        mean_dl_all: sum_dl / n as f64,
-        mean_ul_all: sum_ul / n as f64,
+        mc,
+        region: [r1, r2, r3],
+        mean_dl_all: served_sum(dl) / n as f64,
+        mean_ul_all: served_sum(ul) / n as f64,
         ..Default::default()
     };
     for (m, &kk) in cand.iter().enumerate() {
@@ -435,4 +696,32 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
         k.donor[m] = g.macro_ids[g.donor[kk] as usize];
     }
     k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::cpu::global_candidates;
+    use crate::mobility::phase_users;
+    use crate::placement::Placements;
+    use crate::Scenario;
+
+    #[test]
+    fn bulk_association_is_the_per_user_one() {
+        let s = Scenario::paper();
+        let p = Placements::new(&s);
+        let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+        let mut sc = Scratch::default();
+        for i in (0..p.len()).step_by(997) {
+            let cand = global_candidates(&p, i);
+            associate_all(&g, &cand, &mut sc);
+            let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(&g, &cand, u)).collect();
+            let got: Vec<(u32, f64)> = sc.cell.iter().copied().zip(sc.p_ul.clone()).collect();
+            assert_eq!(got, want, "placement {i}");
+            let on_uav: Vec<u32> = (0..g.n_users as u32)
+                .filter(|&u| want[u as usize].0 as usize >= g.n_macro())
+                .collect();
+            assert_eq!(sc.uav_users, on_uav, "placement {i}");
+        }
+    }
 }

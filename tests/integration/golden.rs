@@ -4,7 +4,7 @@
 use glam::DVec3;
 use skyhaul::antenna::{sector_gain_dbi, Sector};
 use skyhaul::gains::{LinkConsts, PhaseGains};
-use skyhaul::kpi::{Kpis, PlacementKpis};
+use skyhaul::kpi::{Kpis, McGroups, PlacementKpis};
 use skyhaul::link::{evaluate, Scratch};
 use skyhaul::placement::Placements;
 use skyhaul::propagation::{link_loss, los_probability};
@@ -450,9 +450,14 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         n_cand: 1,
         consts,
         region: vec![1, 1, 0],
+        mc: McGroups::new(&[1, 1, 0]),
         best_macro: vec![0, 0, 0],
         // RSRP = 100 mW · g_mu with g_mu = 0.1, 0.001, 0.002.
         rsrp_macro_mw: vec![10.0, 0.1, 0.2],
+        g_best_macro: vec![0.1, 0.001, 0.002],
+        // DL1 with the only macro on air: RSRP / (0 + N), N = 1 mW.
+        sinr_dl1_macro: vec![10.0, 0.1, 0.2],
+        shannon_dl1_macro: vec![11f64.log2(), 1.1f64.log2(), 1.2f64.log2()],
         dl_other_macro_mw: vec![0.0; 3],
         p_ul_macro_mw: vec![0.5, 2.0, 1.0],
         g_mu: vec![0.1, 0.001, 0.002],
