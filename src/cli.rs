@@ -284,7 +284,11 @@ fn info_cmd() -> Result<()> {
     for a in &adapters {
         say!("{a}");
     }
-    say!("cpu: rayon with {} threads", rayon::current_num_threads());
+    say!(
+        "cpu: rayon with {} threads, evaluator running its {} build",
+        rayon::current_num_threads(),
+        crate::link::simd_level()
+    );
     say!("auto would use: {}", crate::backend::gpu::auto_would_use());
     Ok(())
 }

@@ -655,6 +655,20 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
     evaluate_passes(g, cand, sc)
 }
 
+/// The instruction set `evaluate` runs on here: "AVX-512", "AVX2" or "baseline".
+pub fn simd_level() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return "AVX-512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return "AVX2";
+        }
+    }
+    "baseline"
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn evaluate_avx512(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
@@ -705,6 +719,29 @@ mod tests {
     use crate::mobility::phase_users;
     use crate::placement::Placements;
     use crate::Scenario;
+
+    #[test]
+    fn every_build_gives_the_same_bits() {
+        // The AVX2 and AVX-512 builds must agree exactly with the baseline one (no fused
+        // multiply-adds, same order of operations), or a table would depend on the machine.
+        let mut s = Scenario::paper();
+        s.link.rate = crate::scenario::RateModel::Truncated;
+        for s in [Scenario::paper(), s] {
+            let p = Placements::new(&s);
+            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let mut sc = Scratch::default();
+            for i in (0..p.len()).step_by(1009) {
+                let cand = global_candidates(&p, i);
+                let base = evaluate_passes(&g, &cand, &mut sc);
+                assert_eq!(evaluate(&g, &cand, &mut sc), base, "placement {i}");
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: checked just above.
+                    assert_eq!(unsafe { evaluate_avx2(&g, &cand, &mut sc) }, base);
+                }
+            }
+        }
+    }
 
     #[test]
     fn bulk_association_is_the_per_user_one() {

@@ -171,7 +171,7 @@ pub struct ReproduceSummary {
     pub seeds: usize,
     /// Iterations of each phase.
     pub iterations: Vec<usize>,
-    /// Backend and adapter that built the tables ("cpu", "rayon (2 threads)").
+    /// Backend and adapter that built the tables ("cpu", "rayon (2 threads, AVX-512)").
     pub backend: String,
     pub adapter: String,
     /// GPU failures that were finished on the CPU, per phase.

@@ -61,7 +61,7 @@ pub struct TableMeta {
     pub normalisation: Normalisation,
     /// "cpu" or "gpu".
     pub backend: String,
-    /// Adapter name for the GPU backend, "rayon (N threads)" for the CPU.
+    /// Adapter name for the GPU backend, "rayon (N threads, SIMD level)" for the CPU.
     pub adapter: String,
     /// Wall time of the evaluation of all placements [s].
     pub eval_seconds: f64,

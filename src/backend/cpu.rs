@@ -29,7 +29,11 @@ impl Evaluator for CpuEvaluator {
     }
 
     fn adapter(&self) -> String {
-        format!("rayon ({} threads)", rayon::current_num_threads())
+        format!(
+            "rayon ({} threads, {})",
+            rayon::current_num_threads(),
+            crate::link::simd_level()
+        )
     }
 
     fn evaluate_all(

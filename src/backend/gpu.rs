@@ -18,6 +18,7 @@ use wgpu::util::DeviceExt;
 use super::gpu_types::{
     GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuUser, LinkParams, Params,
 };
+use super::cpu::CpuEvaluator;
 use super::Evaluator;
 use crate::antenna::Sector;
 use crate::error::{Error, Result};
@@ -125,15 +126,12 @@ pub fn auto_would_use() -> String {
     match probe().adapters.first() {
         Some((_, r)) if r.hardware && r.compute => format!("gpu: {}", r.label()),
         Some((_, r)) => format!(
-            "cpu: rayon ({} threads); the best adapter, {}, is a software adapter, slower than \
-             rayon for this work",
-            rayon::current_num_threads(),
+            "cpu: {}; the best adapter, {}, is a software adapter, slower than rayon for \
+             this work",
+            CpuEvaluator.adapter(),
             r.label()
         ),
-        None => format!(
-            "cpu: rayon ({} threads); no GPU adapter found",
-            rayon::current_num_threads()
-        ),
+        None => format!("cpu: {}; no GPU adapter found", CpuEvaluator.adapter()),
     }
 }
 
