@@ -441,25 +441,24 @@ fn macro_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
     }
 }
 
-/// A macro user's SINR in DL1, DL2, UL1, UL2 [linear] (SPEC.md 7) from its RSRP `s` [mW],
-/// the UL power its cell receives from it `rx` [mW], its DL interference from the other
-/// macro cells in DL1/DL2 `i_dl` [mW] and `uav_dl` (its `uav_dl_power`, no cell left out);
-/// `den` = share · (I + N) of its cell in UL1 and UL2 [mW].
+/// A macro user's SINR in DL2, UL1, UL2 [linear] (SPEC.md 7; DL1 is `s / (I_DL1 + N)`, see
+/// `user_sinrs`) from its RSRP `s` [mW], the UL power its cell receives from it `rx` [mW],
+/// its DL2 interference from the other macro cells `i_dl2` [mW] and `uav_dl` (its
+/// `uav_dl_power`, no cell left out); `inv_den` = 1 / (share · (I + N)) of its cell in UL1 and
+/// UL2 [1/mW], once per cell: divisions are what this pass waits on.
 #[inline(always)]
 pub fn macro_user_sinrs(
     kc: &LinkConsts,
     s: f64,
     rx: f64,
-    i_dl: [f64; 2],
+    i_dl2: f64,
     uav_dl: f64,
-    den: [f64; 2],
-) -> [f64; 4] {
-    let n0 = kc.noise_mw;
+    inv_den: [f64; 2],
+) -> [f64; 3] {
     [
-        s / (i_dl[0] + n0),
-        s / (i_dl[1] + kc.p_uav_mw * uav_dl + n0),
-        rx / den[0],
-        rx / den[1],
+        s / (i_dl2 + kc.p_uav_mw * uav_dl + kc.noise_mw),
+        rx * inv_den[0],
+        rx * inv_den[1],
     ]
 }
 
@@ -505,27 +504,32 @@ fn user_sinrs(
     macro_dl_power_all(g, q, sc);
     let n0 = g.consts.noise_mw;
     // A cell without users has share 0; only UAV users read it here, and they are
-    // overwritten, so any finite denominator keeps the bulk log2 on its fast path.
-    let den = |share: f64, i: f64| if share > 0.0 { share * (i + n0) } else { 1.0 };
-    let den1: [f64; MAX_MACRO] = std::array::from_fn(|c| den(load.share_bh[c], ui.i1[c]));
-    let den2: [f64; MAX_MACRO] = std::array::from_fn(|c| den(load.share_acc[c], ui.i2[c]));
+    // overwritten, so any finite value keeps the bulk log2 on its fast path.
+    let inv = |share: f64, i: f64| if share > 0.0 { 1.0 / (share * (i + n0)) } else { 1.0 };
+    let inv1: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_bh[c], ui.i1[c]));
+    let inv2: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_acc[c], ui.i2[c]));
+    let cached = dl1_cached(g, q);
     sc.sinr.resize(4 * n, 0.0);
     let (dl1, rest) = sc.sinr.split_at_mut(n);
     let (dl2, rest) = rest.split_at_mut(n);
     let (ul1, ul2) = rest.split_at_mut(n);
     let (i_dl1, i_dl2) = sc.i_dl.split_at(n);
+    if cached {
+        dl1.copy_from_slice(&g.sinr_dl1_macro);
+    } else {
+        for ((x, &s), &i) in dl1.iter_mut().zip(&g.rsrp_macro_mw).zip(i_dl1) {
+            *x = s / (i + n0);
+        }
+    }
     let (kc, top) = (&g.consts, MAX_MACRO - 1);
-    let rows = dl1.iter_mut().zip(dl2.iter_mut()).zip(ul1.iter_mut().zip(ul2.iter_mut()));
+    let rows = dl2.iter_mut().zip(ul1.iter_mut().zip(ul2.iter_mut()));
     let user = (g.rsrp_macro_mw.iter().zip(&g.p_ul_macro_mw))
         .zip(g.g_best_macro.iter().zip(&g.best_macro))
-        .zip(i_dl1.iter().zip(i_dl2).zip(&sc.uav_dl));
-    for (((dl1, dl2), (ul1, ul2)), (((&s, &p), (&gb, &c)), ((&i1, &i2), &pu))) in rows.zip(user) {
-        // (With every macro cell on air, DL1 is overwritten by the phase's value below; the
-        // division is cheaper than a second loop.)
+        .zip(i_dl2.iter().zip(&sc.uav_dl));
+    for ((dl2, (ul1, ul2)), (((&s, &p), (&gb, &c)), (&i2, &pu))) in rows.zip(user) {
         // `min` proves the index in bounds, which keeps the loop vectorisable.
         let c = (c as usize).min(top);
-        let rx = p * gb;
-        [*dl1, *dl2, *ul1, *ul2] = macro_user_sinrs(kc, s, rx, [i1, i2], pu, [den1[c], den2[c]]);
+        [*dl2, *ul1, *ul2] = macro_user_sinrs(kc, s, p * gb, i2, pu, [inv1[c], inv2[c]]);
     }
     let nc = g.n_macro();
     for &u in &sc.uav_users {
@@ -533,11 +537,8 @@ fn user_sinrs(
         let j = sc.cell[u] as usize - nc;
         [dl2[u], ul2[u]] = uav_user_sinrs(g, cand, q, load, ui, u, j, sc.p_ul[u]);
     }
-    if dl1_cached(g, q) {
-        dl1.copy_from_slice(&g.sinr_dl1_macro);
-    }
     sc.shannon.resize(4 * n, 0.0);
-    let from = if dl1_cached(g, q) {
+    let from = if cached {
         sc.shannon[..n].copy_from_slice(&g.shannon_dl1_macro);
         n
     } else {
