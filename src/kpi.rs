@@ -146,7 +146,8 @@ impl McGroups {
     pub fn new(region: &[u32]) -> Self {
         let mut g = McGroups::default();
         for r in 1..=UAVS as u32 {
-            g.users.extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
+            g.users
+                .extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
             g.start[r as usize] = g.users.len();
         }
         g
@@ -269,7 +270,9 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for n in (0..60).chain([199, 500, 1001]) {
             // Repeated values too: ties must not move a rank.
-            let mut v: Vec<f64> = (0..n).map(|_| rng.random_range(0..40) as f64 * 0.5).collect();
+            let mut v: Vec<f64> = (0..n)
+                .map(|_| rng.random_range(0..40) as f64 * 0.5)
+                .collect();
             let mut sorted = v.clone();
             sorted.sort_by(f64::total_cmp);
             let want = (percentile(&sorted, 5.0), percentile(&sorted, 50.0));

@@ -431,7 +431,10 @@ fn macro_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
     sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
     sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
     let (dl1, dl2) = sc.i_dl.split_at_mut(n);
-    for (row, silent) in [(dl1, &q.backhaul[..q.n_backhaul]), (dl2, &q.access[..q.n_access])] {
+    for (row, silent) in [
+        (dl1, &q.backhaul[..q.n_backhaul]),
+        (dl2, &q.access[..q.n_access]),
+    ] {
         for &c in silent {
             let gains = &g.g_mu[c as usize * n..(c as usize + 1) * n];
             for ((p, gv), &b) in row.iter_mut().zip(gains).zip(&g.best_macro) {
@@ -505,7 +508,13 @@ fn user_sinrs(
     let n0 = g.consts.noise_mw;
     // A cell without users has share 0; only UAV users read it here, and they are
     // overwritten, so any finite value keeps the bulk log2 on its fast path.
-    let inv = |share: f64, i: f64| if share > 0.0 { 1.0 / (share * (i + n0)) } else { 1.0 };
+    let inv = |share: f64, i: f64| {
+        if share > 0.0 {
+            1.0 / (share * (i + n0))
+        } else {
+            1.0
+        }
+    };
     let inv1: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_bh[c], ui.i1[c]));
     let inv2: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_acc[c], ui.i2[c]));
     let cached = dl1_cached(g, q);
@@ -568,8 +577,16 @@ pub fn macro_user_rates(
     let dl = w * (kc.tdd[0] * share[0] * se(0, 0) + kc.tdd[1] * share[1] * se(1, 0));
     let ul = w * (kc.tdd[2] * share[0] * se(2, 1) + kc.tdd[3] * share[1] * se(3, 1));
     [
-        if sinr[0].min(sinr[1]) >= kc.drop_sinr { dl } else { DROPPED },
-        if sinr[2].min(sinr[3]) >= kc.drop_sinr { ul } else { DROPPED },
+        if sinr[0].min(sinr[1]) >= kc.drop_sinr {
+            dl
+        } else {
+            DROPPED
+        },
+        if sinr[2].min(sinr[3]) >= kc.drop_sinr {
+            ul
+        } else {
+            DROPPED
+        },
     ]
 }
 
@@ -597,7 +614,10 @@ pub fn uav_user_rates(
             DROPPED
         }
     };
-    [rate(0, 1, bh.sinr_dl, bh.rate_dl), rate(1, 3, bh.sinr_ul, bh.rate_ul)]
+    [
+        rate(0, 1, bh.sinr_dl, bh.rate_dl),
+        rate(1, 3, bh.sinr_ul, bh.rate_ul),
+    ]
 }
 
 /// The four slot rows of a [slot][u] buffer, a user at a time.
@@ -606,7 +626,10 @@ fn slot_rows(v: &[f64], n: usize) -> impl Iterator<Item = [f64; 4]> + '_ {
     let (a, r) = v.split_at(n);
     let (b, r) = r.split_at(n);
     let (c, d) = r.split_at(n);
-    a.iter().zip(b).zip(c.iter().zip(d)).map(|((a, b), (c, d))| [*a, *b, *c, *d])
+    a.iter()
+        .zip(b)
+        .zip(c.iter().zip(d))
+        .map(|((a, b), (c, d))| [*a, *b, *c, *d])
 }
 
 /// Every user's DL and UL rate into `sc.rate` [Mbps]: the macro formula for all (vectorised),
@@ -622,7 +645,9 @@ fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scrat
         let c = (c as usize).min(top);
         [load.share_bh[c], load.share_acc[c]]
     };
-    let user = slot_rows(&sc.sinr, n).zip(slot_rows(&sc.shannon, n)).zip(&g.best_macro);
+    let user = slot_rows(&sc.sinr, n)
+        .zip(slot_rows(&sc.shannon, n))
+        .zip(&g.best_macro);
     for ((dl, ul), ((sinr, shannon), &c)) in dl.iter_mut().zip(ul.iter_mut()).zip(user) {
         [*dl, *ul] = macro_user_rates(&g.consts, shares(c), sinr, shannon);
     }

@@ -74,7 +74,9 @@ fn bulk(xs: &[f64], out: &mut [f64]) {
         out.iter_mut().zip(xs).for_each(|(o, &x)| *o = log2_1p(x));
         return;
     }
-    out.iter_mut().zip(xs).for_each(|(o, &x)| *o = log2_normal(1.0 + x));
+    out.iter_mut()
+        .zip(xs)
+        .for_each(|(o, &x)| *o = log2_normal(1.0 + x));
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -121,7 +123,15 @@ mod tests {
             .map(|_| 10f64.powf(rng.random_range(-12.0..12.0)))
             .collect();
         // Around 1 + x = √2 (the reduction's switch point), at 0 and at powers of two.
-        xs.extend([0.0, 1e-300, 0.414_213_562_373_095, 0.414_213_562_373_096, 1.0, 3.0, 7.0]);
+        xs.extend([
+            0.0,
+            1e-300,
+            0.414_213_562_373_095,
+            0.414_213_562_373_096,
+            1.0,
+            3.0,
+            7.0,
+        ]);
         let mut worst = 0;
         for &x in &xs {
             let want = (1.0 + x).log2();

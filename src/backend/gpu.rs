@@ -15,10 +15,10 @@ use std::sync::{mpsc, Arc, Mutex, OnceLock};
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
+use super::cpu::CpuEvaluator;
 use super::gpu_types::{
     GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuUser, LinkParams, Params,
 };
-use super::cpu::CpuEvaluator;
 use super::Evaluator;
 use crate::antenna::Sector;
 use crate::error::{Error, Result};
