@@ -287,7 +287,7 @@ fn info_cmd() -> Result<()> {
     say!(
         "cpu: rayon with {} threads, evaluator running its {} build",
         rayon::current_num_threads(),
-        crate::link::simd_level()
+        crate::simd::Simd::detect().name()
     );
     say!("auto would use: {}", crate::backend::gpu::auto_would_use());
     Ok(())

@@ -188,13 +188,14 @@ impl PhaseGains {
             }
         }
         let cands = placements.map(Placements::all).unwrap_or_default();
+        let region: Vec<u32> = users.iter().map(|u| u.region).collect();
         let mut g = PhaseGains {
             n_users,
             macro_ids: cells.iter().map(|c| c.id).collect(),
             n_cand: cands.len(),
             consts: LinkConsts::new(s),
-            region: users.iter().map(|u| u.region).collect(),
-            mc: McGroups::new(&users.iter().map(|u| u.region).collect::<Vec<_>>()),
+            mc: McGroups::new(&region),
+            region,
             best_macro: Vec::new(),
             rsrp_macro_mw: Vec::new(),
             g_best_macro: Vec::new(),

@@ -70,10 +70,8 @@ pub fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return 0.0;
     }
-    let pos = p / 100.0 * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
+    let (lo, frac) = rank(sorted.len(), p);
     let hi = (lo + 1).min(sorted.len() - 1);
-    let frac = pos - lo as f64;
     sorted[lo] + frac * (sorted[hi] - sorted[lo])
 }
 

@@ -50,6 +50,7 @@ pub mod reproduce;
 pub mod reward;
 pub mod rng;
 pub mod scenario;
+pub mod simd;
 pub mod table;
 
 pub use error::{Error, Result};

@@ -9,6 +9,7 @@ use crate::gains::{LinkConsts, PhaseGains};
 use crate::kpi::{mc_kpis, served_sum, KpiBuffers, PlacementKpis, DROPPED};
 use crate::layout::{SECTORS, SITES, UAVS};
 use crate::log2::{log2_1p, log2_1p_into};
+use crate::simd::Simd;
 
 /// Most macro cells a scenario can have on air.
 pub const MAX_MACRO: usize = SITES * SECTORS;
@@ -29,7 +30,7 @@ pub struct Scratch {
     uav_users: Vec<u32>,
     /// [u] DL gain sum of the UAV sectors on air, own sector included [linear].
     uav_dl: Vec<f64>,
-    /// [slot][u] DL power of the other macro cells on air in DL1 and DL2 [mW].
+    /// [slot][u] DL power of the other macro cells on air in DL2, then DL1 when needed [mW].
     i_dl: Vec<f64>,
     /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`).
     sinr: Vec<f64>,
@@ -268,8 +269,8 @@ pub fn ul_interference(
 
 /// UL2 interference at the nine UAV sectors, 0 at those without users: the phase's total
 /// at macro power, with each UAV user moved to its UAV power and taken out of its own
-/// sector. All nine sums at once in registers (a fixed nine rows), so that a user's nine
-/// updates do not wait on each other through memory.
+/// sector. All nine sums in one pass over the UAV users, over a fixed nine rows (the
+/// sectors without users are computed too and dropped at the end).
 #[inline(always)]
 fn ul_uav_sectors(
     g: &PhaseGains,
@@ -421,20 +422,18 @@ fn uav_dl_power_all(g: &PhaseGains, q: &Silent, out: &mut Vec<f64>) {
     }
 }
 
-/// The DL power every user gets from the other macro cells on air in DL1 and DL2 [mW]
-/// (`macro_dl_power` without the best cell) into `sc.i_dl`: the phase's totals, less the
-/// silent cells one row at a time.
+/// The DL power every user gets from the other macro cells on air [mW] (`macro_dl_power`
+/// without the best cell) into `sc.i_dl`: the phase's total less the silent cells, one row
+/// at a time; in DL2 always, in DL1 only when `with_dl1` (else the phase's DL1 applies).
 #[inline(always)]
-fn macro_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
+fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scratch) {
     let (n, pm) = (g.n_users, g.consts.p_macro_mw);
     sc.i_dl.clear();
-    sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
-    sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
-    let (dl1, dl2) = sc.i_dl.split_at_mut(n);
-    for (row, silent) in [
-        (dl1, &q.backhaul[..q.n_backhaul]),
-        (dl2, &q.access[..q.n_access]),
-    ] {
+    for _ in 0..1 + with_dl1 as usize {
+        sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
+    }
+    let silent = [&q.access[..q.n_access], &q.backhaul[..q.n_backhaul]];
+    for (row, silent) in sc.i_dl.chunks_exact_mut(n).zip(silent) {
         for &c in silent {
             let gains = &g.g_mu[c as usize * n..(c as usize + 1) * n];
             for ((p, gv), &b) in row.iter_mut().zip(gains).zip(&g.best_macro) {
@@ -448,7 +447,7 @@ fn macro_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
 /// `user_sinrs`) from its RSRP `s` [mW], the UL power its cell receives from it `rx` [mW],
 /// its DL2 interference from the other macro cells `i_dl2` [mW] and `uav_dl` (its
 /// `uav_dl_power`, no cell left out); `inv_den` = 1 / (share · (I + N)) of its cell in UL1 and
-/// UL2 [1/mW], once per cell: divisions are what this pass waits on.
+/// UL2 [1/mW], computed once per cell rather than divided per user.
 #[inline(always)]
 pub fn macro_user_sinrs(
     kc: &LinkConsts,
@@ -503,8 +502,9 @@ fn user_sinrs(
     sc: &mut Scratch,
 ) {
     let n = g.n_users;
+    let cached = dl1_cached(g, q);
     uav_dl_power_all(g, q, &mut sc.uav_dl);
-    macro_dl_power_all(g, q, sc);
+    macro_dl_power_all(g, q, !cached, sc);
     let n0 = g.consts.noise_mw;
     // A cell without users has share 0; only UAV users read it here, and they are
     // overwritten, so any finite value keeps the bulk log2 on its fast path.
@@ -517,12 +517,11 @@ fn user_sinrs(
     };
     let inv1: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_bh[c], ui.i1[c]));
     let inv2: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_acc[c], ui.i2[c]));
-    let cached = dl1_cached(g, q);
     sc.sinr.resize(4 * n, 0.0);
     let (dl1, rest) = sc.sinr.split_at_mut(n);
     let (dl2, rest) = rest.split_at_mut(n);
     let (ul1, ul2) = rest.split_at_mut(n);
-    let (i_dl1, i_dl2) = sc.i_dl.split_at(n);
+    let (i_dl2, i_dl1) = sc.i_dl.split_at(n);
     if cached {
         dl1.copy_from_slice(&g.sinr_dl1_macro);
     } else {
@@ -639,7 +638,6 @@ fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scrat
     let n = g.n_users;
     sc.rate.resize(2 * n, 0.0);
     let (dl, ul) = sc.rate.split_at_mut(n);
-    let at = |v: &[f64], u: usize| std::array::from_fn::<f64, 4, _>(|slot| v[slot * n + u]);
     let top = MAX_MACRO - 1;
     let shares = |c: u32| {
         let c = (c as usize).min(top);
@@ -655,8 +653,9 @@ fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scrat
     for &u in &sc.uav_users {
         let u = u as usize;
         let j = sc.cell[u] as usize - nc;
-        let pick = |x: [f64; 4]| [x[1], x[3]];
-        let (sinr, shannon) = (pick(at(&sc.sinr, u)), pick(at(&sc.shannon, u)));
+        // A UAV user's SINRs sit in the DL2 and UL2 rows (`user_sinrs`).
+        let access = |v: &[f64]| [v[n + u], v[3 * n + u]];
+        let (sinr, shannon) = (access(&sc.sinr), access(&sc.shannon));
         [dl[u], ul[u]] = uav_user_rates(g, load, &bh[j / SECTORS], j, sinr, shannon);
     }
 }
@@ -664,35 +663,18 @@ fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scrat
 /// Evaluates one placement: `cand[m]` is UAV m's global candidate index (an empty slice for
 /// the reference cases without UAVs). Each step is one short pass over the users or cells.
 ///
-/// Compiled twice, for plain x86-64 and for AVX2 (picked at run time): the passes are
-/// written for SIMD, and the baseline's SSE2 has half the width and no gathers. Neither
-/// build fuses multiply-adds, so both give the same bits.
+/// Compiled for plain x86-64, AVX2 and AVX-512F, the widest the CPU has picked at run time
+/// (`Simd::detect`): the passes are written for SIMD, and the baseline's SSE2 has a quarter
+/// of AVX-512's width and no gathers. No build fuses multiply-adds, so all give the same bits.
 pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has just been checked for AVX-512F.
-        return unsafe { evaluate_avx512(g, cand, sc) };
+    match Simd::detect() {
+        // SAFETY: `detect` has checked the CPU for the build's instruction set.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => unsafe { evaluate_avx512(g, cand, sc) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe { evaluate_avx2(g, cand, sc) },
+        _ => evaluate_passes(g, cand, sc),
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has just been checked for AVX2.
-        return unsafe { evaluate_avx2(g, cand, sc) };
-    }
-    evaluate_passes(g, cand, sc)
-}
-
-/// The instruction set `evaluate` runs on here: "AVX-512", "AVX2" or "baseline".
-pub fn simd_level() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return "AVX-512";
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return "AVX2";
-        }
-    }
-    "baseline"
 }
 
 #[cfg(target_arch = "x86_64")]

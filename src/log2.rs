@@ -8,6 +8,8 @@
 //! no fused multiply-add, so the SIMD and the scalar builds round identically: same table on
 //! every x86-64 machine.
 
+use crate::simd::Simd;
+
 // musl's constants, as the bit patterns its source gives.
 const IVLN2HI: f64 = f64::from_bits(0x3ff7_1547_6520_0000);
 const IVLN2LO: f64 = f64::from_bits(0x3de7_05fc_2eef_a200);
@@ -93,18 +95,14 @@ unsafe fn bulk_avx512(xs: &[f64], out: &mut [f64]) {
 
 /// out[i] = log2(1 + xs[i]) [-], on the widest SIMD the CPU has (same bits on each).
 pub fn log2_1p_into(xs: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has just been checked for AVX-512F.
-            return unsafe { bulk_avx512(xs, out) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has just been checked for AVX2.
-            return unsafe { bulk_avx2(xs, out) };
-        }
+    match Simd::detect() {
+        // SAFETY: `detect` has checked the CPU for the build's instruction set.
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => unsafe { bulk_avx512(xs, out) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe { bulk_avx2(xs, out) },
+        _ => bulk(xs, out),
     }
-    bulk(xs, out)
 }
 
 #[cfg(test)]
@@ -142,6 +140,10 @@ mod tests {
                 assert_eq!(got, 0.0);
             }
         }
+        eprintln!(
+            "log2_1p vs the C library: worst error {worst} ulp over {} values",
+            xs.len()
+        );
         assert!(worst <= 1, "worst error {worst} ulp");
     }
 

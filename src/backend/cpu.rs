@@ -32,7 +32,7 @@ impl Evaluator for CpuEvaluator {
         format!(
             "rayon ({} threads, {})",
             rayon::current_num_threads(),
-            crate::link::simd_level()
+            crate::simd::Simd::detect().name()
         )
     }
 
