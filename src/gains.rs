@@ -72,6 +72,13 @@ impl LinkConsts {
     }
 }
 
+/// Width of a user's row of macro gains in `PhaseGains::g_um`: the most macro cells
+/// (SITES · SECTORS = 21) rounded up to whole AVX-512 vectors.
+pub const MACRO_ROW: usize = 24;
+/// Width of a user's row of one candidate's sector gains in `PhaseGains::g_ua`.
+pub const UAV_ROW: usize = 4;
+const _: () = assert!(MACRO_ROW >= crate::layout::SITES * SECTORS && UAV_ROW >= SECTORS);
+
 /// Everything of a phase that does not depend on the placement.
 #[derive(Debug, Clone)]
 pub struct PhaseGains {
@@ -87,6 +94,9 @@ pub struct PhaseGains {
     pub mc: McGroups,
     /// [u] strongest macro cell (the user's cell when it does not attach to a UAV).
     pub best_macro: Vec<u32>,
+    /// [c] number of users whose best macro is c, the loads before any UAV takes users.
+    /// Derived by `derive_user_rows`.
+    pub n_best_macro: Vec<u32>,
     /// [u] RSRP of the best macro [mW].
     pub rsrp_macro_mw: Vec<f64>,
     /// [u] channel gain to the best macro, g_mu(best_macro, u) as a row [linear].
@@ -102,13 +112,22 @@ pub struct PhaseGains {
     pub p_ul_macro_mw: Vec<f64>,
     /// [c][u] macro cell ↔ user channel gain [linear].
     pub g_mu: Vec<f64>,
-    /// [u][c] the same gains transposed, for the per-user loops over cells [linear].
+    /// [u][c] the same gains transposed, each user's row zero-padded to `MACRO_ROW` cells:
+    /// a fixed width the per-user loops over cells vectorise without a remainder [linear].
+    /// Derived from `g_mu` by `derive_user_rows`.
     pub g_um: Vec<f64>,
     /// [c] UL power received at macro c from all users whose best macro is another cell, at
     /// their macro UL power [mW].
     pub ul_macro_users_mw: Vec<f64>,
     /// [k][s][u] UAV sector ↔ user channel gain [linear].
     pub g_au: Vec<f64>,
+    /// [u][k][s] the same gains by user, each candidate's three sectors padded to
+    /// `UAV_ROW`: the per-UAV-user loops read a placement's nine gains from three short
+    /// rows [linear]. Derived from `g_au` by `derive_user_rows`.
+    pub g_ua: Vec<f64>,
+    /// [k][u] the gain of the best sector, g_au(k, best_sector, u), as a row [linear].
+    /// Derived by `derive_user_rows`.
+    pub g_best_sector: Vec<f64>,
     /// [k][u] the UAV sector with the highest gain to the user.
     pub best_sector: Vec<u32>,
     /// [k][u] UL transmit power towards that sector [mW].
@@ -197,19 +216,19 @@ impl PhaseGains {
             mc: McGroups::new(&region),
             region,
             best_macro: Vec::new(),
+            n_best_macro: Vec::new(),
             rsrp_macro_mw: Vec::new(),
             g_best_macro: Vec::new(),
             sinr_dl1_macro: Vec::new(),
             shannon_dl1_macro: Vec::new(),
             dl_other_macro_mw: Vec::new(),
             p_ul_macro_mw: Vec::new(),
-            g_um: (0..n_users)
-                .flat_map(|u| (0..cells.len()).map(move |c| (c, u)))
-                .map(|(c, u)| g_mu[c * n_users + u])
-                .collect(),
+            g_um: Vec::new(),
             g_mu,
             ul_macro_users_mw: Vec::new(),
             g_au: Vec::new(),
+            g_ua: Vec::new(),
+            g_best_sector: Vec::new(),
             best_sector: Vec::new(),
             p_ul_uav_mw: Vec::new(),
             rsrp_uav_mw: Vec::new(),
@@ -222,7 +241,35 @@ impl PhaseGains {
         for (k, cand) in cands.iter().enumerate() {
             g.push_candidate(s, phase, k, cand.pos, users, &cells, mech);
         }
+        g.derive_user_rows();
         g
+    }
+
+    /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, and
+    /// `g_best_sector` (also for gains built by hand).
+    pub fn derive_user_rows(&mut self) {
+        let (n, nc) = (self.n_users, self.n_macro());
+        assert!(nc <= MACRO_ROW, "{nc} macro cells exceed MACRO_ROW");
+        self.g_um = vec![0.0; n * MACRO_ROW];
+        for (c, row) in self.g_mu.chunks_exact(n.max(1)).enumerate().take(nc) {
+            for (u, g) in row.iter().enumerate() {
+                self.g_um[u * MACRO_ROW + c] = *g;
+            }
+        }
+        self.g_ua = vec![0.0; n * self.n_cand * UAV_ROW];
+        for (ks, row) in self.g_au.chunks_exact(n.max(1)).enumerate() {
+            let (k, sec) = (ks / SECTORS, ks % SECTORS);
+            for (u, g) in row.iter().enumerate() {
+                self.g_ua[(u * self.n_cand + k) * UAV_ROW + sec] = *g;
+            }
+        }
+        self.n_best_macro = vec![0; nc];
+        for &b in &self.best_macro {
+            self.n_best_macro[b as usize] += 1;
+        }
+        self.g_best_sector = (0..self.n_cand * n)
+            .map(|ku| self.g_au(ku / n, self.best_sector[ku] as usize, ku % n))
+            .collect();
     }
 
     /// Number of macro cells on air.
@@ -240,6 +287,13 @@ impl PhaseGains {
     #[inline]
     pub fn g_au(&self, k: usize, s: usize, u: usize) -> f64 {
         self.g_au[(k * SECTORS + s) * self.n_users + u]
+    }
+
+    /// The [s] gains of candidate `k` to user `u` (`UAV_ROW` long, the padding 0).
+    #[inline(always)]
+    pub fn g_ua_row(&self, u: usize, k: usize) -> &[f64; UAV_ROW] {
+        let at = (u * self.n_cand + k) * UAV_ROW;
+        self.g_ua[at..at + UAV_ROW].try_into().unwrap()
     }
 
     /// g_bh of candidate `k` and macro `c`.

@@ -83,48 +83,75 @@ fn rank(n: usize, p: f64) -> (usize, f64) {
     (lo as usize, pos - lo)
 }
 
-/// The 5th and 50th percentiles of `v` (values ≥ 0) as `percentile` gives them for `v`
-/// sorted. Reorders `v`.
-pub fn p5_p50(v: &mut [f64]) -> (f64, f64) {
-    let mut keys: Vec<u64> = v.iter().map(|&x| key(x)).collect();
-    p5_p50_keys(&mut keys)
-}
-
-/// The sort key of a rate ≥ 0: for non-negative floats the bit patterns order like the
-/// values, and integer compares are cheaper than `f64::total_cmp` (+ 0.0 turns -0 into 0).
+/// The sort key of a rate: for non-negative floats the bit patterns order like the values,
+/// and integer compares are cheaper than `f64::total_cmp` (+ 0.0 turns -0 into 0). Dropped
+/// users (and anything not ≥ 0) get `UNSERVED`, which sorts after every served rate.
 #[inline(always)]
 fn key(x: f64) -> u64 {
-    (x + 0.0).to_bits()
+    if x >= 0.0 {
+        (x + 0.0).to_bits()
+    } else {
+        UNSERVED
+    }
 }
 
-/// `p5_p50` of rates given as `key`s, without sorting: two selections and two minimum
-/// scans, O(n) instead of O(n log n).
-fn p5_p50_keys(v: &mut [u64]) -> (f64, f64) {
-    let n = v.len();
+const UNSERVED: u64 = u64::MAX;
+
+/// Percentile `p` [%] of the rates whose ascending keys are `sorted`, as `percentile` gives
+/// it for the rates; `at(i)` is the key of rank i.
+#[inline(always)]
+fn percentile_of_keys(n: usize, p: f64, at: impl Fn(usize) -> u64) -> f64 {
     if n == 0 {
-        return (0.0, 0.0);
+        return 0.0;
     }
-    let next_min = |rest: &[u64], at: u64| rest.iter().copied().fold(at, u64::min);
-    let (lo50, f50) = rank(n, 50.0);
-    let (lo5, f5) = rank(n, 5.0);
-    // After selecting rank lo50, everything before it is ≤ and everything after it ≥.
-    let (below, &mut a50, above) = v.select_nth_unstable(lo50);
-    let b50 = if above.is_empty() {
-        a50
-    } else {
-        next_min(above, u64::MAX)
-    };
-    let (a5, b5) = if lo5 == lo50 {
-        (a50, b50)
-    } else {
-        let (_, &mut a5, between) = below.select_nth_unstable(lo5);
-        (a5, next_min(between, a50))
-    };
-    let lerp = |a: u64, b: u64, f: f64| {
-        let (a, b) = (f64::from_bits(a), f64::from_bits(b));
-        a + f * (b - a)
-    };
-    (lerp(a5, b5, f5), lerp(a50, b50, f50))
+    let (lo, frac) = rank(n, p);
+    let (a, b) = (
+        f64::from_bits(at(lo)),
+        f64::from_bits(at((lo + 1).min(n - 1))),
+    );
+    a + frac * (b - a)
+}
+
+/// Sorts `keys` ascending and `order` along with them. Insertion sort: the keys come in
+/// the order the last placement sorted them into, which is nearly sorted again, and then
+/// this is about one comparison per key.
+#[inline(always)]
+fn sort_along(keys: &mut [u64], order: &mut [u32]) {
+    for i in 1..keys.len() {
+        let (k, o) = (keys[i], order[i]);
+        let mut j = i;
+        while j > 0 && keys[j - 1] > k {
+            keys[j] = keys[j - 1];
+            order[j] = order[j - 1];
+            j -= 1;
+        }
+        keys[j] = k;
+        order[j] = o;
+    }
+}
+
+/// The keys at ascending ranks `want` of the union of the sorted `parts`, by merging.
+#[inline(always)]
+fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64; K] {
+    let mut head = [0usize; UAVS];
+    let mut out = [0u64; K];
+    let mut w = 0;
+    for t in 0..=want[K - 1] {
+        let mut best = (UNSERVED, 0);
+        for (r, part) in parts.iter().enumerate() {
+            if let Some(&k) = part.get(head[r]) {
+                if k < best.0 || best.0 == UNSERVED {
+                    best = (k, r);
+                }
+            }
+        }
+        head[best.1] += 1;
+        while w < K && want[w] == t {
+            out[w] = best.0;
+            w += 1;
+        }
+    }
+    out
 }
 
 /// Rate of a dropped user in the per-user rate rows [Mbps]; rates themselves are ≥ 0.
@@ -152,20 +179,29 @@ impl McGroups {
     }
 }
 
-/// Reusable buffers of `mc_kpis`.
+/// Reusable buffers of `mc_kpis`, with each region's sort order from the last call.
 #[derive(Debug, Default, Clone)]
 pub struct KpiBuffers {
-    /// The served rates of one direction as sort keys, region after region.
-    served: Vec<u64>,
+    /// The MC users `order` holds (`McGroups::users` of the last call).
+    users: Vec<u32>,
+    /// [dir] the MC users region after region, each region sorted by its rates in the last
+    /// call (the next placement's rates differ little, see `sort_along`).
+    order: [Vec<u32>; 2],
+    keys: Vec<u64>,
 }
 
 /// The six KPIs of every MC user, then of R1..R3 (SPEC.md 8), from every user's DL and UL
 /// rate [Mbps] (`DROPPED` when dropped).
 #[inline(always)]
 pub fn mc_kpis(mc: &McGroups, dl: &[f64], ul: &[f64], b: &mut KpiBuffers) -> [Kpis; 1 + UAVS] {
+    if b.users != mc.users {
+        b.users.clone_from(&mc.users);
+        b.order = [mc.users.clone(), mc.users.clone()];
+    }
     let mut out = [[0.0; 6]; 1 + UAVS];
     for (dir, rates) in [dl, ul].into_iter().enumerate() {
-        for (r, [drop, p5, p50]) in group_kpis(mc, rates, b).into_iter().enumerate() {
+        let k = group_kpis(mc, rates, &mut b.order[dir], &mut b.keys);
+        for (r, [drop, p5, p50]) in k.into_iter().enumerate() {
             out[r][dir] = drop;
             out[r][2 + dir] = p5;
             out[r][4 + dir] = p50;
@@ -174,32 +210,48 @@ pub fn mc_kpis(mc: &McGroups, dl: &[f64], ul: &[f64], b: &mut KpiBuffers) -> [Kp
     out.map(Kpis::from_array)
 }
 
-/// (drop rate, p5, p50) of one direction for all MC users and each region.
+/// (drop rate, p5, p50) of one direction for all MC users and each region: each region's
+/// rates sorted, and the union's ranks merged from them.
 #[inline(always)]
-fn group_kpis(mc: &McGroups, rates: &[f64], b: &mut KpiBuffers) -> [[f64; 3]; 1 + UAVS] {
-    b.served.resize(mc.users.len(), 0);
-    // Every rate is written to the next slot; only served ones advance it.
-    let mut len = 0;
-    let mut end = [0usize; 1 + UAVS];
-    for r in 0..UAVS {
-        for &u in &mc.users[mc.start[r]..mc.start[r + 1]] {
-            let x = rates[u as usize];
-            b.served[len.min(mc.users.len() - 1)] = key(x);
-            len += (x >= 0.0) as usize;
-        }
-        end[r + 1] = len;
-    }
-    let users = |r: usize| mc.start[r + 1] - mc.start[r];
-    let kpis = |served: &mut [u64], users: usize| {
-        let (p5, p50) = p5_p50_keys(served);
-        [(users - served.len()) as f64 / users.max(1) as f64, p5, p50]
-    };
-    // Regions first: selecting inside a region's segment keeps the union's values.
+fn group_kpis(
+    mc: &McGroups,
+    rates: &[f64],
+    order: &mut [u32],
+    keys: &mut Vec<u64>,
+) -> [[f64; 3]; 1 + UAVS] {
+    keys.clear();
+    keys.extend(order.iter().map(|&u| key(rates[u as usize])));
+    let drop = |users: usize, served: usize| (users - served) as f64 / users.max(1) as f64;
     let mut out = [[0.0; 3]; 1 + UAVS];
+    let mut parts: [&[u64]; UAVS] = [&[]; UAVS];
+    let mut rest: &mut [u64] = keys;
+    let mut rest_order: &mut [u32] = order;
     for r in 0..UAVS {
-        out[r + 1] = kpis(&mut b.served[end[r]..end[r + 1]], users(r));
+        let users = mc.start[r + 1] - mc.start[r];
+        let (seg, tail) = std::mem::take(&mut rest).split_at_mut(users);
+        let (seg_order, tail_order) = std::mem::take(&mut rest_order).split_at_mut(users);
+        (rest, rest_order) = (tail, tail_order);
+        sort_along(seg, seg_order);
+        let served = seg.partition_point(|&k| k != UNSERVED);
+        let at = |i: usize| seg[i];
+        out[r + 1] = [
+            drop(users, served),
+            percentile_of_keys(served, 5.0, at),
+            percentile_of_keys(served, 50.0, at),
+        ];
+        parts[r] = &seg[..served];
     }
-    out[0] = kpis(&mut b.served[..len], mc.users.len());
+    let served: usize = parts.iter().map(|p| p.len()).sum();
+    out[0][0] = drop(mc.users.len(), served);
+    if served > 0 {
+        let ((lo5, _), (lo50, _)) = (rank(served, 5.0), rank(served, 50.0));
+        let top = served - 1;
+        let want = [lo5, (lo5 + 1).min(top), lo50, (lo50 + 1).min(top)];
+        let k = merged_ranks(parts, want);
+        let at = |i: usize| k[want.iter().position(|&w| w == i).unwrap()];
+        out[0][1] = percentile_of_keys(served, 5.0, at);
+        out[0][2] = percentile_of_keys(served, 50.0, at);
+    }
     out
 }
 
@@ -263,18 +315,52 @@ mod tests {
     }
 
     #[test]
-    fn selection_gives_the_sorted_percentiles() {
+    fn group_percentiles_are_the_sorted_ones_whatever_the_last_order() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for n in (0..60).chain([199, 500, 1001]) {
-            // Repeated values too: ties must not move a rank.
-            let mut v: Vec<f64> = (0..n)
-                .map(|_| rng.random_range(0..40) as f64 * 0.5)
-                .collect();
-            let mut sorted = v.clone();
-            sorted.sort_by(f64::total_cmp);
-            let want = (percentile(&sorted, 5.0), percentile(&sorted, 50.0));
-            assert_eq!(p5_p50(&mut v), want, "n = {n}");
+        // One buffer for every case: the orders it carries from case to case (other groups,
+        // other sizes) must never change a result.
+        let mut b = KpiBuffers::default();
+        for case in 0..400 {
+            let n = rng.random_range(0..(if case % 50 == 0 { 700 } else { 60 }));
+            let region: Vec<u32> = (0..n).map(|_| rng.random_range(0..4)).collect();
+            let mc = McGroups::new(&region);
+            // Several rounds per group, so that later rounds start from the order the
+            // earlier ones left. Repeated values and drops too: ties must not move a rank.
+            for _round in 0..3 {
+                let mut rates = || -> Vec<f64> {
+                    (0..n)
+                        .map(|_| match rng.random_range(0..8) {
+                            0 => DROPPED,
+                            _ => rng.random_range(0..40) as f64 * 0.5,
+                        })
+                        .collect()
+                };
+                let (dl, ul) = (rates(), rates());
+                let got = mc_kpis(&mc, &dl, &ul, &mut b);
+                for (r, k) in got.iter().enumerate() {
+                    let members: Vec<usize> = (0..n)
+                        .filter(|&u| region[u] != 0 && (r == 0 || region[u] == r as u32))
+                        .collect();
+                    for (dir, v) in [&dl, &ul].into_iter().enumerate() {
+                        let mut served: Vec<f64> = members
+                            .iter()
+                            .map(|&u| v[u])
+                            .filter(|x| *x >= 0.0)
+                            .collect();
+                        served.sort_by(f64::total_cmp);
+                        let drop =
+                            (members.len() - served.len()) as f64 / members.len().max(1) as f64;
+                        let a = k.to_array();
+                        let want = [drop, percentile(&served, 5.0), percentile(&served, 50.0)];
+                        assert_eq!(
+                            [a[dir], a[2 + dir], a[4 + dir]],
+                            want,
+                            "case {case}, group {r}"
+                        );
+                    }
+                }
+            }
         }
     }
 }

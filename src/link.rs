@@ -5,7 +5,7 @@
 //! Twin: `shaders/link.wgsl` — same steps, same order, same function names. The CPU path is
 //! the reference (f64).
 
-use crate::gains::{LinkConsts, PhaseGains};
+use crate::gains::{LinkConsts, PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::kpi::{mc_kpis, served_sum, KpiBuffers, PlacementKpis, DROPPED};
 use crate::layout::{SECTORS, SITES, UAVS};
 use crate::log2::{log2_1p, log2_1p_into};
@@ -20,16 +20,18 @@ pub const UAV_CELLS: usize = UAVS * SECTORS;
 /// over the users are straight loops the compiler vectorises.
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
-    /// [u] serving cell: macro index c < C, or C + 3·m + s for UAV m's sector s.
-    cell: Vec<u32>,
-    /// [u] UL transmit power towards the serving cell [mW].
-    p_ul: Vec<f64>,
-    /// [u] RSRP of the serving cell, UAV cells biased [mW] (association's running best).
-    rsrp: Vec<f64>,
+    /// The association after the macro cells and the first two UAVs (see `associate_all`).
+    pair: Best,
+    /// [u] the serving cell and the UL power towards it.
+    now: Best,
+    /// The first two candidates `pair` holds, if it holds any.
+    pair_of: Option<[usize; 2]>,
     /// The users attached to a UAV, ascending.
     uav_users: Vec<u32>,
-    /// [u] DL gain sum of the UAV sectors on air, own sector included [linear].
+    /// [u] `uav_dl_power` [linear].
     uav_dl: Vec<f64>,
+    /// [u] 0.0, the gain row of a sector off air.
+    zeros: Vec<f64>,
     /// [slot][u] DL power of the other macro cells on air in DL2, then DL1 when needed [mW].
     i_dl: Vec<f64>,
     /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`).
@@ -133,45 +135,147 @@ pub fn associate(g: &PhaseGains, cand: &[usize], u: usize) -> (u32, f64) {
     (cell, p_ul)
 }
 
-/// `associate` of every user into `sc.cell`, `sc.p_ul`, one candidate at a time over
-/// contiguous rows (so that it vectorises), then the list of UAV users.
-#[inline(always)]
-fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) {
-    let (n, nc) = (g.n_users, g.n_macro());
-    sc.cell.clear();
-    sc.cell.extend_from_slice(&g.best_macro);
-    sc.p_ul.clear();
-    sc.p_ul.extend_from_slice(&g.p_ul_macro_mw);
-    sc.rsrp.clear();
-    sc.rsrp.extend_from_slice(&g.rsrp_macro_mw);
-    for (m, &k) in cand.iter().enumerate() {
+/// Every user's best cell so far in the association.
+#[derive(Debug, Default, Clone)]
+struct Best {
+    /// [u] its RSRP, UAV cells biased [mW].
+    rsrp: Vec<f64>,
+    /// [u] the cell: macro index c < C, or C + 3·m + s for UAV m's sector s.
+    cell: Vec<u32>,
+    /// [u] the UL transmit power towards it [mW].
+    p_ul: Vec<f64>,
+    /// [u] the channel gain to it [linear].
+    gain: Vec<f64>,
+}
+
+impl Best {
+    /// The best macro cells.
+    #[inline(always)]
+    fn macro_cells(&mut self, g: &PhaseGains) {
+        self.rsrp.clone_from(&g.rsrp_macro_mw);
+        self.cell.clone_from(&g.best_macro);
+        self.p_ul.clone_from(&g.p_ul_macro_mw);
+        self.gain.clone_from(&g.g_best_macro);
+    }
+
+    /// A copy of `o` in these buffers.
+    #[inline(always)]
+    fn copy_from(&mut self, o: &Best) {
+        self.rsrp.clone_from(&o.rsrp);
+        self.cell.clone_from(&o.cell);
+        self.p_ul.clone_from(&o.p_ul);
+        self.gain.clone_from(&o.gain);
+    }
+
+    /// UAV m at candidate k where its RSRP is higher, over contiguous rows (so that it
+    /// vectorises). Strictly higher: ties stay on the cell found first, as in `associate`.
+    #[inline(always)]
+    fn prefer(&mut self, g: &PhaseGains, m: usize, k: usize) {
+        let n = g.n_users;
         let rows = k * n..(k + 1) * n;
-        let base = (nc + SECTORS * m) as u32;
-        let cand_rows = g.rsrp_uav_mw[rows.clone()]
-            .iter()
+        let base = (g.n_macro() + SECTORS * m) as u32;
+        let cand_rows = (g.rsrp_uav_mw[rows.clone()].iter())
             .zip(&g.best_sector[rows.clone()])
-            .zip(&g.p_ul_uav_mw[rows]);
-        let best = sc.rsrp.iter_mut().zip(&mut sc.cell).zip(&mut sc.p_ul);
-        for (((rsrp, cell), p_ul), ((&r, &s), &p)) in best.zip(cand_rows) {
-            // Strictly greater: ties stay on the cell found first, as in `associate`.
+            .zip(
+                g.p_ul_uav_mw[rows.clone()]
+                    .iter()
+                    .zip(&g.g_best_sector[rows]),
+            );
+        let best = (self.rsrp.iter_mut().zip(&mut self.cell))
+            .zip(self.p_ul.iter_mut().zip(&mut self.gain));
+        for (((rsrp, cell), (p_ul, gain)), ((&r, &s), (&p, &gs))) in best.zip(cand_rows) {
             let better = r > *rsrp;
             *rsrp = if better { r } else { *rsrp };
             *cell = if better { base + s } else { *cell };
             *p_ul = if better { p } else { *p_ul };
+            *gain = if better { gs } else { *gain };
         }
     }
+}
+
+/// `Best::prefer` of the last UAV, from `pair` into the serving cell's rows (its RSRP is
+/// not needed after): one pass instead of a copy and a pass. `cand` is the candidate's
+/// rows (RSRP, best sector, UL power, gain), `base` its UAV's first cell.
+#[inline(always)]
+fn prefer_last(
+    pair: &Best,
+    (rsrp, sector, p_ul_k, gain_k): (&[f64], &[u32], &[f64], &[f64]),
+    base: u32,
+    cell: &mut [u32],
+    p_ul: &mut [f64],
+    gain: &mut [f64],
+) {
+    let n = cell.len();
+    let (p_ul, gain) = (&mut p_ul[..n], &mut gain[..n]);
+    let (rsrp, sector, p_ul_k, gain_k) = (&rsrp[..n], &sector[..n], &p_ul_k[..n], &gain_k[..n]);
+    let (best, best_cell) = (&pair.rsrp[..n], &pair.cell[..n]);
+    let (best_p_ul, best_gain) = (&pair.p_ul[..n], &pair.gain[..n]);
+    for u in 0..n {
+        // Strictly greater: ties stay on the cell found first, as in `associate`.
+        let better = rsrp[u] > best[u];
+        cell[u] = if better {
+            base + sector[u]
+        } else {
+            best_cell[u]
+        };
+        p_ul[u] = if better { p_ul_k[u] } else { best_p_ul[u] };
+        gain[u] = if better { gain_k[u] } else { best_gain[u] };
+    }
+}
+
+/// `associate` of every user into `sc.now`, then the list of UAV users. The best of the
+/// macro cells and the first two UAVs is kept in `sc.pair`: with `reuse` (the same phase
+/// and first two candidates as the call before) only the third UAV is compared. The same
+/// comparisons in the same order either way.
+#[inline(always)]
+fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) {
+    let split = cand.len().min(2);
+    if !reuse {
+        sc.pair.macro_cells(g);
+        for (m, &k) in cand[..split].iter().enumerate() {
+            sc.pair.prefer(g, m, k);
+        }
+    }
+    let n = g.n_users;
+    if let Some(&k) = cand.get(split) {
+        let now = &mut sc.now;
+        for v in [&mut now.p_ul, &mut now.gain] {
+            v.resize(n, 0.0);
+        }
+        now.cell.resize(n, 0);
+        let rows = k * n..(k + 1) * n;
+        let cand_rows = (
+            &g.rsrp_uav_mw[rows.clone()],
+            &g.best_sector[rows.clone()],
+            &g.p_ul_uav_mw[rows.clone()],
+            &g.g_best_sector[rows],
+        );
+        let base = (g.n_macro() + SECTORS * split) as u32;
+        prefer_last(
+            &sc.pair,
+            cand_rows,
+            base,
+            &mut now.cell,
+            &mut now.p_ul,
+            &mut now.gain,
+        );
+    } else {
+        sc.now.copy_from(&sc.pair);
+    }
+    let nc = g.n_macro() as u32;
     sc.uav_users.resize(n, 0);
     let mut len = 0;
-    for (u, &c) in sc.cell.iter().enumerate() {
+    for (u, &c) in sc.now.cell.iter().enumerate() {
         sc.uav_users[len.min(n - 1)] = u as u32;
-        len += (c >= nc as u32) as usize;
+        len += (c >= nc) as usize;
     }
     sc.uav_users.truncate(len);
 }
 
-/// Cell loads from the association, with each UAV's users booked on its donor.
+/// Cell loads from the association (`cell`, and `uav_users` its users on UAV cells), with
+/// each UAV's users booked on its donor: the phase's macro loads, less the UAV users.
 #[inline(always)]
-pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
+pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32], uav_users: &[u32]) -> Load {
     let nc = g.n_macro();
     let mut l = Load {
         n_macro: [0; MAX_MACRO],
@@ -182,20 +286,11 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> Load {
         share_acc: [0.0; MAX_MACRO],
         share_uav: [0.0; UAV_CELLS],
     };
-    // Four interleaved histograms over the cell index (macro cells, then UAV cells): no
-    // branch, and neighbouring users do not wait on each other's increments.
-    const CELLS: usize = MAX_MACRO + UAV_CELLS;
-    let mut count = [[0u32; CELLS]; 4];
-    for (i, &c) in cell.iter().enumerate() {
-        count[i % 4][(c as usize).min(CELLS - 1)] += 1;
-    }
-    for c in 0..nc + UAV_CELLS {
-        let n: u32 = count.iter().map(|h| h[c]).sum();
-        if c < nc {
-            l.n_macro[c] = n;
-        } else {
-            l.n_uav[c - nc] = n;
-        }
+    l.n_macro[..nc].copy_from_slice(&g.n_best_macro);
+    for &u in uav_users {
+        let u = u as usize;
+        l.n_macro[(g.best_macro[u] as usize).min(MAX_MACRO - 1)] -= 1;
+        l.n_uav[(cell[u] as usize - nc).min(UAV_CELLS - 1)] += 1;
     }
     for (m, &k) in cand.iter().enumerate() {
         l.b[m] = l.n_uav[SECTORS * m..SECTORS * (m + 1)].iter().sum();
@@ -230,28 +325,27 @@ pub fn ul_interference(
     p_ul: &[f64],
 ) -> UlInterference {
     let nc = g.n_macro();
-    let mut ui = UlInterference {
-        i1: [0.0; MAX_MACRO],
-        i2: [0.0; MAX_MACRO],
-        i2_uav: [0.0; UAV_CELLS],
-    };
-    ui.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
-    ui.i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
+    let [mut i1, mut i2] = [[0.0; MACRO_ROW]; 2];
+    i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
+    i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
     for &u in uav_users {
         let u = u as usize;
-        // Take u out at its macro power everywhere, put it back where it never was (its own
-        // best cell: the totals leave a cell's own users out), and add it at its UAV power in
-        // UL2. Branch-free over contiguous gains, so the loop vectorises.
-        let (pm, pu) = (g.p_ul_macro_mw[u], p_ul[u]);
-        let gains = &g.g_um[u * nc..(u + 1) * nc];
-        for ((i1, i2), gv) in ui.i1[..nc].iter_mut().zip(&mut ui.i2[..nc]).zip(gains) {
-            *i1 -= pm * gv;
-            *i2 += (pu - pm) * gv;
+        // u leaves UL1 and changes from its macro to its UAV power in UL2, except at its
+        // own best macro cell, whose totals never held it: there it only appears in UL2.
+        // A fixed-width row with the exception as a lane mask, so the loop vectorises.
+        let (pm, pu, b) = (g.p_ul_macro_mw[u], p_ul[u], g.best_macro[u] as usize);
+        let gains: &[f64; MACRO_ROW] = g.g_um[u * MACRO_ROW..][..MACRO_ROW].try_into().unwrap();
+        for c in 0..MACRO_ROW {
+            let (w1, w2) = if c == b { (0.0, pu) } else { (pm, pu - pm) };
+            i1[c] -= w1 * gains[c];
+            i2[c] += w2 * gains[c];
         }
-        let b = g.best_macro[u] as usize;
-        ui.i1[b] += pm * gains[b];
-        ui.i2[b] += pm * gains[b];
     }
+    let mut ui = UlInterference {
+        i1: i1[..MAX_MACRO].try_into().unwrap(),
+        i2: i2[..MAX_MACRO].try_into().unwrap(),
+        i2_uav: [0.0; UAV_CELLS],
+    };
     if !cand.is_empty() {
         ui.i2_uav = ul_uav_sectors(g, cand, q, uav_users, cell, p_ul);
     }
@@ -267,10 +361,17 @@ pub fn ul_interference(
     ui
 }
 
+/// The candidate of each UAV slot; fewer than three UAVs (hand-made cases) borrow a real
+/// candidate for the missing ones, whose sectors are never on air.
+#[inline(always)]
+fn uav_slots(cand: &[usize]) -> [usize; UAVS] {
+    std::array::from_fn(|m| cand.get(m).copied().unwrap_or(0))
+}
+
 /// UL2 interference at the nine UAV sectors, 0 at those without users: the phase's total
 /// at macro power, with each UAV user moved to its UAV power and taken out of its own
-/// sector. All nine sums in one pass over the UAV users, over a fixed nine rows (the
-/// sectors without users are computed too and dropped at the end).
+/// sector. All nine sums in one pass over the UAV users, over each UAV's padded row of
+/// sector gains (the sectors without users are computed too and dropped at the end).
 #[inline(always)]
 fn ul_uav_sectors(
     g: &PhaseGains,
@@ -280,25 +381,29 @@ fn ul_uav_sectors(
     cell: &[u32],
     p_ul: &[f64],
 ) -> [f64; UAV_CELLS] {
-    let (n, nc) = (g.n_users, g.n_macro());
-    // Fewer than three UAVs (hand-made cases) borrow a real row for the missing sectors,
-    // which are never on air.
-    let row: [usize; UAV_CELLS] = std::array::from_fn(|j| match cand.get(j / SECTORS) {
-        Some(k) => k * SECTORS + j % SECTORS,
-        None => 0,
+    let nc = g.n_macro();
+    let k = uav_slots(cand);
+    let mut i2: [[f64; UAV_ROW]; UAVS] = std::array::from_fn(|m| {
+        std::array::from_fn(|s| match s < SECTORS {
+            true => g.ul_sector_macro_mw[k[m] * SECTORS + s],
+            false => 0.0,
+        })
     });
-    let mut i2: [f64; UAV_CELLS] = std::array::from_fn(|j| g.ul_sector_macro_mw[row[j]]);
     for &u in uav_users {
         let u = u as usize;
         let (pm, pu, own) = (g.p_ul_macro_mw[u], p_ul[u], cell[u] as usize - nc);
-        for j in 0..UAV_CELLS {
-            let gv = g.g_au[row[j] * n + u];
-            i2[j] += if j == own { -pm * gv } else { (pu - pm) * gv };
+        for (m, i2) in i2.iter_mut().enumerate() {
+            let gains = g.g_ua_row(u, k[m]);
+            for s in 0..UAV_ROW {
+                // The padding lane's gain is 0, whatever weight it gets.
+                let w = if SECTORS * m + s == own { -pm } else { pu - pm };
+                i2[s] += w * gains[s];
+            }
         }
     }
     let mut out = [0.0; UAV_CELLS];
     for &(_, j) in &q.uav_on[..q.n_uav_on] {
-        out[j] = i2[j];
+        out[j] = i2[j / SECTORS][j % SECTORS];
     }
     out
 }
@@ -341,6 +446,8 @@ pub struct Silent {
     /// UAV sectors with users, as (offset of the sector's row in `g_au`, UAV cell j).
     pub uav_on: [(usize, usize); UAV_CELLS],
     pub n_uav_on: usize,
+    /// [j] whether UAV cell j has users.
+    pub on: [bool; UAV_CELLS],
 }
 
 /// The silent macro cells and the UAV sectors on air of a placement.
@@ -353,6 +460,7 @@ pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
         n_access: 0,
         uav_on: [(0, 0); UAV_CELLS],
         n_uav_on: 0,
+        on: [false; UAV_CELLS],
     };
     for c in 0..g.n_macro() {
         if !load.active_backhaul(c) {
@@ -370,6 +478,7 @@ pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
             if load.n_uav[j] > 0 {
                 q.uav_on[q.n_uav_on] = ((k * SECTORS + s) * g.n_users, j);
                 q.n_uav_on += 1;
+                q.on[j] = true;
             }
         }
     }
@@ -396,29 +505,63 @@ pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u3
     p
 }
 
-/// DL2 gain sum at user `u` of the UAV sectors on air, less UAV cell `own` [linear].
+/// DL2 gain sum at user `u` of the UAV sectors on air, less UAV cell `own` [linear]: the
+/// sectors in ascending order, from each UAV's row of `g_ua`.
 #[inline(always)]
-pub fn uav_dl_power(g: &PhaseGains, q: &Silent, u: usize, own: usize) -> f64 {
+pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: usize) -> f64 {
+    let mut on = q.on;
+    on[own] = false;
     let mut p = 0.0;
-    for &(row, j) in &q.uav_on[..q.n_uav_on] {
-        if j != own {
-            p += g.g_au[row + u];
+    for (m, &k) in cand.iter().enumerate() {
+        let gains = g.g_ua_row(u, k);
+        for s in 0..SECTORS {
+            // Adding 0.0 leaves the sum's bits as they are, so skipping is a select.
+            p += if on[SECTORS * m + s] { gains[s] } else { 0.0 };
         }
     }
     p
 }
 
-/// `uav_dl_power` of every user with no cell left out, a row at a time (contiguous, so it
-/// vectorises; same order of additions).
+/// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows in one pass (the
+/// sectors off air read a row of zeros, and adding 0.0 changes no sum), in the order
+/// `uav_dl_power` adds them. A macro user has no UAV cell to leave out and gets every
+/// sector on air.
 #[inline(always)]
-fn uav_dl_power_all(g: &PhaseGains, q: &Silent, out: &mut Vec<f64>) {
+fn uav_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
     let n = g.n_users;
-    out.clear();
-    out.resize(n, 0.0);
-    for &(row, _) in &q.uav_on[..q.n_uav_on] {
-        for (p, gv) in out.iter_mut().zip(&g.g_au[row..row + n]) {
-            *p += gv;
+    sc.zeros.resize(n, 0.0);
+    let mut rows: [&[f64]; UAV_CELLS] = [&sc.zeros; UAV_CELLS];
+    for &(row, j) in &q.uav_on[..q.n_uav_on] {
+        rows[j] = &g.g_au[row..row + n];
+    }
+    sc.uav_dl.resize(n, 0.0);
+    uav_dl_rows(g.n_macro() as u32, &rows, &sc.now.cell, &mut sc.uav_dl);
+}
+
+/// The loop of `uav_dl_power_all`; `out` a parameter of its own for the reason `sinr_rows`
+/// gives.
+#[inline(always)]
+fn uav_dl_rows(nc: u32, rows: &[&[f64]; UAV_CELLS], cell: &[u32], out: &mut [f64]) {
+    // Eight users at a time in fixed-size blocks, which the compiler keeps in one register
+    // across the nine rows (a plain loop over users it left scalar); the tail one by one.
+    const L: usize = 8;
+    let n = out.len();
+    let full = n - n % L;
+    for at in (0..full).step_by(L) {
+        let own: [u32; L] = std::array::from_fn(|l| cell[at + l].wrapping_sub(nc));
+        let mut p = [0.0; L];
+        for (j, row) in rows.iter().enumerate() {
+            let g: &[f64; L] = row[at..at + L].try_into().unwrap();
+            for l in 0..L {
+                p[l] += if own[l] != j as u32 { g[l] } else { 0.0 };
+            }
         }
+        out[at..at + L].copy_from_slice(&p);
+    }
+    for u in full..n {
+        let own = cell[u].wrapping_sub(nc);
+        let term = |j: usize| if own != j as u32 { rows[j][u] } else { 0.0 };
+        out[u] = (0..UAV_CELLS).fold(0.0, |p, j| p + term(j));
     }
 }
 
@@ -443,55 +586,30 @@ fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scrat
     }
 }
 
-/// A macro user's SINR in DL2, UL1, UL2 [linear] (SPEC.md 7; DL1 is `s / (I_DL1 + N)`, see
-/// `user_sinrs`) from its RSRP `s` [mW], the UL power its cell receives from it `rx` [mW],
-/// its DL2 interference from the other macro cells `i_dl2` [mW] and `uav_dl` (its
-/// `uav_dl_power`, no cell left out); `inv_den` = 1 / (share · (I + N)) of its cell in UL1 and
-/// UL2 [1/mW], computed once per cell rather than divided per user.
+/// DL SINR [linear] (SPEC.md 7) of a user receiving `signal` [mW], with `i_macro` [mW] from
+/// the macro cells on air and `uav_dl` (its `uav_dl_power`) from the UAV sectors.
 #[inline(always)]
-pub fn macro_user_sinrs(
-    kc: &LinkConsts,
-    s: f64,
-    rx: f64,
-    i_dl2: f64,
-    uav_dl: f64,
-    inv_den: [f64; 2],
-) -> [f64; 3] {
-    [
-        s / (i_dl2 + kc.p_uav_mw * uav_dl + kc.noise_mw),
-        rx * inv_den[0],
-        rx * inv_den[1],
-    ]
+pub fn dl_sinr(kc: &LinkConsts, signal: f64, i_macro: f64, uav_dl: f64) -> f64 {
+    signal / (i_macro + kc.p_uav_mw * uav_dl + kc.noise_mw)
 }
 
-/// A UAV user's access SINR on UAV cell j, DL and UL [linear] (SPEC.md 7).
-#[allow(clippy::too_many_arguments)]
+/// 1 / (share · (I + N)) of a cell [1/mW], what a user's received UL power is multiplied
+/// by for its UL SINR (SPEC.md 7): one division per cell, not per user. A cell without
+/// users has share 0 and gets 1, a finite value nobody reads.
 #[inline(always)]
-pub fn uav_user_sinrs(
-    g: &PhaseGains,
-    cand: &[usize],
-    q: &Silent,
-    load: &Load,
-    ui: &UlInterference,
-    u: usize,
-    j: usize,
-    p_ul: f64,
-) -> [f64; 2] {
-    let kc = &g.consts;
-    let gain = g.g_au(cand[j / SECTORS], j % SECTORS, u);
-    let i_dl = macro_dl_power(g, u, true, &q.access[..q.n_access])
-        + kc.p_uav_mw * uav_dl_power(g, q, u, j);
-    [
-        kc.p_uav_mw * gain / (i_dl + kc.noise_mw),
-        p_ul * gain / (load.share_uav[j] * (ui.i2_uav[j] + kc.noise_mw)),
-    ]
+fn ul_inverse(kc: &LinkConsts, share: f64, i: f64) -> f64 {
+    if share > 0.0 {
+        1.0 / (share * (i + kc.noise_mw))
+    } else {
+        1.0
+    }
 }
 
 /// Every user's SINRs into `sc.sinr`, slot-major (DL1, DL2, UL1, UL2), and their log2(1 +
-/// SINR) into `sc.shannon` in one bulk pass. All users first go through the macro formula
-/// (branch-free, so it vectorises); then the UAV users are overwritten with their access DL
-/// in the DL2 row and access UL in the UL2 row (the slots they are served in); their DL1 and
-/// UL1 entries keep finite macro values nobody reads.
+/// SINR) into `sc.shannon` in one bulk pass. One branch-free pass serves macro and UAV
+/// users alike (so it vectorises): a UAV user's access DL goes in the DL2 row and its
+/// access UL in the UL2 row (the slots it is served in); its DL1 and UL1 entries are finite
+/// values nobody reads.
 #[inline(always)]
 fn user_sinrs(
     g: &PhaseGains,
@@ -501,58 +619,98 @@ fn user_sinrs(
     ui: &UlInterference,
     sc: &mut Scratch,
 ) {
-    let n = g.n_users;
+    let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
     let cached = dl1_cached(g, q);
-    uav_dl_power_all(g, q, &mut sc.uav_dl);
+    uav_dl_power_all(g, q, sc);
     macro_dl_power_all(g, q, !cached, sc);
-    let n0 = g.consts.noise_mw;
-    // A cell without users has share 0; only UAV users read it here, and they are
-    // overwritten, so any finite value keeps the bulk log2 on its fast path.
-    let inv = |share: f64, i: f64| {
-        if share > 0.0 {
-            1.0 / (share * (i + n0))
-        } else {
-            1.0
-        }
-    };
-    let inv1: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_bh[c], ui.i1[c]));
-    let inv2: [f64; MAX_MACRO] = std::array::from_fn(|c| inv(load.share_acc[c], ui.i2[c]));
+    let inv1: [f64; MAX_MACRO] =
+        std::array::from_fn(|c| ul_inverse(kc, load.share_bh[c], ui.i1[c]));
+    // By serving cell: the macro cells' UL2, then the UAV cells'.
+    let mut inv2 = [1.0; MAX_MACRO + UAV_CELLS];
+    for (c, inv) in inv2[..nc].iter_mut().enumerate() {
+        *inv = ul_inverse(kc, load.share_acc[c], ui.i2[c]);
+    }
+    for j in 0..UAV_CELLS {
+        inv2[nc + j] = ul_inverse(kc, load.share_uav[j], ui.i2_uav[j]);
+    }
     sc.sinr.resize(4 * n, 0.0);
     let (dl1, rest) = sc.sinr.split_at_mut(n);
     let (dl2, rest) = rest.split_at_mut(n);
     let (ul1, ul2) = rest.split_at_mut(n);
     let (i_dl2, i_dl1) = sc.i_dl.split_at(n);
-    if cached {
-        dl1.copy_from_slice(&g.sinr_dl1_macro);
-    } else {
+    // With the phase's DL1 (`cached`) the DL1 rows stay unwritten: `user_rates` reads the
+    // phase's.
+    if !cached {
         for ((x, &s), &i) in dl1.iter_mut().zip(&g.rsrp_macro_mw).zip(i_dl1) {
-            *x = s / (i + n0);
+            *x = s / (i + kc.noise_mw);
         }
     }
-    let (kc, top) = (&g.consts, MAX_MACRO - 1);
-    let rows = dl2.iter_mut().zip(ul1.iter_mut().zip(ul2.iter_mut()));
-    let user = (g.rsrp_macro_mw.iter().zip(&g.p_ul_macro_mw))
-        .zip(g.g_best_macro.iter().zip(&g.best_macro))
-        .zip(i_dl2.iter().zip(&sc.uav_dl));
-    for ((dl2, (ul1, ul2)), (((&s, &p), (&gb, &c)), (&i2, &pu))) in rows.zip(user) {
-        // `min` proves the index in bounds, which keeps the loop vectorisable.
-        let c = (c as usize).min(top);
-        [*dl2, *ul1, *ul2] = macro_user_sinrs(kc, s, p * gb, i2, pu, [inv1[c], inv2[c]]);
-    }
-    let nc = g.n_macro();
-    for &u in &sc.uav_users {
-        let u = u as usize;
-        let j = sc.cell[u] as usize - nc;
-        [dl2[u], ul2[u]] = uav_user_sinrs(g, cand, q, load, ui, u, j, sc.p_ul[u]);
+    let now = &sc.now;
+    sinr_rows(
+        kc,
+        nc as u32,
+        (&inv1, &inv2),
+        (&g.rsrp_macro_mw, &g.dl_other_macro_mw, &g.best_macro, i_dl2),
+        (&now.cell, &now.gain, &now.p_ul, &sc.uav_dl),
+        dl2,
+        ul1,
+        ul2,
+    );
+    if q.n_access > 0 {
+        fix_uav_dl(g, cand, q, sc);
     }
     sc.shannon.resize(4 * n, 0.0);
-    let from = if cached {
-        sc.shannon[..n].copy_from_slice(&g.shannon_dl1_macro);
-        n
-    } else {
-        0
-    };
+    let from = if cached { n } else { 0 };
     log2_1p_into(&sc.sinr[from..], &mut sc.shannon[from..]);
+}
+
+/// The DL2, UL1 and UL2 rows of `user_sinrs` from each user's macro rows (RSRP, DL power
+/// of the other macro cells, best macro, its DL2 interference) and serving-cell rows (cell,
+/// gain, UL power, `uav_dl_power`). Every row a parameter of its own: Rust tells LLVM that
+/// parameters do not alias, and without that it cannot vectorise the table lookups.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[inline(always)]
+fn sinr_rows(
+    kc: &LinkConsts,
+    nc: u32,
+    (inv1, inv2): (&[f64; MAX_MACRO], &[f64; MAX_MACRO + UAV_CELLS]),
+    (rsrp, other, best, i_dl2): (&[f64], &[f64], &[u32], &[f64]),
+    (cell, gain, p_ul, uav_dl): (&[u32], &[f64], &[f64], &[f64]),
+    dl2: &mut [f64],
+    ul1: &mut [f64],
+    ul2: &mut [f64],
+) {
+    let n = dl2.len();
+    let (rsrp, other, best, i_dl2) = (&rsrp[..n], &other[..n], &best[..n], &i_dl2[..n]);
+    let (cell, gain, p_ul, uav_dl) = (&cell[..n], &gain[..n], &p_ul[..n], &uav_dl[..n]);
+    let (ul1, ul2) = (&mut ul1[..n], &mut ul2[..n]);
+    for u in 0..n {
+        // A UAV user hears every macro cell on air (all of them unless `fix_uav_dl` runs);
+        // a macro user all but its own. `min` proves the indices in bounds.
+        let (signal, i_macro) = if cell[u] >= nc {
+            (kc.p_uav_mw * gain[u], other[u] + rsrp[u])
+        } else {
+            (rsrp[u], i_dl2[u])
+        };
+        let rx = p_ul[u] * gain[u];
+        dl2[u] = dl_sinr(kc, signal, i_macro, uav_dl[u]);
+        ul1[u] = rx * inv1[(best[u] as usize).min(MAX_MACRO - 1)];
+        ul2[u] = rx * inv2[(cell[u] as usize).min(MAX_MACRO + UAV_CELLS - 1)];
+    }
+}
+
+/// The UAV users' DL2 SINR when some macro cell is silent in the access slots (its own
+/// best one included): `user_sinrs` assumed all on air.
+#[cold]
+fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+    let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
+    for &u in &sc.uav_users {
+        let u = u as usize;
+        let j = sc.now.cell[u] as usize - nc;
+        let i_macro = macro_dl_power(g, u, true, &q.access[..q.n_access]);
+        let uav_dl = uav_dl_power(g, cand, q, u, j);
+        sc.sinr[n + u] = dl_sinr(kc, kc.p_uav_mw * sc.now.gain[u], i_macro, uav_dl);
+    }
 }
 
 /// Whether the macro users' DL1 is the phase's (`PhaseGains::sinr_dl1_macro`): no macro
@@ -589,84 +747,153 @@ pub fn macro_user_rates(
     ]
 }
 
-/// DL and UL rate of a user on UAV cell j [Mbps] from its access SINRs and their log2(1 +
+/// What a user's rate on one UAV cell depends on besides its own SINRs (SPEC.md 7).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct UavAccess {
+    /// Band per unit of spectral efficiency, W · 1/n(m, s) [Mbps per bit/s/Hz].
+    pub band_mbps: f64,
+    /// DL and UL backhaul rate per user of the UAV, rate / b_m [Mbps].
+    pub per_user_mbps: [f64; 2],
+    /// The UAV's DL and UL backhaul SINR [linear].
+    pub backhaul_sinr: [f64; 2],
+}
+
+/// DL and UL rate of a user on a UAV cell [Mbps] from its access SINRs and their log2(1 +
 /// SINR): min(access, backhaul per user), `DROPPED` when the access or the backhaul SINR is
 /// below Υmin (SPEC.md 7).
-#[inline]
+#[inline(always)]
 pub fn uav_user_rates(
-    g: &PhaseGains,
-    load: &Load,
-    bh: &Backhaul,
-    j: usize,
+    kc: &LinkConsts,
+    a: &UavAccess,
     sinr: [f64; 2],
     shannon: [f64; 2],
 ) -> [f64; 2] {
-    let kc = &g.consts;
-    let access = kc.bandwidth_hz / 1e6 * load.share_uav[j];
-    let per_user = 1e6 * load.b[j / SECTORS] as f64;
-    let rate = |dir: usize, slot: usize, bh_sinr: f64, bh_rate: f64| {
+    let rate = |dir: usize, slot: usize| {
         let se = truncate(kc, sinr[dir], shannon[dir], dir);
-        let ok = sinr[dir] >= kc.drop_sinr && bh_sinr >= kc.drop_sinr;
-        if ok {
-            (kc.tdd[slot] * access * se).min(bh_rate / per_user)
+        if sinr[dir] >= kc.drop_sinr && a.backhaul_sinr[dir] >= kc.drop_sinr {
+            (kc.tdd[slot] * a.band_mbps * se).min(a.per_user_mbps[dir])
         } else {
             DROPPED
         }
     };
-    [
-        rate(0, 1, bh.sinr_dl, bh.rate_dl),
-        rate(1, 3, bh.sinr_ul, bh.rate_ul),
-    ]
+    [rate(0, 1), rate(1, 3)]
 }
 
-/// The four slot rows of a [slot][u] buffer, a user at a time.
+/// Every user's DL and UL rate into `sc.rate` [Mbps]: both formulas for everyone and the
+/// serving cell's kept, branch-free so that it vectorises.
 #[inline(always)]
-fn slot_rows(v: &[f64], n: usize) -> impl Iterator<Item = [f64; 4]> + '_ {
-    let (a, r) = v.split_at(n);
-    let (b, r) = r.split_at(n);
-    let (c, d) = r.split_at(n);
-    a.iter()
-        .zip(b)
-        .zip(c.iter().zip(d))
-        .map(|((a, b), (c, d))| [*a, *b, *c, *d])
-}
-
-/// Every user's DL and UL rate into `sc.rate` [Mbps]: the macro formula for all (vectorised),
-/// then the UAV users overwritten.
-#[inline(always)]
-fn user_rates(g: &PhaseGains, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scratch) {
-    let n = g.n_users;
+fn user_rates(g: &PhaseGains, q: &Silent, load: &Load, bh: &[Backhaul; UAVS], sc: &mut Scratch) {
+    let (n, nc, kc) = (g.n_users, g.n_macro() as u32, &g.consts);
+    // Per UAV cell, as plain arrays the loop can gather from (cells without users get
+    // finite values nobody reads).
+    let per_user = |j: usize| 1e6 * load.b[j / SECTORS].max(1) as f64;
+    let band: [f64; UAV_CELLS] = std::array::from_fn(|j| kc.bandwidth_hz / 1e6 * load.share_uav[j]);
+    let cap_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].rate_dl / per_user(j));
+    let cap_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].rate_ul / per_user(j));
+    let bh_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].sinr_dl);
+    let bh_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].sinr_ul);
+    let macro_shares = (&load.share_bh, &load.share_acc);
+    let uav = (&band, &cap_dl, &cap_ul, &bh_dl, &bh_ul);
     sc.rate.resize(2 * n, 0.0);
     let (dl, ul) = sc.rate.split_at_mut(n);
-    let top = MAX_MACRO - 1;
-    let shares = |c: u32| {
-        let c = (c as usize).min(top);
-        [load.share_bh[c], load.share_acc[c]]
-    };
-    let user = slot_rows(&sc.sinr, n)
-        .zip(slot_rows(&sc.shannon, n))
-        .zip(&g.best_macro);
-    for ((dl, ul), ((sinr, shannon), &c)) in dl.iter_mut().zip(ul.iter_mut()).zip(user) {
-        [*dl, *ul] = macro_user_rates(&g.consts, shares(c), sinr, shannon);
+    let mut sinr: [&[f64]; 4] = std::array::from_fn(|slot| &sc.sinr[slot * n..][..n]);
+    let mut shannon: [&[f64]; 4] = std::array::from_fn(|slot| &sc.shannon[slot * n..][..n]);
+    if dl1_cached(g, q) {
+        (sinr[0], shannon[0]) = (&g.sinr_dl1_macro, &g.shannon_dl1_macro);
     }
-    let nc = g.n_macro();
-    for &u in &sc.uav_users {
-        let u = u as usize;
-        let j = sc.cell[u] as usize - nc;
+    rate_rows(
+        kc,
+        nc,
+        macro_shares,
+        uav,
+        (sinr, shannon),
+        (&g.best_macro, &sc.now.cell),
+        dl,
+        ul,
+    );
+}
+
+/// Per UAV cell: band per unit of efficiency, DL and UL backhaul per user, DL and UL
+/// backhaul SINR (see `UavAccess`).
+type UavCells<'a> = (
+    &'a [f64; UAV_CELLS],
+    &'a [f64; UAV_CELLS],
+    &'a [f64; UAV_CELLS],
+    &'a [f64; UAV_CELLS],
+    &'a [f64; UAV_CELLS],
+);
+
+/// The rate rows of `user_rates` from the macro cells' shares (backhaul, access slots), the
+/// UAV cells' tables, the [slot][u] SINR and log2 rows and each user's best macro and
+/// serving cell; parameters of their own for the reason `sinr_rows` gives.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[inline(always)]
+fn rate_rows(
+    kc: &LinkConsts,
+    nc: u32,
+    (share_bh, share_acc): (&[f64; MAX_MACRO], &[f64; MAX_MACRO]),
+    (band, cap_dl, cap_ul, bh_dl, bh_ul): UavCells,
+    (sinr, shannon): ([&[f64]; 4], [&[f64]; 4]),
+    (best, cell): (&[u32], &[u32]),
+    dl: &mut [f64],
+    ul: &mut [f64],
+) {
+    let n = dl.len();
+    let (ul, best, cell) = (&mut ul[..n], &best[..n], &cell[..n]);
+    let (sinr, shannon) = (sinr.map(|r| &r[..n]), shannon.map(|r| &r[..n]));
+    for u in 0..n {
+        let b = (best[u] as usize).min(MAX_MACRO - 1);
+        let x = [sinr[0][u], sinr[1][u], sinr[2][u], sinr[3][u]];
+        let y = [shannon[0][u], shannon[1][u], shannon[2][u], shannon[3][u]];
+        let on_macro = macro_user_rates(kc, [share_bh[b], share_acc[b]], x, y);
         // A UAV user's SINRs sit in the DL2 and UL2 rows (`user_sinrs`).
-        let access = |v: &[f64]| [v[n + u], v[3 * n + u]];
-        let (sinr, shannon) = (access(&sc.sinr), access(&sc.shannon));
-        [dl[u], ul[u]] = uav_user_rates(g, load, &bh[j / SECTORS], j, sinr, shannon);
+        let j = (cell[u].wrapping_sub(nc) as usize).min(UAV_CELLS - 1);
+        let a = UavAccess {
+            band_mbps: band[j],
+            per_user_mbps: [cap_dl[j], cap_ul[j]],
+            backhaul_sinr: [bh_dl[j], bh_ul[j]],
+        };
+        let on_uav = uav_user_rates(kc, &a, [x[1], x[3]], [y[1], y[3]]);
+        [dl[u], ul[u]] = if cell[u] >= nc { on_uav } else { on_macro };
     }
 }
 
 /// Evaluates one placement: `cand[m]` is UAV m's global candidate index (an empty slice for
 /// the reference cases without UAVs). Each step is one short pass over the users or cells.
-///
+/// For many placements of one phase, `Sweep` is faster.
+pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    // `sc` may come from another phase: nothing of it is reused.
+    sc.pair_of = None;
+    evaluate_simd(g, cand, sc)
+}
+
+/// Placements of one phase evaluated one after another. Consecutive table indices differ
+/// in the third UAV only, so the association of the first two is kept while they stay put;
+/// holding the phase borrowed is what makes that safe.
+#[derive(Debug)]
+pub struct Sweep<'g> {
+    g: &'g PhaseGains,
+    sc: Scratch,
+}
+
+impl<'g> Sweep<'g> {
+    pub fn new(g: &'g PhaseGains) -> Self {
+        Sweep {
+            g,
+            sc: Scratch::default(),
+        }
+    }
+
+    /// `evaluate` of `cand` (the same numbers).
+    pub fn evaluate(&mut self, cand: &[usize]) -> PlacementKpis {
+        evaluate_simd(self.g, cand, &mut self.sc)
+    }
+}
+
 /// Compiled for plain x86-64, AVX2 and AVX-512F, the widest the CPU has picked at run time
 /// (`Simd::detect`): the passes are written for SIMD, and the baseline's SSE2 has a quarter
 /// of AVX-512's width and no gathers. No build fuses multiply-adds, so all give the same bits.
-pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+fn evaluate_simd(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
     match Simd::detect() {
         // SAFETY: `detect` has checked the CPU for the build's instruction set.
         #[cfg(target_arch = "x86_64")]
@@ -691,16 +918,27 @@ unsafe fn evaluate_avx2(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> Pla
 
 #[inline(always)]
 fn evaluate_passes(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
-    associate_all(g, cand, sc);
-    let load = cell_load(g, cand, &sc.cell);
+    let pair = (cand.len() == UAVS).then(|| [cand[0], cand[1]]);
+    let reuse = pair.is_some() && sc.pair_of == pair;
+    associate_all(g, cand, sc, reuse);
+    sc.pair_of = pair;
+    let load = cell_load(g, cand, &sc.now.cell, &sc.uav_users);
     let q = silent_cells(g, cand, &load);
-    let ui = ul_interference(g, cand, &load, &q, &sc.uav_users, &sc.cell, &sc.p_ul);
+    let ui = ul_interference(
+        g,
+        cand,
+        &load,
+        &q,
+        &sc.uav_users,
+        &sc.now.cell,
+        &sc.now.p_ul,
+    );
     let mut bh = [Backhaul::default(); UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
     }
     user_sinrs(g, cand, &q, &load, &ui, sc);
-    user_rates(g, &load, &bh, sc);
+    user_rates(g, &q, &load, &bh, sc);
 
     let n = g.n_users;
     let (dl, ul) = sc.rate.split_at(n);
@@ -752,6 +990,33 @@ mod tests {
     }
 
     #[test]
+    fn a_sweep_gives_what_single_evaluations_give() {
+        // `Sweep` keeps the first two UAVs' association across placements; runs of the third
+        // UAV and the jumps between them must give exactly the one-shot numbers. The
+        // 60-user case leaves macro cells without users (silent in the access slots) while
+        // UAVs serve users, the case `fix_uav_dl` handles.
+        let sixty = Scenario::from_toml("[users]\ncount = 60\n").unwrap();
+        let mut fixes = 0;
+        for s in [Scenario::paper(), sixty] {
+            let p = Placements::new(&s);
+            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let mut sweep = Sweep::new(&g);
+            let mut sc = Scratch::default();
+            let picks = (0..400).chain((400..p.len()).step_by(173)).chain([5, 5, 0]);
+            for i in picks {
+                let cand = global_candidates(&p, i);
+                let one = evaluate(&g, &cand, &mut Scratch::default());
+                assert_eq!(sweep.evaluate(&cand), one, "placement {i}");
+                evaluate(&g, &cand, &mut sc);
+                let load = cell_load(&g, &cand, &sc.now.cell, &sc.uav_users);
+                let q = silent_cells(&g, &cand, &load);
+                fixes += (q.n_access > 0 && !sc.uav_users.is_empty()) as usize;
+            }
+        }
+        assert!(fixes > 0, "no placement exercised fix_uav_dl");
+    }
+
+    #[test]
     fn bulk_association_is_the_per_user_one() {
         let s = Scenario::paper();
         let p = Placements::new(&s);
@@ -759,9 +1024,15 @@ mod tests {
         let mut sc = Scratch::default();
         for i in (0..p.len()).step_by(997) {
             let cand = global_candidates(&p, i);
-            associate_all(&g, &cand, &mut sc);
+            associate_all(&g, &cand, &mut sc, false);
             let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(&g, &cand, u)).collect();
-            let got: Vec<(u32, f64)> = sc.cell.iter().copied().zip(sc.p_ul.clone()).collect();
+            let got: Vec<(u32, f64)> = sc
+                .now
+                .cell
+                .iter()
+                .copied()
+                .zip(sc.now.p_ul.clone())
+                .collect();
             assert_eq!(got, want, "placement {i}");
             let on_uav: Vec<u32> = (0..g.n_users as u32)
                 .filter(|&u| want[u as usize].0 as usize >= g.n_macro())

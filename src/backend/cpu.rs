@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::gains::PhaseGains;
 use crate::kpi::PlacementKpis;
 use crate::layout::UAVS;
-use crate::link::{evaluate, Scratch};
+use crate::link::Sweep;
 use crate::placement::Placements;
 
 /// Placements per progress report.
@@ -45,16 +45,17 @@ impl Evaluator for CpuEvaluator {
         let n = p.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let mut out = vec![PlacementKpis::default(); n];
-        out.par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each_init(Scratch::default, |sc, (ci, chunk)| {
+        out.par_chunks_mut(CHUNK).enumerate().for_each_init(
+            || Sweep::new(g),
+            |sweep, (ci, chunk)| {
                 for (j, row) in chunk.iter_mut().enumerate() {
-                    *row = evaluate(g, &global_candidates(p, ci * CHUNK + j), sc);
+                    *row = sweep.evaluate(&global_candidates(p, ci * CHUNK + j));
                 }
                 let d =
                     done.fetch_add(chunk.len(), std::sync::atomic::Ordering::Relaxed) + chunk.len();
                 progress(d);
-            });
+            },
+        );
         Ok(out)
     }
 }

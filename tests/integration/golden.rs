@@ -444,7 +444,7 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         trunc_min_sinr: [0.1, 0.1],
         trunc_max: [4.4, 2.0],
     };
-    PhaseGains {
+    let mut g = PhaseGains {
         n_users: 3,
         macro_ids: vec![4],
         n_cand: 1,
@@ -452,6 +452,7 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         region: vec![1, 1, 0],
         mc: McGroups::new(&[1, 1, 0]),
         best_macro: vec![0, 0, 0],
+        n_best_macro: Vec::new(),
         // RSRP = 100 mW · g_mu with g_mu = 0.1, 0.001, 0.002.
         rsrp_macro_mw: vec![10.0, 0.1, 0.2],
         g_best_macro: vec![0.1, 0.001, 0.002],
@@ -461,10 +462,12 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         dl_other_macro_mw: vec![0.0; 3],
         p_ul_macro_mw: vec![0.5, 2.0, 1.0],
         g_mu: vec![0.1, 0.001, 0.002],
-        g_um: vec![0.1, 0.001, 0.002],
+        g_um: Vec::new(),
         // Every user's best macro is the only cell, so nobody interferes in UL at their macro power.
         ul_macro_users_mw: vec![0.0],
         g_au: vec![0.01, 0.3, 0.7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        g_ua: Vec::new(),
+        g_best_sector: Vec::new(),
         best_sector: vec![0, 0, 0],
         p_ul_uav_mw: vec![5.0, 1.0, 0.5],
         // RSRP = 10 mW · g_au of sector 0.
@@ -474,7 +477,9 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         donor: vec![0],
         p_bh_ul_mw: vec![100.0],
         g_bh: vec![g_bh],
-    }
+    };
+    g.derive_user_rows();
+    g
 }
 
 #[test]

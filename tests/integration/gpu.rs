@@ -430,7 +430,9 @@ fn parity_donor_without_own_users() {
         for (u, c) in cell.iter_mut().enumerate() {
             *c = associate(&r.g, &cand, u).0;
         }
-        let load = cell_load(&r.g, &cand, &cell);
+        let nc = r.g.n_macro() as u32;
+        let uav_users: Vec<u32> = (0..n as u32).filter(|&u| cell[u as usize] >= nc).collect();
+        let load = cell_load(&r.g, &cand, &cell, &uav_users);
         if cand.iter().any(|k| {
             let d = r.g.donor[*k] as usize;
             load.n_macro[d] == 0 && load.b_donor[d] > 0
