@@ -10,8 +10,10 @@ use crate::layout::UAVS;
 use crate::link::Sweep;
 use crate::placement::Placements;
 
-/// Placements per progress report.
-const CHUNK: usize = 2048;
+/// Placements per work item and progress report: small enough that two threads finish
+/// together (2048 left one thread idle for the last of 10 chunks), large enough that a
+/// `Sweep` runs through whole runs of the third UAV.
+const CHUNK: usize = 448;
 
 /// The rayon evaluator.
 #[derive(Debug, Clone, Copy, Default)]
