@@ -286,7 +286,11 @@ const TR38901: [([f64; 3], [f64; 3], [f64; 6]); 11] = [
         ],
     ),
 ];
-const GAINS: [(f64, f64, [f64; 3], [f64; 3], f64); 11] = [
+/// A sector's gain towards a point: (azimuth [deg], downtilt [deg], BS position [m], UT
+/// position [m], expected gain [dBi]).
+type GainCase = (f64, f64, [f64; 3], [f64; 3], f64);
+
+const GAINS: [GainCase; 11] = [
     (
         30.0,
         10.0,

@@ -142,11 +142,11 @@ fn assert_parity(label: &str, r: &Run) -> usize {
     let mut worst_rel = 0.0f64;
     for (i, (c, g)) in r.cpu.iter().zip(&r.gpu).enumerate() {
         let mut flips = compare_group("mc", i, n_mc, &c.mc, &g.mc);
-        for m in 0..3 {
+        for (m, &n) in n_region.iter().enumerate() {
             flips += compare_group(
                 &format!("region{}", m + 1),
                 i,
-                n_region[m],
+                n,
                 &c.region[m],
                 &g.region[m],
             );
@@ -465,8 +465,8 @@ fn parity_region_without_mc_users() {
     );
     let r = run_both(s, 0, &ev);
     for (c, g) in r.cpu.iter().zip(&r.gpu) {
-        for m in 0..3 {
-            if per[m] == 0 {
+        for (m, &n) in per.iter().enumerate() {
+            if n == 0 {
                 assert_eq!(
                     g.region[m],
                     Kpis::default(),
