@@ -22,7 +22,8 @@ pub const UAV_CELLS: usize = UAVS * SECTORS;
 pub struct Scratch {
     /// The association after the macro cells and the first two UAVs (see `associate_all`).
     pair: Best,
-    /// [u] the serving cell and the UL power towards it.
+    /// [u] the serving cell, the UL power towards it and the gain to it (its RSRP row is
+    /// only written when fewer than three UAVs fly).
     now: Best,
     /// The first two candidates `pair` holds, if it holds any.
     pair_of: Option<[usize; 2]>,
@@ -34,7 +35,8 @@ pub struct Scratch {
     zeros: Vec<f64>,
     /// [slot][u] DL power of the other macro cells on air in DL2, then DL1 when needed [mW].
     i_dl: Vec<f64>,
-    /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`).
+    /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`; the DL1
+    /// row is left stale when the phase's DL1 applies).
     sinr: Vec<f64>,
     /// [slot][u] log2(1 + SINR) of `sinr` [bit/s/Hz].
     shannon: Vec<f64>,
