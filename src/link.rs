@@ -540,30 +540,25 @@ fn uav_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
     uav_dl_rows(g.n_macro() as u32, &rows, &sc.now.cell, &mut sc.uav_dl);
 }
 
-/// The loop of `uav_dl_power_all`; `out` a parameter of its own for the reason `sinr_rows`
-/// gives.
+/// The loop of `uav_dl_power_all`: a UAV's three sector rows per pass, added to `out` in
+/// ascending sector order. `out` is a parameter of its own for the reason `sinr_rows` gives;
+/// a single pass over all nine rows (and a blocked one) compiled to scalar code.
 #[inline(always)]
 fn uav_dl_rows(nc: u32, rows: &[&[f64]; UAV_CELLS], cell: &[u32], out: &mut [f64]) {
-    // Eight users at a time in fixed-size blocks, which the compiler keeps in one register
-    // across the nine rows (a plain loop over users it left scalar); the tail one by one.
-    const L: usize = 8;
     let n = out.len();
-    let full = n - n % L;
-    for at in (0..full).step_by(L) {
-        let own: [u32; L] = std::array::from_fn(|l| cell[at + l].wrapping_sub(nc));
-        let mut p = [0.0; L];
-        for (j, row) in rows.iter().enumerate() {
-            let g: &[f64; L] = row[at..at + L].try_into().unwrap();
-            for l in 0..L {
-                p[l] += if own[l] != j as u32 { g[l] } else { 0.0 };
-            }
+    out.fill(0.0);
+    let cell = &cell[..n];
+    for m in 0..UAVS {
+        let j = nc + (SECTORS * m) as u32;
+        let [a, b, c] = [0, 1, 2].map(|s| &rows[SECTORS * m + s][..n]);
+        let sectors = a.iter().zip(b).zip(c);
+        for ((p, &own), ((&ga, &gb), &gc)) in out.iter_mut().zip(cell).zip(sectors) {
+            let mut x = *p;
+            x += if own != j { ga } else { 0.0 };
+            x += if own != j + 1 { gb } else { 0.0 };
+            x += if own != j + 2 { gc } else { 0.0 };
+            *p = x;
         }
-        out[at..at + L].copy_from_slice(&p);
-    }
-    for u in full..n {
-        let own = cell[u].wrapping_sub(nc);
-        let term = |j: usize| if own != j as u32 { rows[j][u] } else { 0.0 };
-        out[u] = (0..UAV_CELLS).fold(0.0, |p, j| p + term(j));
     }
 }
 
