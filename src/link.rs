@@ -383,29 +383,34 @@ fn ul_uav_sectors(
     cell: &[u32],
     p_ul: &[f64],
 ) -> [f64; UAV_CELLS] {
-    let nc = g.n_macro();
+    const LANES: usize = UAVS * UAV_ROW;
+    let nc = g.n_macro() as u32;
     let k = uav_slots(cand);
-    let mut i2: [[f64; UAV_ROW]; UAVS] = std::array::from_fn(|m| {
-        std::array::from_fn(|s| match s < SECTORS {
-            true => g.ul_sector_macro_mw[k[m] * SECTORS + s],
-            false => 0.0,
-        })
+    // Lane l is UAV l / 4's sector l % 4: its UAV cell index, and none for the padding.
+    let cell_of: [u32; LANES] = std::array::from_fn(|l| match l % UAV_ROW < SECTORS {
+        true => (SECTORS * (l / UAV_ROW) + l % UAV_ROW) as u32,
+        false => u32::MAX,
     });
+    let mut i2: [f64; LANES] = std::array::from_fn(|l| match cell_of[l] {
+        u32::MAX => 0.0,
+        _ => g.ul_sector_macro_mw[k[l / UAV_ROW] * SECTORS + l % UAV_ROW],
+    });
+    let stride = g.n_cand * UAV_ROW;
     for &u in uav_users {
         let u = u as usize;
-        let (pm, pu, own) = (g.p_ul_macro_mw[u], p_ul[u], cell[u] as usize - nc);
-        for (m, i2) in i2.iter_mut().enumerate() {
-            let gains = g.g_ua_row(u, k[m]);
-            for s in 0..UAV_ROW {
-                // The padding lane's gain is 0, whatever weight it gets.
-                let w = if SECTORS * m + s == own { -pm } else { pu - pm };
-                i2[s] += w * gains[s];
-            }
+        let (pm, pu, own) = (g.p_ul_macro_mw[u], p_ul[u], cell[u].wrapping_sub(nc));
+        let row = &g.g_ua[u * stride..(u + 1) * stride];
+        let gains: [f64; LANES] =
+            std::array::from_fn(|l| row[k[l / UAV_ROW] * UAV_ROW + l % UAV_ROW]);
+        for l in 0..LANES {
+            // The padding lanes' gains are 0, whatever weight they get.
+            let w = if cell_of[l] == own { -pm } else { pu - pm };
+            i2[l] += w * gains[l];
         }
     }
     let mut out = [0.0; UAV_CELLS];
     for &(_, j) in &q.uav_on[..q.n_uav_on] {
-        out[j] = i2[j / SECTORS][j % SECTORS];
+        out[j] = i2[UAV_ROW * (j / SECTORS) + j % SECTORS];
     }
     out
 }
