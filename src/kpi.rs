@@ -131,23 +131,21 @@ fn sort_along(keys: &mut [u64], order: &mut [u32]) {
 }
 
 /// The keys at ascending ranks `want` of the union of the sorted `parts`, by merging.
+/// Which part holds the next key is as good as random, so the step picks it with selects
+/// rather than branches (an exhausted part shows `UNSERVED`, which every served key beats).
 #[inline(always)]
 fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64; K] {
     let mut head = [0usize; UAVS];
     let mut out = [0u64; K];
     let mut w = 0;
     for t in 0..=want[K - 1] {
-        let mut best = (UNSERVED, 0);
-        for (r, part) in parts.iter().enumerate() {
-            if let Some(&k) = part.get(head[r]) {
-                if k < best.0 || best.0 == UNSERVED {
-                    best = (k, r);
-                }
-            }
-        }
-        head[best.1] += 1;
+        let h: [u64; UAVS] =
+            std::array::from_fn(|r| parts[r].get(head[r]).copied().unwrap_or(UNSERVED));
+        let r01 = (h[1] < h[0]) as usize;
+        let r = if h[2] < h[r01] { 2 } else { r01 };
+        head[r] += 1;
         while w < K && want[w] == t {
-            out[w] = best.0;
+            out[w] = h[r];
             w += 1;
         }
     }
