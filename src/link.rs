@@ -264,14 +264,24 @@ fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) 
     } else {
         sc.now.copy_from(&sc.pair);
     }
-    let nc = g.n_macro() as u32;
-    sc.uav_users.resize(n, 0);
-    let mut len = 0;
-    for (u, &c) in sc.now.cell.iter().enumerate() {
-        sc.uav_users[len.min(n - 1)] = u as u32;
-        len += (c >= nc) as usize;
+    uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
+}
+
+/// The users whose `cell` is a UAV cell, ascending: a mask of 64 users at a time (one
+/// vector compare), then its set bits.
+#[inline(always)]
+fn uav_users_of(nc: u32, cell: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    for (block, cells) in cell.chunks(64).enumerate() {
+        let mut mask = cells
+            .iter()
+            .enumerate()
+            .fold(0u64, |m, (i, &c)| m | ((c >= nc) as u64) << i);
+        while mask != 0 {
+            out.push((64 * block) as u32 + mask.trailing_zeros());
+            mask &= mask - 1;
+        }
     }
-    sc.uav_users.truncate(len);
 }
 
 /// Cell loads from the association (`cell`, and `uav_users` its users on UAV cells), with
