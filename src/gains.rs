@@ -289,11 +289,20 @@ impl PhaseGains {
         self.g_au[(k * SECTORS + s) * self.n_users + u]
     }
 
+    /// The [k][s] gains of every candidate to user `u` (`UAV_ROW` per candidate, the
+    /// padding 0).
+    #[inline(always)]
+    pub fn g_ua_user(&self, u: usize) -> &[f64] {
+        let len = self.n_cand * UAV_ROW;
+        &self.g_ua[u * len..(u + 1) * len]
+    }
+
     /// The [s] gains of candidate `k` to user `u` (`UAV_ROW` long, the padding 0).
     #[inline(always)]
     pub fn g_ua_row(&self, u: usize, k: usize) -> &[f64; UAV_ROW] {
-        let at = (u * self.n_cand + k) * UAV_ROW;
-        self.g_ua[at..at + UAV_ROW].try_into().unwrap()
+        self.g_ua_user(u)[k * UAV_ROW..][..UAV_ROW]
+            .try_into()
+            .unwrap()
     }
 
     /// g_bh of candidate `k` and macro `c`.

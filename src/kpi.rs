@@ -67,12 +67,18 @@ pub struct PlacementKpis {
 /// Percentile `p` [%] of ascending `sorted` with linear interpolation between ranks, like
 /// numpy's default; 0 for an empty slice.
 pub fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
+    interpolate(sorted.len(), p, |i| sorted[i])
+}
+
+/// Percentile `p` [%] of n ascending values, `at(i)` the value of rank i; 0 when n = 0.
+#[inline(always)]
+fn interpolate(n: usize, p: f64, at: impl Fn(usize) -> f64) -> f64 {
+    if n == 0 {
         return 0.0;
     }
-    let (lo, frac) = rank(sorted.len(), p);
-    let hi = (lo + 1).min(sorted.len() - 1);
-    sorted[lo] + frac * (sorted[hi] - sorted[lo])
+    let (lo, frac) = rank(n, p);
+    let (a, b) = (at(lo), at((lo + 1).min(n - 1)));
+    a + frac * (b - a)
 }
 
 /// Position of percentile `p` [%] among n ascending values: (rank below, fraction to the
@@ -97,19 +103,11 @@ fn key(x: f64) -> u64 {
 
 const UNSERVED: u64 = u64::MAX;
 
-/// Percentile `p` [%] of the rates whose ascending keys are `sorted`, as `percentile` gives
-/// it for the rates; `at(i)` is the key of rank i.
+/// Percentile `p` [%] of the rates whose n ascending keys are `at(0..n)`, as `percentile`
+/// gives it for the rates.
 #[inline(always)]
 fn percentile_of_keys(n: usize, p: f64, at: impl Fn(usize) -> u64) -> f64 {
-    if n == 0 {
-        return 0.0;
-    }
-    let (lo, frac) = rank(n, p);
-    let (a, b) = (
-        f64::from_bits(at(lo)),
-        f64::from_bits(at((lo + 1).min(n - 1))),
-    );
-    a + frac * (b - a)
+    interpolate(n, p, |i| f64::from_bits(at(i)))
 }
 
 /// Sorts `keys` ascending and `order` along with them. Insertion sort: the keys come in

@@ -20,10 +20,11 @@ pub const UAV_CELLS: usize = UAVS * SECTORS;
 /// over the users are straight loops the compiler vectorises.
 #[derive(Debug, Default, Clone)]
 pub struct Scratch {
-    /// The association after the macro cells and the first two UAVs (see `associate_all`).
+    /// The association after the macro cells and the first UAV, then the first two (see
+    /// `associate_all`).
+    first: Best,
     pair: Best,
-    /// [u] the serving cell, the UL power towards it and the gain to it (its RSRP row is
-    /// only written when fewer than three UAVs fly).
+    /// [u] the serving cell, the UL power towards it and the gain to it.
     now: Best,
     /// The first two candidates `pair` holds, if it holds any.
     pair_of: Option<[usize; 2]>,
@@ -150,71 +151,91 @@ struct Best {
     gain: Vec<f64>,
 }
 
+/// Rows to associate from: RSRP [mW], cell (or best sector), UL power [mW], gain [linear]
+/// of every user — a `Best`, the best macro cells, or one candidate's best sectors.
+type BestRows<'a> = (&'a [f64], &'a [u32], &'a [f64], &'a [f64]);
+
+/// The best macro cells of every user, where association starts.
+fn macro_rows(g: &PhaseGains) -> BestRows<'_> {
+    (
+        &g.rsrp_macro_mw,
+        &g.best_macro,
+        &g.p_ul_macro_mw,
+        &g.g_best_macro,
+    )
+}
+
 impl Best {
-    /// The best macro cells.
-    #[inline(always)]
-    fn macro_cells(&mut self, g: &PhaseGains) {
-        self.rsrp.clone_from(&g.rsrp_macro_mw);
-        self.cell.clone_from(&g.best_macro);
-        self.p_ul.clone_from(&g.p_ul_macro_mw);
-        self.gain.clone_from(&g.g_best_macro);
+    fn rows(&self) -> BestRows<'_> {
+        (&self.rsrp, &self.cell, &self.p_ul, &self.gain)
     }
 
-    /// A copy of `o` in these buffers.
+    /// A copy of `from` in these buffers.
     #[inline(always)]
-    fn copy_from(&mut self, o: &Best) {
-        self.rsrp.clone_from(&o.rsrp);
-        self.cell.clone_from(&o.cell);
-        self.p_ul.clone_from(&o.p_ul);
-        self.gain.clone_from(&o.gain);
-    }
-
-    /// UAV m at candidate k where its RSRP is higher, over contiguous rows (so that it
-    /// vectorises). Strictly higher: ties stay on the cell found first, as in `associate`.
-    #[inline(always)]
-    fn prefer(&mut self, g: &PhaseGains, m: usize, k: usize) {
-        let n = g.n_users;
-        let rows = k * n..(k + 1) * n;
-        let base = (g.n_macro() + SECTORS * m) as u32;
-        let cand_rows = (g.rsrp_uav_mw[rows.clone()].iter())
-            .zip(&g.best_sector[rows.clone()])
-            .zip(
-                g.p_ul_uav_mw[rows.clone()]
-                    .iter()
-                    .zip(&g.g_best_sector[rows]),
-            );
-        let best = (self.rsrp.iter_mut().zip(&mut self.cell))
-            .zip(self.p_ul.iter_mut().zip(&mut self.gain));
-        for (((rsrp, cell), (p_ul, gain)), ((&r, &s), (&p, &gs))) in best.zip(cand_rows) {
-            let better = r > *rsrp;
-            *rsrp = if better { r } else { *rsrp };
-            *cell = if better { base + s } else { *cell };
-            *p_ul = if better { p } else { *p_ul };
-            *gain = if better { gs } else { *gain };
+    fn assign(&mut self, (rsrp, cell, p_ul, gain): BestRows) {
+        fn copy<T: Copy>(v: &mut Vec<T>, from: &[T]) {
+            v.clear();
+            v.extend_from_slice(from);
         }
+        copy(&mut self.rsrp, rsrp);
+        copy(&mut self.cell, cell);
+        copy(&mut self.p_ul, p_ul);
+        copy(&mut self.gain, gain);
+    }
+
+    /// `from`, with UAV m at candidate k wherever that UAV's RSRP is higher.
+    #[inline(always)]
+    fn prefer(&mut self, g: &PhaseGains, from: BestRows, m: usize, k: usize) {
+        let n = g.n_users;
+        self.cell.resize(n, 0);
+        for v in [&mut self.rsrp, &mut self.p_ul, &mut self.gain] {
+            v.resize(n, 0.0);
+        }
+        let rows = k * n..(k + 1) * n;
+        let cand = (
+            &g.rsrp_uav_mw[rows.clone()],
+            &g.best_sector[rows.clone()],
+            &g.p_ul_uav_mw[rows.clone()],
+            &g.g_best_sector[rows],
+        );
+        let base = (g.n_macro() + SECTORS * m) as u32;
+        let out = (
+            &mut self.rsrp,
+            &mut self.cell,
+            &mut self.p_ul,
+            &mut self.gain,
+        );
+        prefer_rows(from, cand, base, out.0, out.1, out.2, out.3);
     }
 }
 
-/// `Best::prefer` of the last UAV, from `pair` into the serving cell's rows (its RSRP is
-/// not needed after): one pass instead of a copy and a pass. `cand` is the candidate's
-/// rows (RSRP, best sector, UL power, gain), `base` its UAV's first cell.
+/// The loop of `Best::prefer`: `cand` holds the candidate's rows (its best sector in place
+/// of the cell), `base` its UAV's first cell. The outputs are parameters of their own for
+/// the reason `sinr_rows` gives.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn prefer_last(
-    pair: &Best,
-    (rsrp, sector, p_ul_k, gain_k): (&[f64], &[u32], &[f64], &[f64]),
+fn prefer_rows(
+    (best, best_cell, best_p_ul, best_gain): BestRows,
+    (r, sector, p_ul_k, gain_k): BestRows,
     base: u32,
+    rsrp: &mut [f64],
     cell: &mut [u32],
     p_ul: &mut [f64],
     gain: &mut [f64],
 ) {
-    let n = cell.len();
-    let (p_ul, gain) = (&mut p_ul[..n], &mut gain[..n]);
-    let (rsrp, sector, p_ul_k, gain_k) = (&rsrp[..n], &sector[..n], &p_ul_k[..n], &gain_k[..n]);
-    let (best, best_cell) = (&pair.rsrp[..n], &pair.cell[..n]);
-    let (best_p_ul, best_gain) = (&pair.p_ul[..n], &pair.gain[..n]);
+    let n = rsrp.len();
+    let (cell, p_ul, gain) = (&mut cell[..n], &mut p_ul[..n], &mut gain[..n]);
+    let (best, best_cell, best_p_ul, best_gain) = (
+        &best[..n],
+        &best_cell[..n],
+        &best_p_ul[..n],
+        &best_gain[..n],
+    );
+    let (r, sector, p_ul_k, gain_k) = (&r[..n], &sector[..n], &p_ul_k[..n], &gain_k[..n]);
     for u in 0..n {
         // Strictly greater: ties stay on the cell found first, as in `associate`.
-        let better = rsrp[u] > best[u];
+        let better = r[u] > best[u];
+        rsrp[u] = if better { r[u] } else { best[u] };
         cell[u] = if better {
             base + sector[u]
         } else {
@@ -231,38 +252,19 @@ fn prefer_last(
 /// comparisons in the same order either way.
 #[inline(always)]
 fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) {
-    let split = cand.len().min(2);
     if !reuse {
-        sc.pair.macro_cells(g);
-        for (m, &k) in cand[..split].iter().enumerate() {
-            sc.pair.prefer(g, m, k);
+        match *cand {
+            [] => sc.pair.assign(macro_rows(g)),
+            [k0] => sc.pair.prefer(g, macro_rows(g), 0, k0),
+            [k0, k1, ..] => {
+                sc.first.prefer(g, macro_rows(g), 0, k0);
+                sc.pair.prefer(g, sc.first.rows(), 1, k1);
+            }
         }
     }
-    let n = g.n_users;
-    if let Some(&k) = cand.get(split) {
-        let now = &mut sc.now;
-        for v in [&mut now.p_ul, &mut now.gain] {
-            v.resize(n, 0.0);
-        }
-        now.cell.resize(n, 0);
-        let rows = k * n..(k + 1) * n;
-        let cand_rows = (
-            &g.rsrp_uav_mw[rows.clone()],
-            &g.best_sector[rows.clone()],
-            &g.p_ul_uav_mw[rows.clone()],
-            &g.g_best_sector[rows],
-        );
-        let base = (g.n_macro() + SECTORS * split) as u32;
-        prefer_last(
-            &sc.pair,
-            cand_rows,
-            base,
-            &mut now.cell,
-            &mut now.p_ul,
-            &mut now.gain,
-        );
-    } else {
-        sc.now.copy_from(&sc.pair);
+    match cand.get(2) {
+        Some(&k) => sc.now.prefer(g, sc.pair.rows(), 2, k),
+        None => sc.now.assign(sc.pair.rows()),
     }
     uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
 }
@@ -405,11 +407,10 @@ fn ul_uav_sectors(
         u32::MAX => 0.0,
         _ => g.ul_sector_macro_mw[k[l / UAV_ROW] * SECTORS + l % UAV_ROW],
     });
-    let stride = g.n_cand * UAV_ROW;
     for &u in uav_users {
         let u = u as usize;
         let (pm, pu, own) = (g.p_ul_macro_mw[u], p_ul[u], cell[u].wrapping_sub(nc));
-        let row = &g.g_ua[u * stride..(u + 1) * stride];
+        let row = g.g_ua_user(u);
         let gains: [f64; LANES] =
             std::array::from_fn(|l| row[k[l / UAV_ROW] * UAV_ROW + l % UAV_ROW]);
         for l in 0..LANES {
@@ -539,9 +540,9 @@ pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: u
     p
 }
 
-/// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows in one pass (the
-/// sectors off air read a row of zeros, and adding 0.0 changes no sum), in the order
-/// `uav_dl_power` adds them. A macro user has no UAV cell to leave out and gets every
+/// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows (the sectors off
+/// air read a row of zeros, and adding 0.0 changes no sum), in the order `uav_dl_power`
+/// adds them. A macro user has no UAV cell to leave out and gets every
 /// sector on air.
 #[inline(always)]
 fn uav_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
