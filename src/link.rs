@@ -32,8 +32,15 @@ pub struct Scratch {
     uav_users: Vec<u32>,
     /// [u] `uav_dl_power` [linear].
     uav_dl: Vec<f64>,
-    /// [u] 0.0, the gain row of a sector off air.
+    /// [u] its partial sum over the first two UAVs' sectors, for users on `pair`'s cell and
+    /// for users on the third UAV, kept while `pair` and those sectors' activity stay
+    /// (`pair_dl_of`; see `uav_dl_power_all`).
+    pair_dl: [Vec<f64>; 2],
+    pair_dl_of: Option<[bool; 2 * SECTORS]>,
+    /// [u] 0.0, the gain row of a sector off air; 0, a cell row that puts everyone on a
+    /// macro cell.
     zeros: Vec<f64>,
+    zero_cells: Vec<u32>,
     /// [slot][u] DL power of the other macro cells on air in DL2, then DL1 when needed [mW].
     i_dl: Vec<f64>,
     /// [slot][u] SINR in the slots DL1, DL2, UL1, UL2 [linear] (see `user_sinrs`; the DL1
@@ -183,9 +190,10 @@ impl Best {
         copy(&mut self.gain, gain);
     }
 
-    /// `from`, with UAV m at candidate k wherever that UAV's RSRP is higher.
+    /// `from`, with UAV m at candidate k wherever that UAV's RSRP is higher. With `LAST`
+    /// (no later UAV to compare against) the RSRP row is left as it was.
     #[inline(always)]
-    fn prefer(&mut self, g: &PhaseGains, from: BestRows, m: usize, k: usize) {
+    fn prefer<const LAST: bool>(&mut self, g: &PhaseGains, from: BestRows, m: usize, k: usize) {
         let n = g.n_users;
         self.cell.resize(n, 0);
         for v in [&mut self.rsrp, &mut self.p_ul, &mut self.gain] {
@@ -205,16 +213,16 @@ impl Best {
             &mut self.p_ul,
             &mut self.gain,
         );
-        prefer_rows(from, cand, base, out.0, out.1, out.2, out.3);
+        prefer_rows::<LAST>(from, cand, base, out.0, out.1, out.2, out.3);
     }
 }
 
 /// The loop of `Best::prefer`: `cand` holds the candidate's rows (its best sector in place
 /// of the cell), `base` its UAV's first cell. The outputs are parameters of their own for
-/// the reason `sinr_rows` gives.
+/// the reason `sinr_rows` gives; `rsrp` is not written with `LAST`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn prefer_rows(
+fn prefer_rows<const LAST: bool>(
     (best, best_cell, best_p_ul, best_gain): BestRows,
     (r, sector, p_ul_k, gain_k): BestRows,
     base: u32,
@@ -235,7 +243,9 @@ fn prefer_rows(
     for u in 0..n {
         // Strictly greater: ties stay on the cell found first, as in `associate`.
         let better = r[u] > best[u];
-        rsrp[u] = if better { r[u] } else { best[u] };
+        if !LAST {
+            rsrp[u] = if better { r[u] } else { best[u] };
+        }
         cell[u] = if better {
             base + sector[u]
         } else {
@@ -253,17 +263,18 @@ fn prefer_rows(
 #[inline(always)]
 fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) {
     if !reuse {
+        sc.pair_dl_of = None;
         match *cand {
             [] => sc.pair.assign(macro_rows(g)),
-            [k0] => sc.pair.prefer(g, macro_rows(g), 0, k0),
+            [k0] => sc.pair.prefer::<false>(g, macro_rows(g), 0, k0),
             [k0, k1, ..] => {
-                sc.first.prefer(g, macro_rows(g), 0, k0);
-                sc.pair.prefer(g, sc.first.rows(), 1, k1);
+                sc.first.prefer::<false>(g, macro_rows(g), 0, k0);
+                sc.pair.prefer::<false>(g, sc.first.rows(), 1, k1);
             }
         }
     }
     match cand.get(2) {
-        Some(&k) => sc.now.prefer(g, sc.pair.rows(), 2, k),
+        Some(&k) => sc.now.prefer::<true>(g, sc.pair.rows(), 2, k),
         None => sc.now.assign(sc.pair.rows()),
     }
     uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
@@ -542,29 +553,55 @@ pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: u
 
 /// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows (the sectors off
 /// air read a row of zeros, and adding 0.0 changes no sum), in the order `uav_dl_power`
-/// adds them. A macro user has no UAV cell to leave out and gets every
-/// sector on air.
+/// adds them. A macro user has no UAV cell to leave out and gets every sector on air.
+/// With three UAVs the sums over the first two are kept across placements (`pair_dl`): a
+/// user's partial sum depends only on which of their sectors are on air and on its own
+/// cell, which is `pair`'s unless the third UAV took the user — then it is none of theirs.
 #[inline(always)]
-fn uav_dl_power_all(g: &PhaseGains, q: &Silent, sc: &mut Scratch) {
-    let n = g.n_users;
+fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+    let (n, nc) = (g.n_users, g.n_macro() as u32);
     sc.zeros.resize(n, 0.0);
     let mut rows: [&[f64]; UAV_CELLS] = [&sc.zeros; UAV_CELLS];
     for &(row, j) in &q.uav_on[..q.n_uav_on] {
         rows[j] = &g.g_au[row..row + n];
     }
     sc.uav_dl.resize(n, 0.0);
-    uav_dl_rows(g.n_macro() as u32, &rows, &sc.now.cell, &mut sc.uav_dl);
+    if cand.len() < UAVS {
+        sc.uav_dl.fill(0.0);
+        uav_dl_rows(nc, &rows, 0..UAVS, &sc.now.cell, &mut sc.uav_dl);
+        return;
+    }
+    let on: [bool; 2 * SECTORS] = q.on[..2 * SECTORS].try_into().unwrap();
+    if sc.pair_dl_of != Some(on) {
+        sc.zero_cells.resize(n, 0);
+        let own = [&sc.pair.cell, &sc.zero_cells];
+        for (sum, cell) in sc.pair_dl.iter_mut().zip(own) {
+            sum.clear();
+            sum.resize(n, 0.0);
+            uav_dl_rows(nc, &rows, 0..UAVS - 1, cell, sum);
+        }
+        sc.pair_dl_of = Some(on);
+    }
+    let third: [&[f64]; SECTORS] = rows[2 * SECTORS..].try_into().unwrap();
+    let [kept, taken] = &sc.pair_dl;
+    let from = (&sc.pair.cell[..], &kept[..], &taken[..]);
+    third_uav_dl_rows(nc, third, from, &sc.now.cell, &mut sc.uav_dl);
 }
 
-/// The loop of `uav_dl_power_all`: a UAV's three sector rows per pass, added to `out` in
+/// The loop of `uav_dl_power_all`: UAVs `ms`' three sector rows per pass, added to `out` in
 /// ascending sector order. `out` is a parameter of its own for the reason `sinr_rows` gives;
 /// a single pass over all nine rows (and a blocked one) compiled to scalar code.
 #[inline(always)]
-fn uav_dl_rows(nc: u32, rows: &[&[f64]; UAV_CELLS], cell: &[u32], out: &mut [f64]) {
+fn uav_dl_rows(
+    nc: u32,
+    rows: &[&[f64]; UAV_CELLS],
+    ms: std::ops::Range<usize>,
+    cell: &[u32],
+    out: &mut [f64],
+) {
     let n = out.len();
-    out.fill(0.0);
     let cell = &cell[..n];
-    for m in 0..UAVS {
+    for m in ms {
         let j = nc + (SECTORS * m) as u32;
         let [a, b, c] = [0, 1, 2].map(|s| &rows[SECTORS * m + s][..n]);
         let sectors = a.iter().zip(b).zip(c);
@@ -575,6 +612,33 @@ fn uav_dl_rows(nc: u32, rows: &[&[f64]; UAV_CELLS], cell: &[u32], out: &mut [f64
             x += if own != j + 2 { gc } else { 0.0 };
             *p = x;
         }
+    }
+}
+
+/// The third UAV's pass of `uav_dl_rows`, starting each user from its kept partial sum: the
+/// one with `pair`'s own cell (`kept`) if the user is still on it, else `taken`.
+#[inline(always)]
+fn third_uav_dl_rows(
+    nc: u32,
+    [a, b, c]: [&[f64]; SECTORS],
+    (pair_cell, kept, taken): (&[u32], &[f64], &[f64]),
+    cell: &[u32],
+    out: &mut [f64],
+) {
+    let n = out.len();
+    let j = nc + (2 * SECTORS) as u32;
+    let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+    let (pair_cell, kept, taken, cell) = (&pair_cell[..n], &kept[..n], &taken[..n], &cell[..n]);
+    for u in 0..n {
+        let mut x = if cell[u] == pair_cell[u] {
+            kept[u]
+        } else {
+            taken[u]
+        };
+        x += if cell[u] != j { a[u] } else { 0.0 };
+        x += if cell[u] != j + 1 { b[u] } else { 0.0 };
+        x += if cell[u] != j + 2 { c[u] } else { 0.0 };
+        out[u] = x;
     }
 }
 
@@ -634,7 +698,7 @@ fn user_sinrs(
 ) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
     let cached = dl1_cached(g, q);
-    uav_dl_power_all(g, q, sc);
+    uav_dl_power_all(g, cand, q, sc);
     macro_dl_power_all(g, q, !cached, sc);
     let inv1: [f64; MAX_MACRO] =
         std::array::from_fn(|c| ul_inverse(kc, load.share_bh[c], ui.i1[c]));
@@ -1010,12 +1074,16 @@ mod tests {
         // UAVs serve users, the case `fix_uav_dl` handles.
         let sixty = Scenario::from_toml("[users]\ncount = 60\n").unwrap();
         let mut fixes = 0;
+        // Placements after which the first two UAVs stay but one of their sectors goes on
+        // or off air: the kept DL sums (`pair_dl`) must be redone there.
+        let mut redone = 0;
         for s in [Scenario::paper(), sixty] {
             let p = Placements::new(&s);
             let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
             let mut sweep = Sweep::new(&g);
             let mut sc = Scratch::default();
             let picks = (0..400).chain((400..p.len()).step_by(173)).chain([5, 5, 0]);
+            let mut last: Option<(Vec<usize>, Vec<bool>)> = None;
             for i in picks {
                 let cand = global_candidates(&p, i);
                 let one = evaluate(&g, &cand, &mut Scratch::default());
@@ -1024,9 +1092,17 @@ mod tests {
                 let load = cell_load(&g, &cand, &sc.now.cell, &sc.uav_users);
                 let q = silent_cells(&g, &cand, &load);
                 fixes += (q.n_access > 0 && !sc.uav_users.is_empty()) as usize;
+                let now = (cand[..2].to_vec(), q.on[..2 * SECTORS].to_vec());
+                if let Some((pair, on)) = last.replace(now.clone()) {
+                    redone += (pair == now.0 && on != now.1) as usize;
+                }
             }
         }
         assert!(fixes > 0, "no placement exercised fix_uav_dl");
+        assert!(
+            redone > 0,
+            "no placement changed the first two UAVs' sectors on air"
+        );
     }
 
     #[test]
