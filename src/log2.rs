@@ -69,16 +69,20 @@ pub fn log2_1p(x: f64) -> f64 {
     }
 }
 
+/// The branch-free pass over everything, checking the domain on the way; redone value by
+/// value (the same bits where the pass was exact) if anything was outside it.
 #[inline(always)]
 fn bulk(xs: &[f64], out: &mut [f64]) {
     assert_eq!(xs.len(), out.len());
-    if !xs.iter().fold(true, |ok, &x| ok & in_domain(1.0 + x)) {
-        out.iter_mut().zip(xs).for_each(|(o, &x)| *o = log2_1p(x));
-        return;
+    let mut ok = true;
+    for (o, &x) in out.iter_mut().zip(xs) {
+        let y = 1.0 + x;
+        ok &= in_domain(y);
+        *o = log2_normal(y);
     }
-    out.iter_mut()
-        .zip(xs)
-        .for_each(|(o, &x)| *o = log2_normal(1.0 + x));
+    if !ok {
+        out.iter_mut().zip(xs).for_each(|(o, &x)| *o = log2_1p(x));
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
