@@ -30,6 +30,8 @@ pub struct Scratch {
     pair_of: Option<[usize; 2]>,
     /// The users attached to a UAV, ascending.
     uav_users: Vec<u32>,
+    /// The users the third UAV took over from `pair`, ascending (see `Best::take_over`).
+    taken: Vec<u32>,
     /// [u] `uav_dl_power` [linear].
     uav_dl: Vec<f64>,
     /// [u] its partial sum over the first two UAVs' sectors, for users on `pair`'s cell and
@@ -190,10 +192,46 @@ impl Best {
         copy(&mut self.gain, gain);
     }
 
-    /// `from`, with UAV m at candidate k wherever that UAV's RSRP is higher. With `LAST`
-    /// (no later UAV to compare against) the RSRP row is left as it was.
+    /// `pair`, with UAV m at candidate k wherever that UAV's RSRP is higher — `prefer`
+    /// from `pair`, as an update: these rows hold `pair` except for the users in `taken`,
+    /// whom the last candidate of UAV m took over; they are handed back, the users k takes
+    /// over listed in `taken` and moved. A few dozen users per placement instead of every
+    /// user's four rows; the RSRP row is not kept (no UAV comes after).
     #[inline(always)]
-    fn prefer<const LAST: bool>(&mut self, g: &PhaseGains, from: BestRows, m: usize, k: usize) {
+    fn take_over(
+        &mut self,
+        g: &PhaseGains,
+        pair: &Best,
+        (m, k): (usize, usize),
+        taken: &mut Vec<u32>,
+    ) {
+        for &u in taken.iter() {
+            let u = u as usize;
+            self.cell[u] = pair.cell[u];
+            self.p_ul[u] = pair.p_ul[u];
+            self.gain[u] = pair.gain[u];
+        }
+        let n = g.n_users;
+        // Strictly greater: ties stay on the cell found first, as in `associate`.
+        users_where(
+            &g.rsrp_uav_mw[k * n..][..n],
+            &pair.rsrp,
+            |r, best| r > best,
+            taken,
+        );
+        let base = (g.n_macro() + SECTORS * m) as u32;
+        for &u in taken.iter() {
+            let ku = k * n + u as usize;
+            let u = u as usize;
+            self.cell[u] = base + g.best_sector[ku];
+            self.p_ul[u] = g.p_ul_uav_mw[ku];
+            self.gain[u] = g.g_best_sector[ku];
+        }
+    }
+
+    /// `from`, with UAV m at candidate k wherever that UAV's RSRP is higher.
+    #[inline(always)]
+    fn prefer(&mut self, g: &PhaseGains, from: BestRows, m: usize, k: usize) {
         let n = g.n_users;
         self.cell.resize(n, 0);
         for v in [&mut self.rsrp, &mut self.p_ul, &mut self.gain] {
@@ -213,16 +251,16 @@ impl Best {
             &mut self.p_ul,
             &mut self.gain,
         );
-        prefer_rows::<LAST>(from, cand, base, out.0, out.1, out.2, out.3);
+        prefer_rows(from, cand, base, out.0, out.1, out.2, out.3);
     }
 }
 
 /// The loop of `Best::prefer`: `cand` holds the candidate's rows (its best sector in place
 /// of the cell), `base` its UAV's first cell. The outputs are parameters of their own for
-/// the reason `sinr_rows` gives; `rsrp` is not written with `LAST`.
+/// the reason `sinr_rows` gives.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn prefer_rows<const LAST: bool>(
+fn prefer_rows(
     (best, best_cell, best_p_ul, best_gain): BestRows,
     (r, sector, p_ul_k, gain_k): BestRows,
     base: u32,
@@ -243,9 +281,7 @@ fn prefer_rows<const LAST: bool>(
     for u in 0..n {
         // Strictly greater: ties stay on the cell found first, as in `associate`.
         let better = r[u] > best[u];
-        if !LAST {
-            rsrp[u] = if better { r[u] } else { best[u] };
-        }
+        rsrp[u] = if better { r[u] } else { best[u] };
         cell[u] = if better {
             base + sector[u]
         } else {
@@ -266,30 +302,48 @@ fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) 
         sc.pair_dl_of = None;
         match *cand {
             [] => sc.pair.assign(macro_rows(g)),
-            [k0] => sc.pair.prefer::<false>(g, macro_rows(g), 0, k0),
+            [k0] => sc.pair.prefer(g, macro_rows(g), 0, k0),
             [k0, k1, ..] => {
-                sc.first.prefer::<false>(g, macro_rows(g), 0, k0);
-                sc.pair.prefer::<false>(g, sc.first.rows(), 1, k1);
+                sc.first.prefer(g, macro_rows(g), 0, k0);
+                sc.pair.prefer(g, sc.first.rows(), 1, k1);
             }
         }
     }
     match cand.get(2) {
-        Some(&k) => sc.now.prefer::<true>(g, sc.pair.rows(), 2, k),
+        Some(&k) => {
+            if !reuse {
+                sc.now.assign(sc.pair.rows());
+                sc.taken.clear();
+            }
+            sc.now.take_over(g, &sc.pair, (2, k), &mut sc.taken);
+        }
         None => sc.now.assign(sc.pair.rows()),
     }
     uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
 }
 
-/// The users whose `cell` is a UAV cell, ascending: a mask of 64 users at a time (one
-/// vector compare), then its set bits.
+/// The users whose `cell` is a UAV cell, ascending.
 #[inline(always)]
 fn uav_users_of(nc: u32, cell: &[u32], out: &mut Vec<u32>) {
+    users_where(cell, cell, |c, _| c >= nc, out);
+}
+
+/// The users u for which `pick(a[u], b[u])`, ascending: a mask of 64 users at a time (vector
+/// compares, no branch per user), then its set bits.
+#[inline(always)]
+fn users_where<A: Copy, B: Copy>(
+    a: &[A],
+    b: &[B],
+    pick: impl Fn(A, B) -> bool,
+    out: &mut Vec<u32>,
+) {
     out.clear();
-    for (block, cells) in cell.chunks(64).enumerate() {
-        let mut mask = cells
+    for (block, (a, b)) in a.chunks(64).zip(b.chunks(64)).enumerate() {
+        let mut mask = a
             .iter()
+            .zip(b)
             .enumerate()
-            .fold(0u64, |m, (i, &c)| m | ((c >= nc) as u64) << i);
+            .fold(0u64, |m, (i, (&x, &y))| m | (pick(x, y) as u64) << i);
         while mask != 0 {
             out.push((64 * block) as u32 + mask.trailing_zeros());
             mask &= mask - 1;
