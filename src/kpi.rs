@@ -133,19 +133,26 @@ fn sort_along(keys: &mut [u64], order: &mut [u32]) {
 /// rather than branches (an exhausted part shows `UNSERVED`, which every served key beats).
 #[inline(always)]
 fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64; K] {
-    let mut head = [0usize; UAVS];
+    let [p0, p1, p2] = parts;
+    let at = |p: &[u64], i: usize| p.get(i).copied().unwrap_or(UNSERVED);
+    // The heads in locals, not an array indexed by the part taken: that index would make
+    // every step wait for a store and a load.
+    let (mut i0, mut i1, mut i2) = (0, 0, 0);
+    let (mut h0, mut h1, mut h2) = (at(p0, 0), at(p1, 0), at(p2, 0));
     let mut out = [0u64; K];
     let mut w = 0;
     for t in 0..=want[K - 1] {
-        let h: [u64; UAVS] =
-            std::array::from_fn(|r| parts[r].get(head[r]).copied().unwrap_or(UNSERVED));
-        let r01 = (h[1] < h[0]) as usize;
-        let r = if h[2] < h[r01] { 2 } else { r01 };
-        head[r] += 1;
+        // Ties go to the lower part, as a merge from the left takes them.
+        let take2 = h2 < h0.min(h1);
+        let take1 = !take2 & (h1 < h0);
+        let take0 = !take2 & !take1;
+        let next = if take2 { h2 } else { h0.min(h1) };
         while w < K && want[w] == t {
-            out[w] = h[r];
+            out[w] = next;
             w += 1;
         }
+        (i0, i1, i2) = (i0 + take0 as usize, i1 + take1 as usize, i2 + take2 as usize);
+        (h0, h1, h2) = (at(p0, i0), at(p1, i1), at(p2, i2));
     }
     out
 }
