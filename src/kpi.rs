@@ -151,7 +151,11 @@ fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64
             out[w] = next;
             w += 1;
         }
-        (i0, i1, i2) = (i0 + take0 as usize, i1 + take1 as usize, i2 + take2 as usize);
+        (i0, i1, i2) = (
+            i0 + take0 as usize,
+            i1 + take1 as usize,
+            i2 + take2 as usize,
+        );
         (h0, h1, h2) = (at(p0, i0), at(p1, i1), at(p2, i2));
     }
     out
