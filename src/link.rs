@@ -660,13 +660,19 @@ fn uav_dl_rows(
         let [a, b, c] = [0, 1, 2].map(|s| &rows[SECTORS * m + s][..n]);
         let sectors = a.iter().zip(b).zip(c);
         for ((p, &own), ((&ga, &gb), &gc)) in out.iter_mut().zip(cell).zip(sectors) {
-            let mut x = *p;
-            x += if own != j { ga } else { 0.0 };
-            x += if own != j + 1 { gb } else { 0.0 };
-            x += if own != j + 2 { gc } else { 0.0 };
-            *p = x;
+            *p = add_sectors(*p, own, j, [ga, gb, gc]);
         }
     }
+}
+
+/// `x` plus a UAV's three sector gains `g` (its cells j, j + 1, j + 2) in ascending order,
+/// leaving out the user's own cell `own` (adding 0.0 instead keeps the loop branch-free).
+#[inline(always)]
+fn add_sectors(mut x: f64, own: u32, j: u32, g: [f64; SECTORS]) -> f64 {
+    for (s, g) in (0u32..).zip(g) {
+        x += if own != j + s { g } else { 0.0 };
+    }
+    x
 }
 
 /// The third UAV's pass of `uav_dl_rows`, starting each user from its kept partial sum: the
@@ -684,15 +690,12 @@ fn third_uav_dl_rows(
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
     let (pair_cell, kept, taken, cell) = (&pair_cell[..n], &kept[..n], &taken[..n], &cell[..n]);
     for u in 0..n {
-        let mut x = if cell[u] == pair_cell[u] {
+        let start = if cell[u] == pair_cell[u] {
             kept[u]
         } else {
             taken[u]
         };
-        x += if cell[u] != j { a[u] } else { 0.0 };
-        x += if cell[u] != j + 1 { b[u] } else { 0.0 };
-        x += if cell[u] != j + 2 { c[u] } else { 0.0 };
-        out[u] = x;
+        out[u] = add_sectors(start, cell[u], j, [a[u], b[u], c[u]]);
     }
 }
 
@@ -1122,8 +1125,8 @@ mod tests {
 
     #[test]
     fn a_sweep_gives_what_single_evaluations_give() {
-        // `Sweep` keeps the first two UAVs' association across placements; runs of the third
-        // UAV and the jumps between them must give exactly the one-shot numbers. The
+        // `Sweep` keeps the first two UAVs' association and DL sums across placements; runs
+        // of the third UAV and the jumps between them must give exactly the one-shot numbers. The
         // 60-user case leaves macro cells without users (silent in the access slots) while
         // UAVs serve users, the case `fix_uav_dl` handles.
         let sixty = Scenario::from_toml("[users]\ncount = 60\n").unwrap();
@@ -1165,9 +1168,16 @@ mod tests {
         let p = Placements::new(&s);
         let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
         let mut sc = Scratch::default();
-        for i in (0..p.len()).step_by(997) {
+        // Runs of the third UAV (the pair kept, its users handed back and taken over), then
+        // jumps between pairs.
+        let mut last_pair = None;
+        let mut updates = 0;
+        for i in (0..300).chain((300..p.len()).step_by(997)) {
             let cand = global_candidates(&p, i);
-            associate_all(&g, &cand, &mut sc, false);
+            let reuse = last_pair == Some([cand[0], cand[1]]);
+            last_pair = Some([cand[0], cand[1]]);
+            updates += (reuse && !sc.taken.is_empty()) as usize;
+            associate_all(&g, &cand, &mut sc, reuse);
             let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(&g, &cand, u)).collect();
             let got: Vec<(u32, f64)> = sc
                 .now
@@ -1182,5 +1192,6 @@ mod tests {
                 .collect();
             assert_eq!(sc.uav_users, on_uav, "placement {i}");
         }
+        assert!(updates > 0, "no placement handed users back to the pair");
     }
 }
