@@ -3,14 +3,26 @@
 // src/gains.rs, cast to f32 on the host after their totals were summed in f64, so the
 // per-placement work stays "subtract what changed" exactly as on the CPU.
 //
-// Deviation from the CPU, and why: the CPU keeps each user's serving cell and UL power in a
-// per-thread buffer; here that would be 2 words per user per invocation (75 MB for `paper`),
-// so `associate` is recomputed in each pass over the users — it is three loads of the
-// (candidate, user) records the pass needs anyway.
+// Deviations from the CPU, and why:
+// - The CPU keeps each user's serving cell and UL power in a per-thread buffer; here that
+//   would be 2 words per user per invocation (75 MB for `paper`), so `associate` is
+//   recomputed in each pass over the users from the (candidate, user) rows the pass loads
+//   anyway.
+// - The host orders the users: the MC users region by region, then the other users some
+//   candidate can take, then the users no candidate can take (`blocks`). Those last never
+//   change cell, so the first pass skips them (their cell counts and their UL2 power at the
+//   candidates' sectors are the host's sums) and the second pass gives them the macro-user
+//   formulas only; each MC region's users are one loop, whose region is known.
+// - Storage loads are the expensive instruction on software adapters (Mesa's llvmpipe loads
+//   lane by lane, in branches not taken too), so what a pass needs of a user or of a
+//   (candidate, user) pair is one 16-byte row, the per-cell terms of the rates are tables in
+//   private memory, and the silent cells are lists (usually empty) rather than a test per
+//   cell and user.
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> users: array<GpuUser>;
-@group(0) @binding(2) var<storage, read> g_mu: array<f32>;
+// g_mu of user u and macro cell c at [u * MACRO_ROWS + c / 4][c % 4].
+@group(0) @binding(2) var<storage, read> g_um: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> cand_users: array<GpuCandUser>;
 @group(0) @binding(4) var<storage, read> cands: array<GpuCand>;
 @group(0) @binding(5) var<storage, read> g_bh: array<f32>;
@@ -20,19 +32,26 @@
 
 // Rate of a dropped user (rates are never negative).
 const DROPPED: f32 = -1.0;
+// vec4 rows of g_um per user (MAX_MACRO padded to 24).
+const MACRO_ROWS: u32 = 6u;
 
 // Per-invocation state, private rather than passed by value so that no function copies the
-// arrays. `Load` and `UlInterference` of link.rs.
+// arrays. `Load`, `UlInterference` and `Silent` of link.rs.
 var<private> cand: array<u32, 3>;
 var<private> n_macro_load: array<u32, 21>;
 var<private> n_uav_load: array<u32, 9>;
 var<private> b_load: array<u32, 3>;
 var<private> b_donor: array<u32, 21>;
-var<private> i1: array<f32, 21>;
-var<private> i2: array<f32, 21>;
+// UL1 and UL2 interference at macro cell c: [c / 4][c % 4] (rows of four for `ul_move`).
+var<private> i1: array<vec4<f32>, 6>;
+var<private> i2: array<vec4<f32>, 6>;
 var<private> i2_uav: array<f32, 9>;
-// The current user's three (candidate, user) records.
-var<private> cu: array<GpuCandUser, 3>;
+var<private> silent_access: array<u32, 21>;
+var<private> n_silent_access: u32;
+var<private> silent_backhaul: array<u32, 21>;
+var<private> n_silent_backhaul: u32;
+// The current user's row (g_au of sectors 0..2, biased RSRP) of each UAV's candidate.
+var<private> cu: array<vec4<f32>, 3>;
 
 struct Backhaul {
     sinr_dl: f32,
@@ -41,6 +60,14 @@ struct Backhaul {
     rate_ul: f32,
 }
 var<private> bh: array<Backhaul, 3>;
+
+// What a user's rates need of its cell, one row per cell so that a user reads one.
+// Macro cell: share1, share2, 1 / (share1 (I1 + N)), 1 / (share2 (I2 + N)).
+var<private> macro_cell: array<vec4<f32>, 21>;
+// UAV cell: share, 1 / (share (I2 + N)), DL and UL backhaul rate per user of its UAV.
+var<private> uav_cell: array<vec4<f32>, 9>;
+// Bit m: UAV m's DL (UL) backhaul SINR is below the drop threshold.
+var<private> bh_dropped: vec2<u32>;
 
 struct Assoc {
     cell: u32,
@@ -54,11 +81,19 @@ fn drop_sinr() -> f32 { return P.power.w; }
 fn bandwidth_hz() -> f32 { return P.band.x; }
 
 fn g_mu_at(c: u32, u: u32) -> f32 {
-    return g_mu[c * P.n_users + u];
+    return g_um[u * MACRO_ROWS + c / 4u][c % 4u];
 }
 
 fn g_bh_at(k: u32, c: u32) -> f32 {
     return g_bh[k * P.n_macro + c];
+}
+
+fn i1_at(c: u32) -> f32 {
+    return i1[c / 4u][c % 4u];
+}
+
+fn i2_at(c: u32) -> f32 {
+    return i2[c / 4u][c % 4u];
 }
 
 fn ul_macro_users_mw(c: u32) -> f32 {
@@ -73,35 +108,40 @@ fn active_backhaul(c: u32) -> bool {
     return n_macro_load[c] > 0u || b_donor[c] > 0u;
 }
 
+fn cand_user(m: u32, u: u32) -> u32 {
+    return cand[m] * P.n_users + u;
+}
+
 fn load_cand_users(u: u32) {
     for (var m = 0u; m < UAVS; m++) {
-        cu[m] = cand_users[cand[m] * P.n_users + u];
+        cu[m] = cand_users[cand_user(m, u)].gain_rsrp;
     }
 }
 
+// Branch-free: both sides of a branch run on a SIMD adapter whenever its lanes disagree.
 fn spectral_efficiency(sinr: f32, dir: u32) -> f32 {
     let shannon = log2(1.0 + sinr);
-    if P.truncated == 0u {
-        return shannon;
-    }
-    if sinr < P.trunc_att_min[2u + dir] {
-        return 0.0;
-    }
-    return min(P.trunc_att_min[dir] * shannon, P.trunc_max[dir]);
+    let truncated = select(min(P.trunc_att_min[dir] * shannon, P.trunc_max[dir]), 0.0,
+                           sinr < P.trunc_att_min[2u + dir]);
+    return select(truncated, shannon, P.truncated == 0u);
 }
 
-// Needs load_cand_users(u) first.
-fn associate(usr: GpuUser) -> Assoc {
-    var best = usr.rsrp_macro_mw;
-    var a = Assoc(usr.best_macro, usr.p_ul_macro_mw);
+// Needs load_cand_users(u) first. The winner's UL power and sector are read for the winner
+// only.
+fn associate(u: u32, usr: vec4<f32>, best_macro: u32) -> Assoc {
+    var best = usr.x;
+    var won = UAVS;
     for (var m = 0u; m < UAVS; m++) {
-        let x = cu[m];
-        if x.rsrp_uav_mw > best {
-            best = x.rsrp_uav_mw;
-            a = Assoc(P.n_macro + SECTORS * m + x.best_sector, x.p_ul_uav_mw);
+        if cu[m].w > best {
+            best = cu[m].w;
+            won = m;
         }
     }
-    return a;
+    if won == UAVS {
+        return Assoc(best_macro, usr.z);
+    }
+    let x = cand_user(won, u);
+    return Assoc(P.n_macro + SECTORS * won + cand_users[x].best_sector, cand_users[x].p_ul_uav_mw);
 }
 
 // Users per cell were counted by the pass over the users in `ul_interference`; this books
@@ -116,48 +156,81 @@ fn cell_load() {
     }
 }
 
-// One pass over the users does the cell counts of `cell_load` and both UL sums of link.rs:
-// the macro receivers (start from the host's totals, move the UAV users) and the UAV sectors
-// (every user outside the sector). Neither per-user sum needs the loads, only the final
-// backhaul terms and the activity mask do, so the CPU's two passes become one here.
-fn ul_interference() {
-    let nc = P.n_macro;
-    for (var v = 0u; v < MAX_MACRO; v++) {
-        i1[v] = select(0.0, ul_macro_users_mw(v), v < nc);
-        i2[v] = i1[v];
-        n_macro_load[v] = 0u;
-    }
-    for (var j = 0u; j < UAV_CELLS; j++) {
-        i2_uav[j] = 0.0;
-        n_uav_load[j] = 0u;
-    }
-    for (var u = 0u; u < P.n_users; u++) {
-        let usr = users[u];
-        load_cand_users(u);
-        let a = associate(usr);
-        if a.cell < nc {
-            n_macro_load[a.cell] += 1u;
-        } else {
-            n_uav_load[a.cell - nc] += 1u;
-        }
-        if a.cell >= nc {
-            for (var v = 0u; v < MAX_MACRO; v++) {
-                if v < nc {
-                    let gv = g_mu_at(v, u);
-                    if usr.best_macro != v {
-                        let t = usr.p_ul_macro_mw * gv;
-                        i1[v] -= t;
-                        i2[v] -= t;
-                    }
-                    i2[v] += a.p_ul * gv;
-                }
+// The macro cells silent in the backhaul and in the access slots, as lists (`Silent`).
+fn silent_cells() {
+    n_silent_access = 0u;
+    n_silent_backhaul = 0u;
+    for (var c = 0u; c < MAX_MACRO; c++) {
+        if c < P.n_macro {
+            if !active_access(c) {
+                silent_access[n_silent_access] = c;
+                n_silent_access += 1u;
+            }
+            if !active_backhaul(c) {
+                silent_backhaul[n_silent_backhaul] = c;
+                n_silent_backhaul += 1u;
             }
         }
+    }
+}
+
+// Moves a user from its macro power `p_macro` to its UAV power `p_uav` in the UL sums of
+// macro cells 4r..4r+3 (both 0 for a macro user: branch-free, since SIMD adapters run a
+// branch anyway, masked, at a higher cost): it leaves UL1 and changes power in UL2, except
+// at its own best macro cell, whose totals never held it. Padded cells have gain 0.
+fn ul_move(r: u32, u: u32, best_macro: u32, p_macro: f32, p_uav: f32) {
+    let g = g_um[u * MACRO_ROWS + r];
+    let cells = vec4<u32>(4u * r) + vec4<u32>(0u, 1u, 2u, 3u);
+    let t = select(vec4<f32>(p_macro), vec4<f32>(0.0), cells == vec4<u32>(best_macro)) * g;
+    i1[r] -= t;
+    i2[r] += p_uav * g - t;
+}
+
+// One pass over the users that can be on a UAV does the cell counts of `cell_load` and both
+// UL sums of link.rs: the macro receivers (start from the host's totals, move the UAV users)
+// and the UAV sectors (every user outside the sector; the users the pass skips are the
+// host's sum). Neither per-user sum needs the loads, only the final backhaul terms and the
+// activity mask do, so the CPU's two passes become one here.
+fn ul_interference() {
+    let nc = P.n_macro;
+    for (var r = 0u; r < MACRO_ROWS; r++) {
+        i1[r] = P.ul_macro_users[r];
+        i2[r] = i1[r];
+    }
+    for (var v = 0u; v < MAX_MACRO; v++) {
+        n_macro_load[v] = P.macro_base[v / 4u][v % 4u];
+    }
+    for (var m = 0u; m < UAVS; m++) {
+        let rest = cands[cand[m]].ul_rest_mw;
+        for (var s = 0u; s < SECTORS; s++) {
+            i2_uav[SECTORS * m + s] = rest[s];
+            n_uav_load[SECTORS * m + s] = 0u;
+        }
+    }
+    for (var u = 0u; u < P.blocks.x; u++) {
+        let usr = users[u].macro_mw;
+        let best_macro = users[u].best_macro;
+        load_cand_users(u);
+        let a = associate(u, usr, best_macro);
+        let on_uav = a.cell >= nc;
+        if on_uav {
+            n_uav_load[a.cell - nc] += 1u;
+        } else {
+            n_macro_load[a.cell] += 1u;
+        }
+        let p_uav = select(0.0, a.p_ul, on_uav);
+        let p_macro = select(0.0, usr.z, on_uav);
+        // Six calls, not a loop: a loop the compiler keeps would index i1 and i2 at run time.
+        ul_move(0u, u, best_macro, p_macro, p_uav);
+        ul_move(1u, u, best_macro, p_macro, p_uav);
+        ul_move(2u, u, best_macro, p_macro, p_uav);
+        ul_move(3u, u, best_macro, p_macro, p_uav);
+        ul_move(4u, u, best_macro, p_macro, p_uav);
+        ul_move(5u, u, best_macro, p_macro, p_uav);
+        let own = a.cell - nc;
         for (var m = 0u; m < UAVS; m++) {
             for (var s = 0u; s < SECTORS; s++) {
-                if nc + SECTORS * m + s != a.cell {
-                    i2_uav[SECTORS * m + s] += a.p_ul * cu[m].g_au[s];
-                }
+                i2_uav[SECTORS * m + s] += select(a.p_ul * cu[m][s], 0.0, own == SECTORS * m + s);
             }
         }
     }
@@ -170,7 +243,7 @@ fn ul_interference() {
         let c = cands[k];
         for (var v = 0u; v < nc; v++) {
             if v != c.donor {
-                i1[v] += c.p_bh_ul_mw * g_bh_at(k, v);
+                i1[v / 4u][v % 4u] += c.p_bh_ul_mw * g_bh_at(k, v);
             }
         }
     }
@@ -197,7 +270,7 @@ fn backhaul(m: u32) -> Backhaul {
     }
     let sinr_dl = s / (i + noise_mw());
     let share = f32(b_load[m]) / f32(n_macro_load[d] + b_donor[d]);
-    let sinr_ul = c.p_bh_ul_mw * g_bh_at(k, d) / (share * (i1[d] + noise_mw()));
+    let sinr_ul = c.p_bh_ul_mw * g_bh_at(k, d) / (share * (i1_at(d) + noise_mw()));
     let w = bandwidth_hz();
     return Backhaul(
         sinr_dl,
@@ -207,31 +280,55 @@ fn backhaul(m: u32) -> Backhaul {
     );
 }
 
+// The per-cell rows of the rates (`macro_cell`, `uav_cell`, `bh_dropped`), after the loads,
+// the UL sums and the backhaul are known. A cell without users gets finite values nobody
+// reads.
+fn cell_rows() {
+    let n0 = noise_mw();
+    for (var c = 0u; c < MAX_MACRO; c++) {
+        let share1 = 1.0 / f32(max(n_macro_load[c] + b_donor[c], 1u));
+        let share2 = 1.0 / f32(max(n_macro_load[c], 1u));
+        macro_cell[c] = vec4<f32>(share1, share2, 1.0 / (share1 * (i1_at(c) + n0)), 1.0 / (share2 * (i2_at(c) + n0)));
+    }
+    bh_dropped = vec2<u32>(0u, 0u);
+    for (var m = 0u; m < UAVS; m++) {
+        let b = bh[m];
+        let per_user = f32(max(b_load[m], 1u));
+        bh_dropped.x |= select(0u, 1u << m, b.sinr_dl < drop_sinr());
+        bh_dropped.y |= select(0u, 1u << m, b.sinr_ul < drop_sinr());
+        for (var s = 0u; s < SECTORS; s++) {
+            let j = SECTORS * m + s;
+            let share = 1.0 / f32(max(n_uav_load[j], 1u));
+            uav_cell[j] = vec4<f32>(share, 1.0 / (share * (i2_uav[j] + n0)), b.rate_dl / per_user, b.rate_ul / per_user);
+        }
+    }
+}
+
 // DL power at user `u` from the macro cells on air [mW], for the three slots link.rs asks
-// `macro_dl_power` for, in one pass over the cells (three passes cost three times the loads):
-// x = DL1 without the best macro (cells silent in the backhaul slots removed), y = DL2
-// without the best macro, z = DL2 with it (cells without users removed).
-fn macro_dl_power(u: u32, usr: GpuUser) -> vec3<f32> {
+// `macro_dl_power` for: x = DL1 without the best macro (cells silent in the backhaul slots
+// removed), y = DL2 without the best macro, z = DL2 with it (cells without users removed).
+// `usr` is the user's `macro_mw` row.
+fn macro_dl_power(u: u32, usr: vec4<f32>, best_macro: u32) -> vec3<f32> {
     var silent_bh = 0.0;
     var silent_acc = 0.0;
     var best_silent = 0.0;
-    for (var c = 0u; c < MAX_MACRO; c++) {
-        if c < P.n_macro {
-            let acc = !active_access(c);
-            let bh = !active_backhaul(c);
-            if acc || bh {
-                let p = p_macro_mw() * g_mu_at(c, u);
-                if c == usr.best_macro {
-                    best_silent = select(0.0, p, acc);
-                } else {
-                    silent_bh += select(0.0, p, bh);
-                    silent_acc += select(0.0, p, acc);
-                }
-            }
+    for (var t = 0u; t < n_silent_access; t++) {
+        let c = silent_access[t];
+        let p = p_macro_mw() * g_mu_at(c, u);
+        if c == best_macro {
+            best_silent = p;
+        } else {
+            silent_acc += p;
         }
     }
-    let other = usr.dl_other_macro_mw;
-    return vec3<f32>(other - silent_bh, other - silent_acc, other + usr.rsrp_macro_mw - silent_acc - best_silent);
+    for (var t = 0u; t < n_silent_backhaul; t++) {
+        let c = silent_backhaul[t];
+        if c != best_macro {
+            silent_bh += p_macro_mw() * g_mu_at(c, u);
+        }
+    }
+    let other = usr.y;
+    return vec3<f32>(other - silent_bh, other - silent_acc, other + usr.x - silent_acc - best_silent);
 }
 
 // Needs load_cand_users(u) first; `own` is a UAV cell index or UAV_CELLS for none.
@@ -241,61 +338,94 @@ fn uav_dl_power(own: u32) -> f32 {
         for (var s = 0u; s < SECTORS; s++) {
             let j = SECTORS * m + s;
             if j != own && n_uav_load[j] > 0u {
-                p += p_uav_mw() * cu[m].g_au[s];
+                p += p_uav_mw() * cu[m][s];
             }
         }
     }
     return p;
 }
 
-// (DL, UL) rate [bit/s], DROPPED when dropped.
-// `pm` = macro_dl_power(u), `pu` = uav_dl_power(none): computed once before the branch,
-// since a SIMD lane group runs both branches whenever its placements disagree.
-fn macro_user_rates(u: u32, usr: GpuUser, c: u32, p_ul: f32, pm: vec3<f32>, pu: f32) -> vec2<f32> {
-    let w = bandwidth_hz();
+// SINRs [linear] of a user on its best macro cell `c` in DL1, DL2, UL1, UL2; `usr` is its
+// `macro_mw` row, `pm` = macro_dl_power, `pu` = uav_dl_power(none).
+fn macro_user_sinrs(usr: vec4<f32>, c: u32, pm: vec3<f32>, pu: f32) -> vec4<f32> {
     let n0 = noise_mw();
-    let s = usr.rsrp_macro_mw;
-    let i_dl1 = pm.x;
-    let i_dl2 = pm.y + pu;
-    let sinr1 = s / (i_dl1 + n0);
-    let sinr2 = s / (i_dl2 + n0);
-    let share1 = 1.0 / f32(n_macro_load[c] + b_donor[c]);
-    let share2 = 1.0 / f32(n_macro_load[c]);
-    var r = vec2<f32>(DROPPED, DROPPED);
-    if min(sinr1, sinr2) >= drop_sinr() {
-        r.x = w * (P.tdd.x * share1 * spectral_efficiency(sinr1, 0u) + P.tdd.y * share2 * spectral_efficiency(sinr2, 0u));
-    }
-    let rx = p_ul * g_mu_at(c, u);
-    let ul1 = rx / (share1 * (i1[c] + n0));
-    let ul2 = rx / (share2 * (i2[c] + n0));
-    if min(ul1, ul2) >= drop_sinr() {
-        r.y = w * (P.tdd.z * share1 * spectral_efficiency(ul1, 1u) + P.tdd.w * share2 * spectral_efficiency(ul2, 1u));
-    }
-    return r;
+    let k = macro_cell[c];
+    return vec4<f32>(usr.x / (pm.x + n0), usr.x / (pm.y + pu + n0), usr.w * k.z, usr.w * k.w);
 }
 
-// Needs load_cand_users(u) first; `j` the UAV cell (3m + s); `pm` = macro_dl_power(u),
-// `pu` = uav_dl_power(j).
-fn uav_user_rates(u: u32, usr: GpuUser, j: u32, p_ul: f32, pm: vec3<f32>, pu: f32) -> vec2<f32> {
+// DL2 and UL2 SINRs [linear] of a user on UAV cell `j` (3m + s); needs load_cand_users(u)
+// first; `pm` = macro_dl_power(u), `pu` = uav_dl_power(j).
+fn uav_user_sinrs(j: u32, p_ul: f32, pm: vec3<f32>, pu: f32) -> vec2<f32> {
+    let gain = cu[j / SECTORS][j % SECTORS];
+    return vec2<f32>(p_uav_mw() * gain / (pm.z + pu + noise_mw()), p_ul * gain * uav_cell[j].y);
+}
+
+// `spectral_efficiency` of the four slots' SINRs (DL1, DL2, UL1, UL2).
+fn spectral_efficiencies(x: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(
+        spectral_efficiency(x.x, 0u),
+        spectral_efficiency(x.y, 0u),
+        spectral_efficiency(x.z, 1u),
+        spectral_efficiency(x.w, 1u),
+    );
+}
+
+// (DL, UL) rate [bit/s] of a user on its best macro cell `c` from its four SINRs `x` and
+// their spectral efficiencies `se`, DROPPED when dropped.
+fn macro_user_rates(c: u32, x: vec4<f32>, se: vec4<f32>) -> vec2<f32> {
     let w = bandwidth_hz();
-    let n0 = noise_mw();
-    let m = j / SECTORS;
-    let s = j % SECTORS;
-    let gain = cu[m].g_au[s];
-    let b = bh[m];
-    let i_dl = pm.z + pu;
-    let sinr_dl = p_uav_mw() * gain / (i_dl + n0);
-    let share = 1.0 / f32(n_uav_load[j]);
-    let per_user = f32(b_load[m]);
-    var r = vec2<f32>(DROPPED, DROPPED);
-    if sinr_dl >= drop_sinr() && b.sinr_dl >= drop_sinr() {
-        r.x = min(P.tdd.y * w * share * spectral_efficiency(sinr_dl, 0u), b.rate_dl / per_user);
-    }
-    let sinr_ul = p_ul * gain / (share * (i2_uav[j] + n0));
-    if sinr_ul >= drop_sinr() && b.sinr_ul >= drop_sinr() {
-        r.y = min(P.tdd.w * w * share * spectral_efficiency(sinr_ul, 1u), b.rate_ul / per_user);
-    }
-    return r;
+    let k = macro_cell[c];
+    let dl = w * (P.tdd.x * k.x * se.x + P.tdd.y * k.y * se.y);
+    let ul = w * (P.tdd.z * k.x * se.z + P.tdd.w * k.y * se.w);
+    return vec2<f32>(
+        select(DROPPED, dl, min(x.x, x.y) >= drop_sinr()),
+        select(DROPPED, ul, min(x.z, x.w) >= drop_sinr()),
+    );
+}
+
+// (DL, UL) rate [bit/s] of a user on UAV cell `j` from its DL2 and UL2 SINRs `x` and their
+// spectral efficiencies `se`: min(access, backhaul per user), DROPPED when dropped.
+fn uav_user_rates(j: u32, x: vec2<f32>, se: vec2<f32>) -> vec2<f32> {
+    let w = bandwidth_hz();
+    let c = uav_cell[j];
+    let dl = min(P.tdd.y * w * c.x * se.x, c.z);
+    let ul = min(P.tdd.w * w * c.x * se.y, c.w);
+    let bit = 1u << (j / SECTORS);
+    return vec2<f32>(
+        select(DROPPED, dl, x.x >= drop_sinr() && (bh_dropped.x & bit) == 0u),
+        select(DROPPED, ul, x.y >= drop_sinr() && (bh_dropped.y & bit) == 0u),
+    );
+}
+
+// (DL, UL) rate [Mbps] of a user of the first pass's block: either cell kind. One log2 per
+// slot the user is served in, not one per formula: a UAV user's DL2 and UL2 take the slots
+// of a macro user's.
+fn user_rates(u: u32) -> vec2<f32> {
+    let nc = P.n_macro;
+    let usr = users[u].macro_mw;
+    let best_macro = users[u].best_macro;
+    load_cand_users(u);
+    let a = associate(u, usr, best_macro);
+    let on_uav = a.cell >= nc;
+    let j = min(a.cell - nc, UAV_CELLS - 1u);
+    let pm = macro_dl_power(u, usr, best_macro);
+    let pu = uav_dl_power(select(UAV_CELLS, j, on_uav));
+    let xm = macro_user_sinrs(usr, best_macro, pm, pu);
+    let xu = uav_user_sinrs(j, a.p_ul, pm, pu);
+    let x = select(xm, vec4<f32>(xm.x, xu.x, xm.z, xu.y), on_uav);
+    let se = spectral_efficiencies(x);
+    let rates = select(macro_user_rates(best_macro, x, se), uav_user_rates(j, x.yw, se.yw), on_uav);
+    return rates / 1e6;
+}
+
+// `user_rates` of a user no candidate can take: always on its best macro cell.
+fn macro_only_user_rates(u: u32) -> vec2<f32> {
+    let usr = users[u].macro_mw;
+    let best_macro = users[u].best_macro;
+    load_cand_users(u);
+    let pm = macro_dl_power(u, usr, best_macro);
+    let x = macro_user_sinrs(usr, best_macro, pm, uav_dl_power(UAV_CELLS));
+    return macro_user_rates(best_macro, x, spectral_efficiencies(x)) / 1e6;
 }
 
 // Heapsort of scratch[base .. base + n], ascending: in place, no recursion, O(n log n) for
@@ -438,66 +568,63 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var m = 0u; m < UAVS; m++) {
         bh[m] = backhaul(m);
     }
+    silent_cells();
+    cell_rows();
 
-    let nc = P.n_macro;
     let base_dl = i * P.scratch_stride;
     let base_ul = base_dl + P.n_mc;
-    // Per region R1..R3 (index r - 1): users, dropped DL / UL, served DL / UL.
-    var n_users_r = array<u32, 3>(0u, 0u, 0u);
+    var o: GpuKpis;
+    // Per region R1..R3 (index r - 1): dropped DL / UL, served DL / UL.
     var dropped_dl = array<u32, 3>(0u, 0u, 0u);
     var dropped_ul = array<u32, 3>(0u, 0u, 0u);
     var served_dl = array<u32, 3>(0u, 0u, 0u);
     var served_ul = array<u32, 3>(0u, 0u, 0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
-    for (var u = 0u; u < P.n_users; u++) {
-        let usr = users[u];
-        load_cand_users(u);
-        let a = associate(usr);
-        let on_uav = a.cell >= nc;
-        let pm = macro_dl_power(u, usr);
-        let pu = uav_dl_power(select(UAV_CELLS, a.cell - nc, on_uav));
-        var rates: vec2<f32>;
-        if on_uav {
-            rates = uav_user_rates(u, usr, a.cell - nc, a.p_ul, pm, pu);
-        } else {
-            rates = macro_user_rates(u, usr, a.cell, a.p_ul, pm, pu);
-        }
-        let dl = rates.x / 1e6;
-        let ul = rates.y / 1e6;
-        sum_dl = kahan_add(sum_dl, max(dl, 0.0));
-        sum_ul = kahan_add(sum_ul, max(ul, 0.0));
-        if usr.region > 0u {
-            let r = usr.region - 1u;
-            n_users_r[r] += 1u;
-            if rates.x < 0.0 {
-                dropped_dl[r] += 1u;
-            } else {
-                scratch[base_dl + P.seg_start[r] + served_dl[r]] = dl;
-                served_dl[r] += 1u;
+    for (var r = 0u; r < 3u; r++) {
+        let start = P.seg_start[r];
+        var n_dl = 0u;
+        var n_ul = 0u;
+        for (var u = start; u < start + P.seg_len[r]; u++) {
+            let rates = user_rates(u);
+            sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
+            sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
+            if rates.x >= 0.0 {
+                scratch[base_dl + start + n_dl] = rates.x;
+                n_dl += 1u;
             }
-            if rates.y < 0.0 {
-                dropped_ul[r] += 1u;
-            } else {
-                scratch[base_ul + P.seg_start[r] + served_ul[r]] = ul;
-                served_ul[r] += 1u;
+            if rates.y >= 0.0 {
+                scratch[base_ul + start + n_ul] = rates.y;
+                n_ul += 1u;
             }
         }
+        let n = P.seg_len[r];
+        served_dl[r] = n_dl;
+        served_ul[r] = n_ul;
+        dropped_dl[r] = n - n_dl;
+        dropped_ul[r] = n - n_ul;
+        sort_segment(base_dl + start, n_dl);
+        sort_segment(base_ul + start, n_ul);
+        let nf = f32(max(n, 1u));
+        o.region[r][0] = f32(n - n_dl) / nf;
+        o.region[r][1] = f32(n - n_ul) / nf;
+        o.region[r][2] = percentile(base_dl + start, n_dl, 5u);
+        o.region[r][3] = percentile(base_ul + start, n_ul, 5u);
+        o.region[r][4] = percentile(base_dl + start, n_dl, 50u);
+        o.region[r][5] = percentile(base_ul + start, n_ul, 50u);
+    }
+    for (var u = P.n_mc; u < P.blocks.x; u++) {
+        let rates = user_rates(u);
+        sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
+        sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
+    }
+    for (var u = P.blocks.x; u < P.n_users; u++) {
+        let rates = macro_only_user_rates(u);
+        sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
+        sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
     }
 
-    var o: GpuKpis;
-    for (var r = 0u; r < 3u; r++) {
-        sort_segment(base_dl + P.seg_start[r], served_dl[r]);
-        sort_segment(base_ul + P.seg_start[r], served_ul[r]);
-        let n = f32(max(n_users_r[r], 1u));
-        o.region[r][0] = f32(dropped_dl[r]) / n;
-        o.region[r][1] = f32(dropped_ul[r]) / n;
-        o.region[r][2] = percentile(base_dl + P.seg_start[r], served_dl[r], 5u);
-        o.region[r][3] = percentile(base_ul + P.seg_start[r], served_ul[r], 5u);
-        o.region[r][4] = percentile(base_dl + P.seg_start[r], served_dl[r], 50u);
-        o.region[r][5] = percentile(base_ul + P.seg_start[r], served_ul[r], 50u);
-    }
-    let n_mc = f32(max(n_users_r[0] + n_users_r[1] + n_users_r[2], 1u));
+    let n_mc = f32(max(P.n_mc, 1u));
     o.mc[0] = f32(dropped_dl[0] + dropped_dl[1] + dropped_dl[2]) / n_mc;
     o.mc[1] = f32(dropped_ul[0] + dropped_ul[1] + dropped_ul[2]) / n_mc;
     o.mc[2] = merged_percentile(base_dl, served_dl, 5u);

@@ -7,7 +7,7 @@ const UAVS: u32 = 3u;
 const UAV_CELLS: u32 = 9u;
 const MAX_MACRO: u32 = 21u;
 
-// Kept in sync with src/backend/gpu_types.rs `Params` (384 bytes).
+// Kept in sync with src/backend/gpu_types.rs `Params` (496 bytes).
 struct Params {
     n_users: u32,
     n_macro: u32,
@@ -38,29 +38,42 @@ struct Params {
     trunc_max: vec4<f32>,
     ul_macro_users: array<vec4<f32>, 6>,
     macro_ids: array<vec4<u32>, 6>,
+    // Users the first pass visits (x), the others (y = n_users - x), -, -.
+    blocks: vec4<u32>,
+    // Users outside the first pass per best macro cell c, at row c/4, lane c%4.
+    macro_base: array<vec4<u32>, 6>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuUser` (20 bytes).
+// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One vec4 so that one
+// load brings what every pass needs; the shader reads fields, never the whole struct.
 struct GpuUser {
-    rsrp_macro_mw: f32,
-    dl_other_macro_mw: f32,
-    p_ul_macro_mw: f32,
+    // rsrp_macro_mw, dl_other_macro_mw, p_ul_macro_mw, UL power received at the best macro
+    // cell from its macro power (p_ul_macro_mw · g_mu) [mW]
+    macro_mw: vec4<f32>,
     best_macro: u32,
-    region: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuCandUser` (24 bytes).
+// Kept in sync with src/backend/gpu_types.rs `GpuCandUser` (32 bytes).
 struct GpuCandUser {
-    g_au: array<f32, 3>,
+    // g_au of sectors 0..2 [linear], biased RSRP of the best sector [mW]
+    gain_rsrp: vec4<f32>,
     p_ul_uav_mw: f32,
-    rsrp_uav_mw: f32,
     best_sector: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuCand` (8 bytes).
+// Kept in sync with src/backend/gpu_types.rs `GpuCand` (32 bytes).
 struct GpuCand {
+    // UL2 power at sector 0..2 from the users the first pass skips, at macro power [mW]
+    ul_rest_mw: vec4<f32>,
     donor: u32,
     p_bh_ul_mw: f32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // Kept in sync with src/backend/gpu_types.rs `GpuKpis` (144 bytes). Kpis in the order

@@ -701,7 +701,7 @@ impl GpuEvaluator {
         let total = p.len();
         let chunk = self.chunk_len(ctx, inputs.scratch_stride).min(total);
         let users = ctx.storage("users", bytemuck::cast_slice(&inputs.users))?;
-        let g_mu = ctx.storage("g_mu", bytemuck::cast_slice(&inputs.g_mu))?;
+        let g_um = ctx.storage("g_um", bytemuck::cast_slice(&inputs.g_um))?;
         let cand_users = ctx.storage("cand_users", bytemuck::cast_slice(&inputs.cand_users))?;
         let cands = ctx.storage("cands", bytemuck::cast_slice(&inputs.cands))?;
         let g_bh = ctx.storage("g_bh", bytemuck::cast_slice(&inputs.g_bh))?;
@@ -741,7 +741,7 @@ impl GpuEvaluator {
                     },
                     wgpu::BindGroupEntry {
                         binding: 2,
-                        resource: g_mu.as_entire_binding(),
+                        resource: g_um.as_entire_binding(),
                     },
                     wgpu::BindGroupEntry {
                         binding: 3,
@@ -835,7 +835,7 @@ struct PhaseInputs {
     params: Params,
     scratch_stride: usize,
     users: Vec<GpuUser>,
-    g_mu: Vec<f32>,
+    g_um: Vec<[f32; 4]>,
     cand_users: Vec<GpuCandUser>,
     cands: Vec<GpuCand>,
     g_bh: Vec<f32>,
@@ -854,6 +854,7 @@ impl PhaseInputs {
             return Err(Error::Gpu("the scenario exceeds 32-bit indices".into()));
         }
         let kc = &g.consts;
+        let order = visit_order(g);
         let mut seg_len = [0u32; 4];
         for r in &g.region {
             if *r > 0 {
@@ -868,6 +869,12 @@ impl PhaseInputs {
                 std::array::from_fn(|l| v.get(4 * r + l).map_or(0.0, |x| *x as f32))
             })
         };
+        let rest = &order.users[order.first_pass..];
+        let mut macro_base = [[0u32; 4]; 6];
+        for &u in rest {
+            let c = g.best_macro[u] as usize;
+            macro_base[c / 4][c % 4] += 1;
+        }
         let params = Params {
             n_users: n as u32,
             n_macro: nc as u32,
@@ -903,33 +910,58 @@ impl PhaseInputs {
             macro_ids: std::array::from_fn(|r| {
                 std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))
             }),
+            blocks: [order.first_pass as u32, (n - order.first_pass) as u32, 0, 0],
+            macro_base,
         };
-        let users = (0..n)
-            .map(|u| GpuUser {
-                rsrp_macro_mw: g.rsrp_macro_mw[u] as f32,
-                dl_other_macro_mw: g.dl_other_macro_mw[u] as f32,
-                p_ul_macro_mw: g.p_ul_macro_mw[u] as f32,
-                best_macro: g.best_macro[u],
-                region: g.region[u],
+        let users = order
+            .users
+            .iter()
+            .map(|&u| {
+                let b = g.best_macro[u];
+                let rx = g.p_ul_macro_mw[u] * g.g_mu(b as usize, u);
+                GpuUser {
+                    macro_mw: [
+                        g.rsrp_macro_mw[u],
+                        g.dl_other_macro_mw[u],
+                        g.p_ul_macro_mw[u],
+                        rx,
+                    ]
+                    .map(|x| x as f32),
+                    best_macro: b,
+                    _pad: [0; 3],
+                }
             })
             .collect();
+        let mut g_um = Vec::with_capacity(n * MACRO_ROWS);
+        for &u in &order.users {
+            g_um.extend(rows(&(0..nc).map(|c| g.g_mu(c, u)).collect::<Vec<_>>()));
+        }
         let mut cand_users = Vec::with_capacity(nk * n);
         for k in 0..nk {
-            for u in 0..n {
+            for &u in &order.users {
                 let best = g.best_sector[k * n + u];
+                let gain: [f32; 3] = std::array::from_fn(|s| g.g_au(k, s, u) as f32);
                 cand_users.push(GpuCandUser {
-                    g_au: std::array::from_fn(|s| g.g_au(k, s, u) as f32),
+                    gain_rsrp: [gain[0], gain[1], gain[2], rsrp_uav_f32(g, k, u)],
                     p_ul_uav_mw: g.p_ul_uav_mw[k * n + u] as f32,
-                    // The same f64 expression as link::associate, rounded once.
-                    rsrp_uav_mw: (kc.p_uav_mw * kc.bias * g.g_au(k, best as usize, u)) as f32,
                     best_sector: best,
+                    _pad: [0; 2],
                 });
             }
         }
         let cands = (0..nk)
-            .map(|k| GpuCand {
-                donor: g.donor[k],
-                p_bh_ul_mw: g.p_bh_ul_mw[k] as f32,
+            .map(|k| {
+                let ul_rest = |s: usize| {
+                    rest.iter()
+                        .map(|&u| g.p_ul_macro_mw[u] * g.g_au(k, s, u))
+                        .sum::<f64>()
+                };
+                GpuCand {
+                    ul_rest_mw: [ul_rest(0) as f32, ul_rest(1) as f32, ul_rest(2) as f32, 0.0],
+                    donor: g.donor[k],
+                    p_bh_ul_mw: g.p_bh_ul_mw[k] as f32,
+                    _pad: [0; 2],
+                }
             })
             .collect();
         debug_assert_eq!(SECTORS * UAVS, 9);
@@ -937,12 +969,51 @@ impl PhaseInputs {
             params,
             scratch_stride: 2 * seg_len[3] as usize,
             users,
-            g_mu: g.g_mu.iter().map(|x| *x as f32).collect(),
+            g_um,
             cand_users,
             cands,
             g_bh: g.g_bh.iter().map(|x| *x as f32).collect(),
         })
     }
+}
+
+/// vec4 rows per user of the kernel's `g_um` (MAX_MACRO padded to 24).
+const MACRO_ROWS: usize = 6;
+
+/// Biased RSRP of candidate `k`'s best sector at user `u` [mW]: the same f64 expression as
+/// `link::associate`, rounded once, so that the kernel compares the numbers the CPU does.
+fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
+    let best = g.best_sector[k * g.n_users + u] as usize;
+    (g.consts.p_uav_mw * g.consts.bias * g.g_au(k, best, u)) as f32
+}
+
+/// The order the kernel visits the users in (see link.wgsl): the MC users region by region,
+/// then the others that some candidate can take (biased RSRP above the macro's, in the f32
+/// the kernel compares), then those none can take, which the first pass skips.
+struct VisitOrder {
+    /// Original user indices in visiting order.
+    users: Vec<usize>,
+    /// Users the first pass visits: the MC users and those some candidate can take.
+    first_pass: usize,
+}
+
+fn visit_order(g: &PhaseGains) -> VisitOrder {
+    let n = g.n_users;
+    let takeable = |u: usize| {
+        let macro_mw = g.rsrp_macro_mw[u] as f32;
+        (0..g.n_cand).any(|k| rsrp_uav_f32(g, k, u) > macro_mw)
+    };
+    let mut users: Vec<usize> = Vec::with_capacity(n);
+    for r in 1..=3 {
+        users.extend((0..n).filter(|&u| g.region[u] == r));
+    }
+    let (mut can, mut never): (Vec<usize>, Vec<usize>) = (0..n)
+        .filter(|&u| g.region[u] == 0)
+        .partition(|&u| takeable(u));
+    users.append(&mut can);
+    let first_pass = users.len();
+    users.append(&mut never);
+    VisitOrder { users, first_pass }
 }
 
 impl Evaluator for GpuEvaluator {

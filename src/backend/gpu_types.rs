@@ -52,44 +52,55 @@ pub struct Params {
     pub ul_macro_users: [[f32; 4]; 6],
     /// Global id of macro cell c at row c/4, lane c%4.
     pub macro_ids: [[u32; 4]; 6],
+    /// Users the first pass visits (the MC users, then the others some candidate can take),
+    /// the users after them (never on a UAV), 0, 0.
+    pub blocks: [u32; 4],
+    /// Users after the first pass's block per best macro cell c, at row c/4, lane c%4.
+    pub macro_base: [[u32; 4]; 6],
 }
-const _: () = assert!(size_of::<Params>() == 384);
+const _: () = assert!(size_of::<Params>() == 496);
 
-/// Per-user, placement-independent data. Kept in sync with shaders/types.wgsl `GpuUser`.
+/// Per-user, placement-independent data, in the order the kernel visits the users (see
+/// `PhaseInputs`). Kept in sync with shaders/types.wgsl `GpuUser`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuUser {
-    pub rsrp_macro_mw: f32,
-    pub dl_other_macro_mw: f32,
-    pub p_ul_macro_mw: f32,
+    /// rsrp_macro_mw, dl_other_macro_mw, p_ul_macro_mw, and the UL power its best macro cell
+    /// receives from it at macro power (p_ul_macro_mw · g_mu) [mW]: one 16-byte load.
+    pub macro_mw: [f32; 4],
     pub best_macro: u32,
-    pub region: u32,
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(size_of::<GpuUser>() == 20);
+const _: () = assert!(size_of::<GpuUser>() == 32);
 
-/// One (candidate, user) pair: the three sector gains together so that one load serves the
-/// association, the UL2 interference and the DL2 interference.
+/// One (candidate, user) pair. The three sector gains and the biased RSRP share a 16-byte
+/// row, so that one load serves the association and both interference sums; the winner's
+/// UL power and sector are read only for the UAV that wins.
 /// Kept in sync with shaders/types.wgsl `GpuCandUser`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCandUser {
-    pub g_au: [f32; 3],
+    /// g_au of sectors 0..2 [linear]; the biased RSRP of the best sector [mW], computed in
+    /// f64 exactly like `link::associate` so that the association compares the same numbers.
+    pub gain_rsrp: [f32; 4],
     pub p_ul_uav_mw: f32,
-    /// Biased RSRP of the best sector, computed in f64 on the host exactly like
-    /// `link::associate` so that the association compares the same rounded numbers.
-    pub rsrp_uav_mw: f32,
     pub best_sector: u32,
+    pub _pad: [u32; 2],
 }
-const _: () = assert!(size_of::<GpuCandUser>() == 24);
+const _: () = assert!(size_of::<GpuCandUser>() == 32);
 
 /// One UAV candidate. Kept in sync with shaders/types.wgsl `GpuCand`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCand {
+    /// UL2 power at sectors 0..2 from the users the kernel's first pass skips (never on a
+    /// UAV, so always at macro power), summed in f64 [mW]; lane 3 unused.
+    pub ul_rest_mw: [f32; 4],
     pub donor: u32,
     pub p_bh_ul_mw: f32,
+    pub _pad: [u32; 2],
 }
-const _: () = assert!(size_of::<GpuCand>() == 8);
+const _: () = assert!(size_of::<GpuCand>() == 32);
 
 /// Every column of `PlacementKpis` of one placement, in f32 (Kpis in `Kpis::NAMES` order).
 /// Kept in sync with shaders/types.wgsl `GpuKpis`.
