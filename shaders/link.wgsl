@@ -128,8 +128,9 @@ fn spectral_efficiency(sinr: f32, dir: u32) -> f32 {
 
 // Needs load_cand_users(u) first. The winner's UL power and sector are read for the winner
 // only.
-fn associate(u: u32, usr: vec4<f32>, best_macro: u32) -> Assoc {
-    var best = usr.x;
+// `rsrp_macro` and `p_ul_macro` are the user's on its best macro cell [mW].
+fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc {
+    var best = rsrp_macro;
     var won = UAVS;
     for (var m = 0u; m < UAVS; m++) {
         if cu[m].w > best {
@@ -138,10 +139,10 @@ fn associate(u: u32, usr: vec4<f32>, best_macro: u32) -> Assoc {
         }
     }
     if won == UAVS {
-        return Assoc(best_macro, usr.z);
+        return Assoc(best_macro, p_ul_macro);
     }
-    let x = cand_user(won, u);
-    return Assoc(P.n_macro + SECTORS * won + cand_users[x].best_sector, cand_users[x].p_ul_uav_mw);
+    let x = cand_users[cand_user(won, u)].winner;
+    return Assoc(P.n_macro + SECTORS * won + x.y, bitcast<f32>(x.x));
 }
 
 // Users per cell were counted by the pass over the users in `ul_interference`; this books
@@ -208,10 +209,11 @@ fn ul_interference() {
         }
     }
     for (var u = 0u; u < P.blocks.x; u++) {
-        let usr = users[u].macro_mw;
-        let best_macro = users[u].best_macro;
+        let row = users[u].first_pass;
+        let usr = bitcast<vec4<f32>>(row);
+        let best_macro = row.z;
         load_cand_users(u);
-        let a = associate(u, usr, best_macro);
+        let a = associate(u, usr.x, usr.y, best_macro);
         let on_uav = a.cell >= nc;
         if on_uav {
             n_uav_load[a.cell - nc] += 1u;
@@ -219,7 +221,7 @@ fn ul_interference() {
             n_macro_load[a.cell] += 1u;
         }
         let p_uav = select(0.0, a.p_ul, on_uav);
-        let p_macro = select(0.0, usr.z, on_uav);
+        let p_macro = select(0.0, usr.y, on_uav);
         // Six calls, not a loop: a loop the compiler keeps would index i1 and i2 at run time.
         ul_move(0u, u, best_macro, p_macro, p_uav);
         ul_move(1u, u, best_macro, p_macro, p_uav);
@@ -307,7 +309,7 @@ fn cell_rows() {
 // DL power at user `u` from the macro cells on air [mW], for the three slots link.rs asks
 // `macro_dl_power` for: x = DL1 without the best macro (cells silent in the backhaul slots
 // removed), y = DL2 without the best macro, z = DL2 with it (cells without users removed).
-// `usr` is the user's `macro_mw` row.
+// `usr` is the user's `rates` row.
 fn macro_dl_power(u: u32, usr: vec4<f32>, best_macro: u32) -> vec3<f32> {
     var silent_bh = 0.0;
     var silent_acc = 0.0;
@@ -346,11 +348,11 @@ fn uav_dl_power(own: u32) -> f32 {
 }
 
 // SINRs [linear] of a user on its best macro cell `c` in DL1, DL2, UL1, UL2; `usr` is its
-// `macro_mw` row, `pm` = macro_dl_power, `pu` = uav_dl_power(none).
+// `rates` row, `pm` = macro_dl_power, `pu` = uav_dl_power(none).
 fn macro_user_sinrs(usr: vec4<f32>, c: u32, pm: vec3<f32>, pu: f32) -> vec4<f32> {
     let n0 = noise_mw();
     let k = macro_cell[c];
-    return vec4<f32>(usr.x / (pm.x + n0), usr.x / (pm.y + pu + n0), usr.w * k.z, usr.w * k.w);
+    return vec4<f32>(usr.x / (pm.x + n0), usr.x / (pm.y + pu + n0), usr.z * k.z, usr.z * k.w);
 }
 
 // DL2 and UL2 SINRs [linear] of a user on UAV cell `j` (3m + s); needs load_cand_users(u)
@@ -402,10 +404,12 @@ fn uav_user_rates(j: u32, x: vec2<f32>, se: vec2<f32>) -> vec2<f32> {
 // of a macro user's.
 fn user_rates(u: u32) -> vec2<f32> {
     let nc = P.n_macro;
-    let usr = users[u].macro_mw;
-    let best_macro = users[u].best_macro;
+    let row = users[u].rates;
+    let usr = bitcast<vec4<f32>>(row);
+    let best_macro = row.w;
     load_cand_users(u);
-    let a = associate(u, usr, best_macro);
+    // A macro user's UL power is not needed here: its received power is in `usr`.
+    let a = associate(u, usr.x, 0.0, best_macro);
     let on_uav = a.cell >= nc;
     let j = min(a.cell - nc, UAV_CELLS - 1u);
     let pm = macro_dl_power(u, usr, best_macro);
@@ -420,53 +424,63 @@ fn user_rates(u: u32) -> vec2<f32> {
 
 // `user_rates` of a user no candidate can take: always on its best macro cell.
 fn macro_only_user_rates(u: u32) -> vec2<f32> {
-    let usr = users[u].macro_mw;
-    let best_macro = users[u].best_macro;
+    let row = users[u].rates;
+    let usr = bitcast<vec4<f32>>(row);
+    let best_macro = row.w;
     load_cand_users(u);
     let pm = macro_dl_power(u, usr, best_macro);
     let x = macro_user_sinrs(usr, best_macro, pm, uav_dl_power(UAV_CELLS));
     return macro_user_rates(best_macro, x, spectral_efficiencies(x)) / 1e6;
 }
 
-// Heapsort of scratch[base .. base + n], ascending: in place, no recursion, O(n log n) for
-// the 10x-users scenarios where insertion sort would be quadratic.
-fn sift_down(base: u32, root: u32, end: u32) {
-    var r = root;
-    loop {
-        var child = 2u * r + 1u;
-        if child >= end {
-            break;
+// The value of rank `k` (0-based, ascending) of scratch[base + lo .. base + hi], hi
+// inclusive, left at base + k with nothing greater before it and nothing smaller after it:
+// Wirth's selection (Hoare's partition around the value at k). It touches each value about
+// three times against a sort's n log n, which matters where every buffer access is a load
+// lane by lane; and it needs no recursion. Signed indices: j runs to lo - 1.
+fn select_rank(base: u32, lo: u32, hi: u32, k: u32) -> f32 {
+    var l = i32(lo);
+    var r = i32(hi);
+    let kk = i32(k);
+    while l < r {
+        let x = scratch[base + k];
+        var i = l;
+        var j = r;
+        loop {
+            while scratch[base + u32(i)] < x {
+                i += 1;
+            }
+            while x < scratch[base + u32(j)] {
+                j -= 1;
+            }
+            if i <= j {
+                let t = scratch[base + u32(i)];
+                scratch[base + u32(i)] = scratch[base + u32(j)];
+                scratch[base + u32(j)] = t;
+                i += 1;
+                j -= 1;
+            }
+            if i > j {
+                break;
+            }
         }
-        if child + 1u < end && scratch[base + child] < scratch[base + child + 1u] {
-            child += 1u;
+        if j < kk {
+            l = i;
         }
-        if scratch[base + r] >= scratch[base + child] {
-            break;
+        if kk < i {
+            r = j;
         }
-        let t = scratch[base + r];
-        scratch[base + r] = scratch[base + child];
-        scratch[base + child] = t;
-        r = child;
     }
+    return scratch[base + k];
 }
 
-fn sort_segment(base: u32, n: u32) {
-    if n < 2u {
-        return;
+// The smallest of scratch[base + lo .. base + hi], hi inclusive.
+fn min_of(base: u32, lo: u32, hi: u32) -> f32 {
+    var m = scratch[base + lo];
+    for (var t = lo + 1u; t <= hi; t++) {
+        m = min(m, scratch[base + t]);
     }
-    var start = n / 2u;
-    while start > 0u {
-        start -= 1u;
-        sift_down(base, start, n);
-    }
-    var end = n;
-    while end > 1u {
-        end -= 1u;
-        let t = scratch[base];
-        scratch[base] = scratch[base + end];
-        scratch[base + end] = t;
-        sift_down(base, 0u, end);
-    }
+    return m;
 }
 
 // Rank and fraction of numpy's linear percentile `p` [%] over n sorted values, in integers
@@ -483,45 +497,33 @@ fn percentile_rank(n: u32, p: u32) -> Rank {
     return Rank(lo, min(lo + 1u, n - 1u), f32(num % 100u) / 100.0);
 }
 
-// `kpi::percentile` of one sorted segment.
-fn percentile(base: u32, n: u32, p: u32) -> f32 {
-    if n == 0u {
-        return 0.0;
-    }
-    let r = percentile_rank(n, p);
-    let a = scratch[base + r.lo];
-    return a + r.frac * (scratch[base + r.hi] - a);
+// `kpi::percentile` from the values at its two ranks.
+fn percentile(r: Rank, at_lo: f32, at_hi: f32) -> f32 {
+    return at_lo + r.frac * (at_hi - at_lo);
 }
 
-// The value at `rank` of the union of the three sorted region segments starting at `base +
-// seg_start[r]` with `len[r]` values: a three-way merge walked up to that rank.
-fn merged_at(base: u32, len: array<u32, 3>, rank: u32) -> f32 {
-    var pos = array<u32, 3>(0u, 0u, 0u);
-    var v = 0.0;
-    for (var t = 0u; t <= rank; t++) {
-        var pick = 3u;
-        for (var r = 0u; r < 3u; r++) {
-            if pos[r] < len[r] {
-                let x = scratch[base + P.seg_start[r] + pos[r]];
-                if pick == 3u || x < v {
-                    pick = r;
-                    v = x;
-                }
-            }
-        }
-        pos[pick] += 1u;
-    }
-    return v;
-}
-
-fn merged_percentile(base: u32, len: array<u32, 3>, p: u32) -> f32 {
-    let n = len[0] + len[1] + len[2];
+// (5th, 50th) percentile of scratch[base .. base + n], reordering it: the median's rank is
+// selected first, then the 5th's among the values below it. A rank's successor is the
+// smallest value after it (below the median's rank for the 5th, whose successor is at most
+// the median).
+fn percentiles(base: u32, n: u32) -> vec2<f32> {
     if n == 0u {
-        return 0.0;
+        return vec2<f32>(0.0, 0.0);
     }
-    let r = percentile_rank(n, p);
-    let a = merged_at(base, len, r.lo);
-    return a + r.frac * (merged_at(base, len, r.hi) - a);
+    let r50 = percentile_rank(n, 50u);
+    let r5 = percentile_rank(n, 5u);
+    let a50 = select_rank(base, 0u, n - 1u, r50.lo);
+    var b50 = a50;
+    if r50.hi > r50.lo {
+        b50 = min_of(base, r50.hi, n - 1u);
+    }
+    var a5 = a50;
+    var b5 = b50;
+    if r5.lo < r50.lo {
+        a5 = select_rank(base, 0u, r50.lo - 1u, r5.lo);
+        b5 = min_of(base, r5.hi, r50.lo);
+    }
+    return vec2<f32>(percentile(r5, a5, b5), percentile(r50, a50, b50));
 }
 
 // Kahan summation: mean_dl_all sums thousands of rates of very different sizes.
@@ -574,44 +576,41 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let base_dl = i * P.scratch_stride;
     let base_ul = base_dl + P.n_mc;
     var o: GpuKpis;
-    // Per region R1..R3 (index r - 1): dropped DL / UL, served DL / UL.
-    var dropped_dl = array<u32, 3>(0u, 0u, 0u);
-    var dropped_ul = array<u32, 3>(0u, 0u, 0u);
-    var served_dl = array<u32, 3>(0u, 0u, 0u);
-    var served_ul = array<u32, 3>(0u, 0u, 0u);
+    // Served MC users' rates go to scratch without gaps: region after region, so that
+    // together they are the MC users' values.
+    var n_dl = 0u;
+    var n_ul = 0u;
+    var dropped = vec2<u32>(0u, 0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
     for (var r = 0u; r < 3u; r++) {
         let start = P.seg_start[r];
-        var n_dl = 0u;
-        var n_ul = 0u;
+        let first = vec2<u32>(n_dl, n_ul);
         for (var u = start; u < start + P.seg_len[r]; u++) {
             let rates = user_rates(u);
             sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
             sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
             if rates.x >= 0.0 {
-                scratch[base_dl + start + n_dl] = rates.x;
+                scratch[base_dl + n_dl] = rates.x;
                 n_dl += 1u;
             }
             if rates.y >= 0.0 {
-                scratch[base_ul + start + n_ul] = rates.y;
+                scratch[base_ul + n_ul] = rates.y;
                 n_ul += 1u;
             }
         }
         let n = P.seg_len[r];
-        served_dl[r] = n_dl;
-        served_ul[r] = n_ul;
-        dropped_dl[r] = n - n_dl;
-        dropped_ul[r] = n - n_ul;
-        sort_segment(base_dl + start, n_dl);
-        sort_segment(base_ul + start, n_ul);
+        let served = vec2<u32>(n_dl, n_ul) - first;
+        dropped += vec2<u32>(n) - served;
         let nf = f32(max(n, 1u));
-        o.region[r][0] = f32(n - n_dl) / nf;
-        o.region[r][1] = f32(n - n_ul) / nf;
-        o.region[r][2] = percentile(base_dl + start, n_dl, 5u);
-        o.region[r][3] = percentile(base_ul + start, n_ul, 5u);
-        o.region[r][4] = percentile(base_dl + start, n_dl, 50u);
-        o.region[r][5] = percentile(base_ul + start, n_ul, 50u);
+        let dl = percentiles(base_dl + first.x, served.x);
+        let ul = percentiles(base_ul + first.y, served.y);
+        o.region[r][0] = f32(n - served.x) / nf;
+        o.region[r][1] = f32(n - served.y) / nf;
+        o.region[r][2] = dl.x;
+        o.region[r][3] = ul.x;
+        o.region[r][4] = dl.y;
+        o.region[r][5] = ul.y;
     }
     for (var u = P.n_mc; u < P.blocks.x; u++) {
         let rates = user_rates(u);
@@ -625,12 +624,14 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 
     let n_mc = f32(max(P.n_mc, 1u));
-    o.mc[0] = f32(dropped_dl[0] + dropped_dl[1] + dropped_dl[2]) / n_mc;
-    o.mc[1] = f32(dropped_ul[0] + dropped_ul[1] + dropped_ul[2]) / n_mc;
-    o.mc[2] = merged_percentile(base_dl, served_dl, 5u);
-    o.mc[3] = merged_percentile(base_ul, served_ul, 5u);
-    o.mc[4] = merged_percentile(base_dl, served_dl, 50u);
-    o.mc[5] = merged_percentile(base_ul, served_ul, 50u);
+    let dl = percentiles(base_dl, n_dl);
+    let ul = percentiles(base_ul, n_ul);
+    o.mc[0] = f32(dropped.x) / n_mc;
+    o.mc[1] = f32(dropped.y) / n_mc;
+    o.mc[2] = dl.x;
+    o.mc[3] = ul.x;
+    o.mc[4] = dl.y;
+    o.mc[5] = ul.y;
     for (var m = 0u; m < UAVS; m++) {
         o.bh_dl[m] = bh[m].rate_dl / 1e6;
         o.bh_ul[m] = bh[m].rate_ul / 1e6;

@@ -44,24 +44,23 @@ struct Params {
     macro_base: array<vec4<u32>, 6>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One vec4 so that one
-// load brings what every pass needs; the shader reads fields, never the whole struct.
+// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One row per pass, so
+// that a pass loads a user once. u32 rows holding f32 bits, so that the cell index never
+// passes through a float (an adapter could flush it as a denormal).
 struct GpuUser {
-    // rsrp_macro_mw, dl_other_macro_mw, p_ul_macro_mw, UL power received at the best macro
-    // cell from its macro power (p_ul_macro_mw · g_mu) [mW]
-    macro_mw: vec4<f32>,
-    best_macro: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    // rsrp_macro_mw, p_ul_macro_mw (f32 bits), best_macro, -
+    first_pass: vec4<u32>,
+    // rsrp_macro_mw, dl_other_macro_mw, UL power received at the best macro cell from the
+    // macro power (p_ul_macro_mw · g_mu) [mW] (f32 bits), best_macro
+    rates: vec4<u32>,
 }
 
 // Kept in sync with src/backend/gpu_types.rs `GpuCandUser` (32 bytes).
 struct GpuCandUser {
     // g_au of sectors 0..2 [linear], biased RSRP of the best sector [mW]
     gain_rsrp: vec4<f32>,
-    p_ul_uav_mw: f32,
-    best_sector: u32,
+    // p_ul_uav_mw (f32 bits), best_sector: read for the winning UAV only
+    winner: vec2<u32>,
     _pad0: u32,
     _pad1: u32,
 }

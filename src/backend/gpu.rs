@@ -919,16 +919,15 @@ impl PhaseInputs {
             .map(|&u| {
                 let b = g.best_macro[u];
                 let rx = g.p_ul_macro_mw[u] * g.g_mu(b as usize, u);
+                let [rsrp, other, p_ul] = [
+                    g.rsrp_macro_mw[u],
+                    g.dl_other_macro_mw[u],
+                    g.p_ul_macro_mw[u],
+                ]
+                .map(|x| x as f32);
                 GpuUser {
-                    macro_mw: [
-                        g.rsrp_macro_mw[u],
-                        g.dl_other_macro_mw[u],
-                        g.p_ul_macro_mw[u],
-                        rx,
-                    ]
-                    .map(|x| x as f32),
-                    best_macro: b,
-                    _pad: [0; 3],
+                    first_pass: [rsrp.to_bits(), p_ul.to_bits(), b, 0],
+                    rates: [rsrp.to_bits(), other.to_bits(), (rx as f32).to_bits(), b],
                 }
             })
             .collect();
@@ -943,8 +942,7 @@ impl PhaseInputs {
                 let gain: [f32; 3] = std::array::from_fn(|s| g.g_au(k, s, u) as f32);
                 cand_users.push(GpuCandUser {
                     gain_rsrp: [gain[0], gain[1], gain[2], rsrp_uav_f32(g, k, u)],
-                    p_ul_uav_mw: g.p_ul_uav_mw[k * n + u] as f32,
-                    best_sector: best,
+                    winner: [(g.p_ul_uav_mw[k * n + u] as f32).to_bits(), best],
                     _pad: [0; 2],
                 });
             }

@@ -61,30 +61,32 @@ pub struct Params {
 const _: () = assert!(size_of::<Params>() == 496);
 
 /// Per-user, placement-independent data, in the order the kernel visits the users (see
-/// `PhaseInputs`). Kept in sync with shaders/types.wgsl `GpuUser`.
+/// `PhaseInputs`): one 16-byte row per pass, so that a pass loads a user once. The rows are
+/// u32 with the f32 values as bits, so that the cell index never passes through a float (an
+/// adapter could flush it as a denormal). Kept in sync with shaders/types.wgsl `GpuUser`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuUser {
-    /// rsrp_macro_mw, dl_other_macro_mw, p_ul_macro_mw, and the UL power its best macro cell
-    /// receives from it at macro power (p_ul_macro_mw · g_mu) [mW]: one 16-byte load.
-    pub macro_mw: [f32; 4],
-    pub best_macro: u32,
-    pub _pad: [u32; 3],
+    /// rsrp_macro_mw, p_ul_macro_mw [mW] (f32 bits), best_macro, 0.
+    pub first_pass: [u32; 4],
+    /// rsrp_macro_mw, dl_other_macro_mw, the UL power its best macro cell receives from it at
+    /// macro power (p_ul_macro_mw · g_mu) [mW] (f32 bits), best_macro.
+    pub rates: [u32; 4],
 }
 const _: () = assert!(size_of::<GpuUser>() == 32);
 
 /// One (candidate, user) pair. The three sector gains and the biased RSRP share a 16-byte
-/// row, so that one load serves the association and both interference sums; the winner's
-/// UL power and sector are read only for the UAV that wins.
-/// Kept in sync with shaders/types.wgsl `GpuCandUser`.
+/// row, so that one load serves the association and both interference sums; the UL power
+/// and best sector are read only for the UAV that wins. Kept in sync with
+/// shaders/types.wgsl `GpuCandUser`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCandUser {
     /// g_au of sectors 0..2 [linear]; the biased RSRP of the best sector [mW], computed in
     /// f64 exactly like `link::associate` so that the association compares the same numbers.
     pub gain_rsrp: [f32; 4],
-    pub p_ul_uav_mw: f32,
-    pub best_sector: u32,
+    /// p_ul_uav_mw [mW] (f32 bits), best_sector.
+    pub winner: [u32; 2],
     pub _pad: [u32; 2],
 }
 const _: () = assert!(size_of::<GpuCandUser>() == 32);
