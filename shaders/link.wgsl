@@ -18,6 +18,8 @@
 //   (candidate, user) pair is one 16-byte row, the per-cell terms of the rates are tables in
 //   private memory, and the silent cells are lists (usually empty) rather than a test per
 //   cell and user.
+// - The percentiles come from selecting ranks (`select_rank`), not from sorting: about 3n
+//   buffer accesses where a sort needs n log n.
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> users: array<GpuUser>;
@@ -27,7 +29,8 @@
 @group(0) @binding(4) var<storage, read> cands: array<GpuCand>;
 @group(0) @binding(5) var<storage, read> g_bh: array<f32>;
 @group(0) @binding(6) var<storage, read_write> out: array<GpuKpis>;
-// Per invocation: served MC users' DL rates grouped by region, then their UL rates.
+// Per invocation: served MC users' DL rates region after region without gaps, then (from
+// n_mc on) their UL rates.
 @group(0) @binding(7) var<storage, read_write> scratch: array<f32>;
 
 // Rate of a dropped user (rates are never negative).
@@ -126,9 +129,8 @@ fn spectral_efficiency(sinr: f32, dir: u32) -> f32 {
     return select(truncated, shannon, P.truncated == 0u);
 }
 
-// Needs load_cand_users(u) first. The winner's UL power and sector are read for the winner
-// only.
-// `rsrp_macro` and `p_ul_macro` are the user's on its best macro cell [mW].
+// Needs load_cand_users(u) first; `rsrp_macro` and `p_ul_macro` [mW] are the user's on its
+// best macro cell. The winner's UL power and sector are read for the winner only.
 fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc {
     var best = rsrp_macro;
     var won = UAVS;
@@ -552,7 +554,8 @@ fn canary() -> u32 {
 }
 
 // The loops inside the per-user passes have constant trip counts (MAX_MACRO, UAVS, SECTORS,
-// guarded by `< P.n_macro`) so that compilers unroll them and they cost no loop budget.
+// guarded by `< P.n_macro`) so that compilers unroll them and they cost no loop budget; the
+// silent-cell lists are the exception, and they are empty unless a macro cell has no users.
 @compute @workgroup_size(64)
 fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;

@@ -534,7 +534,7 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
 #[test]
 fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
     let Some(ev) = gpu() else { return };
-    // One placement, 30 000 users: three passes over the users exceed the 65 535 loop
+    // One placement, 30 000 users: the passes over the users exceed the 65 535 loop
     // iterations llvmpipe/lavapipe grant an invocation. A hardware GPU evaluates it; a
     // software adapter must refuse it (the `canary` flag), never return truncated sums.
     let s = Scenario::from_toml(
