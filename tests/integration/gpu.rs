@@ -18,6 +18,7 @@ use skyhaul::mobility::phase_users;
 use skyhaul::oracle::{argmax_reward, build_phase, rows_from_kpis};
 use skyhaul::placement::Placements;
 use skyhaul::propagation::link_loss;
+use skyhaul::scenario::RateModel;
 use skyhaul::Scenario;
 
 /// SPEC.md 11: every KPI within 1e-3 relative ...
@@ -406,13 +407,17 @@ fn parity_other_heights_and_a_later_phase() {
 }
 
 #[test]
-fn parity_38901_with_shadow_fading() {
+fn parity_38901_with_shadow_fading_and_truncated_shannon() {
     let Some(ev) = gpu() else { return };
     let s = Scenario::from_toml(&format!(
-        "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n{SMALL_GRID}"
+        "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n[link]\nrate = \"truncated\"\n{SMALL_GRID}"
     ))
     .expect("scenario");
-    assert_parity("38901 + shadow fading", &run_both(s, 0, &ev));
+    assert_eq!(s.link.rate, RateModel::Truncated);
+    assert_parity(
+        "38901 + shadow fading + truncated Shannon",
+        &run_both(s, 0, &ev),
+    );
 }
 
 #[test]
