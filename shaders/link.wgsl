@@ -29,9 +29,8 @@
 @group(0) @binding(4) var<storage, read> cands: array<GpuCand>;
 @group(0) @binding(5) var<storage, read> g_bh: array<f32>;
 @group(0) @binding(6) var<storage, read_write> out: array<GpuKpis>;
-// Per invocation: served MC users' DL rates region after region without gaps, then (from
-// n_mc on) their UL rates.
-@group(0) @binding(7) var<storage, read_write> scratch: array<f32>;
+// Binding 7 and the served MC users' rates: shaders/rates_scratch.wgsl or
+// shaders/rates_private.wgsl, joined before this file.
 
 // Rate of a dropped user (rates are never negative).
 const DROPPED: f32 = -1.0;
@@ -435,7 +434,7 @@ fn macro_only_user_rates(u: u32) -> vec2<f32> {
     return macro_user_rates(best_macro, x, spectral_efficiencies(x)) / 1e6;
 }
 
-// The value of rank `k` (0-based, ascending) of scratch[base + lo .. base + hi], hi
+// The value of rank `k` (0-based, ascending) of the rates at base + lo .. base + hi, hi
 // inclusive, left at base + k with nothing greater before it and nothing smaller after it:
 // Wirth's selection (Hoare's partition around the value at k). It touches each value about
 // three times against a sort's n log n, which matters where every buffer access is a load
@@ -445,20 +444,20 @@ fn select_rank(base: u32, lo: u32, hi: u32, k: u32) -> f32 {
     var r = i32(hi);
     let kk = i32(k);
     while l < r {
-        let x = scratch[base + k];
+        let x = rate_at(base + k);
         var i = l;
         var j = r;
         loop {
-            while scratch[base + u32(i)] < x {
+            while rate_at(base + u32(i)) < x {
                 i += 1;
             }
-            while x < scratch[base + u32(j)] {
+            while x < rate_at(base + u32(j)) {
                 j -= 1;
             }
             if i <= j {
-                let t = scratch[base + u32(i)];
-                scratch[base + u32(i)] = scratch[base + u32(j)];
-                scratch[base + u32(j)] = t;
+                let t = rate_at(base + u32(i));
+                set_rate(base + u32(i), rate_at(base + u32(j)));
+                set_rate(base + u32(j), t);
                 i += 1;
                 j -= 1;
             }
@@ -473,14 +472,14 @@ fn select_rank(base: u32, lo: u32, hi: u32, k: u32) -> f32 {
             r = j;
         }
     }
-    return scratch[base + k];
+    return rate_at(base + k);
 }
 
-// The smallest of scratch[base + lo .. base + hi], hi inclusive.
+// The smallest of the rates at base + lo .. base + hi, hi inclusive.
 fn min_of(base: u32, lo: u32, hi: u32) -> f32 {
-    var m = scratch[base + lo];
+    var m = rate_at(base + lo);
     for (var t = lo + 1u; t <= hi; t++) {
-        m = min(m, scratch[base + t]);
+        m = min(m, rate_at(base + t));
     }
     return m;
 }
@@ -504,10 +503,10 @@ fn percentile(r: Rank, at_lo: f32, at_hi: f32) -> f32 {
     return at_lo + r.frac * (at_hi - at_lo);
 }
 
-// (5th, 50th) percentile of scratch[base .. base + n], reordering it: the median's rank is
-// selected first, then the 5th's among the values below it. A rank's successor is the
-// smallest value after it (below the median's rank for the 5th, whose successor is at most
-// the median).
+// (5th, 50th) percentile of the rates at base .. base + n, reordering them: the median's
+// rank is selected first, then the 5th's among the values below it. A rank's successor is
+// the smallest value after it (below the median's rank for the 5th, whose successor is at
+// most the median).
 fn percentiles(base: u32, n: u32) -> vec2<f32> {
     if n == 0u {
         return vec2<f32>(0.0, 0.0);
@@ -576,10 +575,10 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     silent_cells();
     cell_rows();
 
-    let base_dl = i * P.scratch_stride;
-    let base_ul = base_dl + P.n_mc;
+    let base_dl = rates_base(i);
+    let base_ul = base_dl + ul_offset();
     var o: GpuKpis;
-    // Served MC users' rates go to scratch without gaps: region after region, so that
+    // Served MC users' rates are kept without gaps, region after region, so that
     // together they are the MC users' values.
     var n_dl = 0u;
     var n_ul = 0u;
@@ -594,11 +593,11 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
             sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
             sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
             if rates.x >= 0.0 {
-                scratch[base_dl + n_dl] = rates.x;
+                set_rate(base_dl + n_dl, rates.x);
                 n_dl += 1u;
             }
             if rates.y >= 0.0 {
-                scratch[base_ul + n_ul] = rates.y;
+                set_rate(base_ul + n_ul, rates.y);
                 n_ul += 1u;
             }
         }

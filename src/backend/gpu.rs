@@ -36,20 +36,39 @@ pub mod shaders {
     pub const PROPAGATION: &str = include_str!("../../shaders/propagation.wgsl");
     pub const ANTENNA: &str = include_str!("../../shaders/antenna.wgsl");
     pub const LINK: &str = include_str!("../../shaders/link.wgsl");
+    pub const RATES_SCRATCH: &str = include_str!("../../shaders/rates_scratch.wgsl");
+    pub const RATES_PRIVATE: &str = include_str!("../../shaders/rates_private.wgsl");
     pub const LINKS: &str = include_str!("../../shaders/links.wgsl");
 
     /// Every shader file with the files it needs before it, in order: (name, sources).
-    pub const FILES: [(&str, &[&str]); 5] = [
+    pub const FILES: [(&str, &[&str]); 6] = [
         ("types.wgsl", &[TYPES]),
         ("propagation.wgsl", &[TYPES, PROPAGATION]),
         ("antenna.wgsl", &[TYPES, ANTENNA]),
-        ("link.wgsl", &[TYPES, LINK]),
+        ("link.wgsl", &[TYPES, RATES_SCRATCH, LINK]),
+        ("rates_private.wgsl", &[TYPES, RATES_PRIVATE, LINK]),
         ("links.wgsl", &[TYPES, PROPAGATION, ANTENNA, LINKS]),
     ];
 
-    /// The module of the `evaluate` kernel.
-    pub fn evaluate_module() -> String {
-        [TYPES, LINK].join("\n")
+    /// Most MC users whose rates the `evaluate` kernel keeps in private memory
+    /// (`rates_private.wgsl`); phases with more use the scratch buffer (`rates_scratch.wgsl`).
+    /// Kept in sync with shaders/rates_private.wgsl `PRIVATE_MC`.
+    pub const PRIVATE_MC: usize = 128;
+
+    /// Whether a phase with `n_mc` MC users runs the private-memory module.
+    pub fn private_rates(n_mc: usize) -> bool {
+        n_mc <= PRIVATE_MC
+    }
+
+    /// The module of the `evaluate` kernel, with the MC users' rates in private memory or in
+    /// the scratch buffer.
+    pub fn evaluate_module(private_rates: bool) -> String {
+        let rates = if private_rates {
+            RATES_PRIVATE
+        } else {
+            RATES_SCRATCH
+        };
+        [TYPES, rates, LINK].join("\n")
     }
 
     /// The module of the `links` kernel.
@@ -248,7 +267,9 @@ struct Context {
     device: wgpu::Device,
     queue: wgpu::Queue,
     eval_layout: wgpu::BindGroupLayout,
-    eval_pipeline: wgpu::ComputePipeline,
+    /// The `evaluate` kernel with the MC users' rates in the scratch buffer, and in private
+    /// memory (`shaders::evaluate_module`).
+    eval_pipelines: [wgpu::ComputePipeline; 2],
     links_layout: wgpu::BindGroupLayout,
     links_pipeline: wgpu::ComputePipeline,
     /// Errors outside any error scope; wgpu's default handler would panic.
@@ -367,7 +388,8 @@ impl Context {
                 cache: None,
             })
         };
-        let eval_pipeline = pipeline(&eval_layout, shaders::evaluate_module(), "evaluate");
+        let eval_pipelines =
+            [false, true].map(|p| pipeline(&eval_layout, shaders::evaluate_module(p), "evaluate"));
         let links_pipeline = pipeline(&links_layout, shaders::links_module(), "links");
         if let Some(e) = pop_scopes(scopes) {
             return Err(format!("building the pipelines on {}: {e}", report.label()));
@@ -378,7 +400,7 @@ impl Context {
             device,
             queue,
             eval_layout,
-            eval_pipeline,
+            eval_pipelines,
             links_layout,
             links_pipeline,
             uncaptured,
@@ -775,7 +797,7 @@ impl GpuEvaluator {
                     label: Some("evaluate"),
                     timestamp_writes: None,
                 });
-                pass.set_pipeline(&ctx.eval_pipeline);
+                pass.set_pipeline(&ctx.eval_pipelines[inputs.private_rates as usize]);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
             }
@@ -834,6 +856,8 @@ fn to_kpis(k: &GpuKpis) -> PlacementKpis {
 struct PhaseInputs {
     params: Params,
     scratch_stride: usize,
+    /// Whether the MC users' rates fit in private memory (`shaders::private_rates`).
+    private_rates: bool,
     users: Vec<GpuUser>,
     g_um: Vec<[f32; 4]>,
     cand_users: Vec<GpuCandUser>,
@@ -869,6 +893,9 @@ impl PhaseInputs {
                 std::array::from_fn(|l| v.get(4 * r + l).map_or(0.0, |x| *x as f32))
             })
         };
+        let private_rates = shaders::private_rates(seg_len[3] as usize);
+        // f32 slots of scratch per invocation: none when the rates stay in private memory.
+        let scratch_stride = if private_rates { 0 } else { 2 * seg_len[3] };
         let rest = &order.users[order.first_pass..];
         let mut macro_base = [[0u32; 4]; 6];
         for &u in rest {
@@ -881,7 +908,7 @@ impl PhaseInputs {
             n_cand: nk as u32,
             n_placements: 0,
             first: 0,
-            scratch_stride: 2 * seg_len[3],
+            scratch_stride,
             n_mc: seg_len[3],
             truncated: kc.truncated as u32,
             canary_len: 2,
@@ -965,7 +992,8 @@ impl PhaseInputs {
         debug_assert_eq!(SECTORS * UAVS, 9);
         Ok(PhaseInputs {
             params,
-            scratch_stride: 2 * seg_len[3] as usize,
+            scratch_stride: scratch_stride as usize,
+            private_rates,
             users,
             g_um,
             cand_users,

@@ -191,10 +191,11 @@ fn assert_parity(label: &str, r: &Run) -> usize {
         cpu_rows[ci].reward
     );
     note(&format!(
-        "{label}: {} placements, {} users ({n_mc} MC), parity ok; worst relative error of bh/mean columns {worst_rel:.2e}; \
-         {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
+        "{label}: {} placements, {} users ({n_mc} MC, rates in {}), parity ok; worst relative error of bh/mean columns \
+         {worst_rel:.2e}; {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
         r.cpu.len(),
-        r.g.n_users
+        r.g.n_users,
+        if shaders::private_rates(n_mc) { "private memory" } else { "the scratch buffer" }
     ));
     flipped_rows
 }
@@ -205,7 +206,10 @@ fn every_shader_parses_and_validates_with_naga() {
         .iter()
         .map(|(name, parts)| (name.to_string(), parts.join("\n")))
         .collect();
-    sources.push(("evaluate module".into(), shaders::evaluate_module()));
+    for private in [false, true] {
+        let name = format!("evaluate module (private rates: {private})");
+        sources.push((name, shaders::evaluate_module(private)));
+    }
     sources.push(("links module".into(), shaders::links_module()));
     for (name, src) in sources {
         let module = naga::front::wgsl::parse_str(&src)
@@ -393,6 +397,8 @@ fn parity_paper_phase0() {
     let Some(ev) = gpu() else { return };
     let r = run_both(Scenario::paper(), 0, &ev);
     assert_eq!(r.cpu.len(), 18_928);
+    // The module with the MC users' rates in private memory (109 of them).
+    assert!(shaders::private_rates(r.g.mc.users.len()));
     assert_parity("paper phase 0", &r);
 }
 
@@ -491,6 +497,8 @@ fn parity_ten_times_the_users_over_many_dispatches() {
     // 512 placements in dispatches of 100: six dispatches, the last one partial.
     let ev = ev.with_max_placements_per_dispatch(100);
     let r = run_both(s, 0, &ev);
+    // The module with the MC users' rates in the scratch buffer.
+    assert!(!shaders::private_rates(r.g.mc.users.len()));
     assert_parity("5000 users, 100 placements per dispatch", &r);
 }
 
