@@ -9,7 +9,7 @@
 //   recomputed in each pass over the users from the (candidate, user) rows the pass loads
 //   anyway.
 // - The host orders the users: the MC users region by region, then the other users some
-//   candidate can take, then the users no candidate can take (`blocks`). Those last never
+//   candidate can take, then the users no candidate can take (`first_pass` on). Those last never
 //   change cell, so the first pass skips them (their cell counts and their UL2 power at the
 //   candidates' sectors are the host's sums) and the second pass gives them the macro-user
 //   formulas only; each MC region's users are one loop, whose region is known.
@@ -209,7 +209,7 @@ fn ul_interference() {
             n_uav_load[SECTORS * m + s] = 0u;
         }
     }
-    for (var u = 0u; u < P.blocks.x; u++) {
+    for (var u = 0u; u < P.first_pass; u++) {
         let row = users[u].first_pass;
         let usr = bitcast<vec4<f32>>(row);
         let best_macro = row.z;
@@ -614,12 +614,12 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         o.region[r][4] = dl.y;
         o.region[r][5] = ul.y;
     }
-    for (var u = P.n_mc; u < P.blocks.x; u++) {
+    for (var u = P.n_mc; u < P.first_pass; u++) {
         let rates = user_rates(u);
         sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
         sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
     }
-    for (var u = P.blocks.x; u < P.n_users; u++) {
+    for (var u = P.first_pass; u < P.n_users; u++) {
         let rates = macro_only_user_rates(u);
         sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
         sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));

@@ -7,7 +7,7 @@ const UAVS: u32 = 3u;
 const UAV_CELLS: u32 = 9u;
 const MAX_MACRO: u32 = 21u;
 
-// Kept in sync with src/backend/gpu_types.rs `Params` (496 bytes).
+// Kept in sync with src/backend/gpu_types.rs `Params` (480 bytes).
 struct Params {
     n_users: u32,
     n_macro: u32,
@@ -19,7 +19,8 @@ struct Params {
     truncated: u32,
     // Trip count of the final loop that proves no loop was cut short (2).
     canary_len: u32,
-    _pad0: u32,
+    // Users the first pass visits (the MC users, then the others some candidate can take).
+    first_pass: u32,
     _pad1: u32,
     _pad2: u32,
     counts: vec4<u32>,
@@ -38,8 +39,6 @@ struct Params {
     trunc_max: vec4<f32>,
     ul_macro_users: array<vec4<f32>, 6>,
     macro_ids: array<vec4<u32>, 6>,
-    // Users the first pass visits (x), the others (y = n_users - x), -, -.
-    blocks: vec4<u32>,
     // Users outside the first pass per best macro cell c, at row c/4, lane c%4.
     macro_base: array<vec4<u32>, 6>,
 }

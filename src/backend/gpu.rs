@@ -22,7 +22,7 @@ use super::gpu_types::{
 use super::Evaluator;
 use crate::antenna::Sector;
 use crate::error::{Error, Result};
-use crate::gains::PhaseGains;
+use crate::gains::{PhaseGains, MACRO_ROW};
 use crate::kpi::{Kpis, PlacementKpis};
 use crate::layout::{SECTORS, UAVS};
 use crate::link::MAX_MACRO;
@@ -879,14 +879,15 @@ impl PhaseInputs {
         }
         let kc = &g.consts;
         let order = visit_order(g);
-        let mut seg_len = [0u32; 4];
-        for r in &g.region {
-            if *r > 0 {
-                seg_len[*r as usize - 1] += 1;
-                seg_len[3] += 1;
-            }
-        }
-        let seg_start = [0, seg_len[0], seg_len[0] + seg_len[1], 0];
+        // The MC users come first, in `g.mc`'s order, so its regions are the segments.
+        let start = g.mc.start.map(|x| x as u32);
+        let seg_start = [start[0], start[1], start[2], 0];
+        let seg_len = [
+            start[1] - start[0],
+            start[2] - start[1],
+            start[3] - start[2],
+            start[3],
+        ];
         let counts = p.counts();
         let rows = |v: &[f64]| -> [[f32; 4]; 6] {
             std::array::from_fn(|r| {
@@ -912,7 +913,8 @@ impl PhaseInputs {
             n_mc: seg_len[3],
             truncated: kc.truncated as u32,
             canary_len: 2,
-            _pad: [0; 3],
+            first_pass: order.first_pass as u32,
+            _pad: [0; 2],
             counts: [counts[0] as u32, counts[1] as u32, counts[2] as u32, 0],
             offsets: [
                 p.offset(0) as u32,
@@ -937,7 +939,6 @@ impl PhaseInputs {
             macro_ids: std::array::from_fn(|r| {
                 std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))
             }),
-            blocks: [order.first_pass as u32, (n - order.first_pass) as u32, 0, 0],
             macro_base,
         };
         let users = order
@@ -958,10 +959,12 @@ impl PhaseInputs {
                 }
             })
             .collect();
-        let mut g_um = Vec::with_capacity(n * MACRO_ROWS);
-        for &u in &order.users {
-            g_um.extend(rows(&(0..nc).map(|c| g.g_mu(c, u)).collect::<Vec<_>>()));
-        }
+        let g_um = order
+            .users
+            .iter()
+            .flat_map(|&u| g.g_um[u * MACRO_ROW..][..MACRO_ROW].chunks_exact(4))
+            .map(|c| std::array::from_fn(|l| c[l] as f32))
+            .collect();
         let mut cand_users = Vec::with_capacity(nk * n);
         for k in 0..nk {
             for &u in &order.users {
@@ -1003,14 +1006,13 @@ impl PhaseInputs {
     }
 }
 
-/// vec4 rows per user of the kernel's `g_um` (MAX_MACRO padded to 24).
-const MACRO_ROWS: usize = 6;
+// The kernel reads `PhaseGains::g_um`'s padded user rows as MACRO_ROWS = 6 vec4 rows.
+const _: () = assert!(MACRO_ROW == 24);
 
-/// Biased RSRP of candidate `k`'s best sector at user `u` [mW]: the same f64 expression as
-/// `link::associate`, rounded once, so that the kernel compares the numbers the CPU does.
+/// The biased RSRP `link::associate` compares (`PhaseGains::rsrp_uav_mw`) [mW], rounded once,
+/// so that the kernel compares the numbers the CPU does.
 fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
-    let best = g.best_sector[k * g.n_users + u] as usize;
-    (g.consts.p_uav_mw * g.consts.bias * g.g_au(k, best, u)) as f32
+    g.rsrp_uav_mw[k * g.n_users + u] as f32
 }
 
 /// The order the kernel visits the users in (see link.wgsl): the MC users region by region,
@@ -1029,10 +1031,7 @@ fn visit_order(g: &PhaseGains) -> VisitOrder {
         let macro_mw = g.rsrp_macro_mw[u] as f32;
         (0..g.n_cand).any(|k| rsrp_uav_f32(g, k, u) > macro_mw)
     };
-    let mut users: Vec<usize> = Vec::with_capacity(n);
-    for r in 1..=3 {
-        users.extend((0..n).filter(|&u| g.region[u] == r));
-    }
+    let mut users: Vec<usize> = g.mc.users.iter().map(|&u| u as usize).collect();
     let (mut can, mut never): (Vec<usize>, Vec<usize>) = (0..n)
         .filter(|&u| g.region[u] == 0)
         .partition(|&u| takeable(u));

@@ -29,7 +29,10 @@ pub struct Params {
     /// Trip count of the kernel's last loop, which proves that the adapter cut no loop short
     /// (`canary` in link.wgsl); 2.
     pub canary_len: u32,
-    pub _pad: [u32; 3],
+    /// Users the first pass visits: the MC users, then the others some candidate can take
+    /// (the users after them are never on a UAV).
+    pub first_pass: u32,
+    pub _pad: [u32; 2],
     /// Candidates per UAV (w unused).
     pub counts: [u32; 4],
     /// Offset of each UAV's candidates in the global candidate list (w unused).
@@ -52,13 +55,10 @@ pub struct Params {
     pub ul_macro_users: [[f32; 4]; 6],
     /// Global id of macro cell c at row c/4, lane c%4.
     pub macro_ids: [[u32; 4]; 6],
-    /// Users the first pass visits (the MC users, then the others some candidate can take),
-    /// the users after them (never on a UAV), 0, 0.
-    pub blocks: [u32; 4],
     /// Users after the first pass's block per best macro cell c, at row c/4, lane c%4.
     pub macro_base: [[u32; 4]; 6],
 }
-const _: () = assert!(size_of::<Params>() == 496);
+const _: () = assert!(size_of::<Params>() == 480);
 
 /// Per-user, placement-independent data, in the order the kernel visits the users (see
 /// `PhaseInputs`): one 16-byte row per pass, so that a pass loads a user once. The rows are
