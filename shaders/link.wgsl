@@ -20,6 +20,8 @@
 //   cell and user.
 // - The percentiles come from selecting ranks (`select_rank`), not from sorting: about 3n
 //   buffer accesses where a sort needs n log n.
+// - Every loop must end by itself: naga's loop counters are off (`runtime_checks` in
+//   src/backend/gpu.rs), since they cost 15-19 % of a table on lavapipe.
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> users: array<GpuUser>;
@@ -438,7 +440,10 @@ fn macro_only_user_rates(u: u32) -> vec2<f32> {
 // inclusive, left at base + k with nothing greater before it and nothing smaller after it:
 // Wirth's selection (Hoare's partition around the value at k). It touches each value about
 // three times against a sort's n log n, which matters where every buffer access is a load
-// lane by lane; and it needs no recursion. Signed indices: j runs to lo - 1.
+// lane by lane; and it needs no recursion. Signed indices: j runs to lo - 1. It ends (the
+// host turns naga's loop counters off, `runtime_checks` in gpu.rs): each partition moves i
+// past l or j below r, and the inner scans stop at x's own slot at the latest, since
+// neither x < x nor a comparison with NaN holds.
 fn select_rank(base: u32, lo: u32, hi: u32, k: u32) -> f32 {
     var l = i32(lo);
     var r = i32(hi);

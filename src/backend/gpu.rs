@@ -313,6 +313,19 @@ fn push_scopes(device: &wgpu::Device) -> [wgpu::ErrorScopeGuard; 3] {
     ]
 }
 
+/// What naga adds to our shaders: everything wgpu adds by default except the counter it
+/// puts in every loop so that a malicious shader cannot hang the device. Our loops all end:
+/// the `for` loops run to counts from `Params`, and Wirth's selection (`select_rank`)
+/// narrows its range on every pass. The counters cost 15-19 % of a table on lavapipe
+/// (medians 438-444 against 363-387 ms, alternated); on lavapipe the driver's own loop
+/// budget and the canary (`canary` in shaders/link.wgsl) still catch a loop cut short.
+/// Index clamps stay: without them the table took 580-618 ms instead of 404-421.
+fn runtime_checks() -> wgpu::ShaderRuntimeChecks {
+    let mut checks = wgpu::ShaderRuntimeChecks::checked();
+    checks.force_loop_bounding = false;
+    checks
+}
+
 fn pop_scopes(scopes: [wgpu::ErrorScopeGuard; 3]) -> Option<String> {
     let mut first = None;
     for s in scopes.into_iter().rev() {
@@ -370,10 +383,13 @@ impl Context {
             ],
         });
         let pipeline = |layout: &wgpu::BindGroupLayout, source: String, entry: &str| {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            let desc = wgpu::ShaderModuleDescriptor {
                 label: Some(entry),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
+            };
+            // SAFETY: `runtime_checks` keeps every check but the loop bound, and every loop
+            // of shaders/ ends (see there).
+            let module = unsafe { device.create_shader_module_trusted(desc, runtime_checks()) };
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &[Some(layout)],
