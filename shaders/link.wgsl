@@ -9,10 +9,13 @@
 //   recomputed in each pass over the users from the (candidate, user) rows the pass loads
 //   anyway.
 // - The host orders the users: the MC users region by region, then the other users some
-//   candidate can take, then the users no candidate can take (`first_pass` on). Those last never
-//   change cell, so the first pass skips them (their cell counts and their UL2 power at the
-//   candidates' sectors are the host's sums) and the second pass gives them the macro-user
-//   formulas only; each MC region's users are one loop, whose region is known.
+//   candidate can take, then the users no candidate can take (`first_pass` on). Those last
+//   never change cell, so the rate passes give them the macro-user formulas only; each MC
+//   region's users are one loop, whose region is known.
+// - The cell counts and UL sums (`ul_interference`) start from host sums per candidate, as
+//   if it were the only UAV (`GpuCand`, `GpuPair`), and visit only the users two or three of
+//   the placement's candidates can take (for `paper` about 37 of 500), where the CPU visits
+//   every UAV user.
 // - Storage loads are the expensive instruction on software adapters (Mesa's llvmpipe loads
 //   lane by lane, in branches not taken too), so what a pass needs of a user or of a
 //   (candidate, user) pair is one 16-byte row, the per-cell terms of the rates are tables in
@@ -29,10 +32,12 @@
 @group(0) @binding(2) var<storage, read> g_um: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> cand_users: array<GpuCandUser>;
 @group(0) @binding(4) var<storage, read> cands: array<GpuCand>;
-@group(0) @binding(5) var<storage, read> g_bh: array<f32>;
+@group(0) @binding(5) var<storage, read> pairs: array<GpuPair>;
 @group(0) @binding(6) var<storage, read_write> out: array<GpuKpis>;
 // Binding 7 and the served MC users' rates: shaders/rates_scratch.wgsl or
 // shaders/rates_private.wgsl, joined before this file.
+// The users two candidates of different UAVs can both take, pair after pair (`GpuPair`).
+@group(0) @binding(8) var<storage, read> overlap: array<u32>;
 
 // Rate of a dropped user (rates are never negative).
 const DROPPED: f32 = -1.0;
@@ -46,7 +51,7 @@ var<private> n_macro_load: array<u32, 21>;
 var<private> n_uav_load: array<u32, 9>;
 var<private> b_load: array<u32, 3>;
 var<private> b_donor: array<u32, 21>;
-// UL1 and UL2 interference at macro cell c: [c / 4][c % 4] (rows of four for `ul_move`).
+// UL1 and UL2 interference at macro cell c: [c / 4][c % 4] (rows of four for `undo_moves`).
 var<private> i1: array<vec4<f32>, 6>;
 var<private> i2: array<vec4<f32>, 6>;
 var<private> i2_uav: array<f32, 9>;
@@ -89,7 +94,7 @@ fn g_mu_at(c: u32, u: u32) -> f32 {
 }
 
 fn g_bh_at(k: u32, c: u32) -> f32 {
-    return g_bh[k * P.n_macro + c];
+    return cands[k].g_bh[c / 4u][c % 4u];
 }
 
 fn i1_at(c: u32) -> f32 {
@@ -178,22 +183,74 @@ fn silent_cells() {
     }
 }
 
-// Moves a user from its macro power `p_macro` to its UAV power `p_uav` in the UL sums of
-// macro cells 4r..4r+3 (both 0 for a macro user: branch-free, since SIMD adapters run a
-// branch anyway, masked, at a higher cost): it leaves UL1 and changes power in UL2, except
-// at its own best macro cell, whose totals never held it. Padded cells have gain 0.
-fn ul_move(r: u32, u: u32, best_macro: u32, p_macro: f32, p_uav: f32) {
+// Takes a user's moves back out of the UL sums of macro cells 4r..4r+3, for `n` candidates
+// that booked it (`GpuCand`) at UL powers summing to `p` [mW] but lost it: a move leaves UL1
+// and changes from the macro power `pm` to the UAV power in UL2, except at its own best
+// macro cell, whose totals never held it. Padded cells have gain 0.
+fn undo_moves(r: u32, u: u32, best_macro: u32, pm: f32, n: f32, p: f32) {
     let g = g_um[u * MACRO_ROWS + r];
     let cells = vec4<u32>(4u * r) + vec4<u32>(0u, 1u, 2u, 3u);
-    let t = select(vec4<f32>(p_macro), vec4<f32>(0.0), cells == vec4<u32>(best_macro)) * g;
-    i1[r] -= t;
-    i2[r] += p_uav * g - t;
+    let t = select(vec4<f32>(pm), vec4<f32>(0.0), cells == vec4<u32>(best_macro)) * g;
+    i1[r] += n * t;
+    i2[r] -= p * g - n * t;
 }
 
-// One pass over the users that can be on a UAV does the cell counts of `cell_load` and both
-// UL sums of link.rs: the macro receivers (start from the host's totals, move the UAV users)
-// and the UAV sectors (every user outside the sector; the users the pass skips are the
-// host's sum). Neither per-user sum needs the loads, only the final backhaul terms and the
+// User `u` of the overlap list of UAVs a and b (`ab` = a + b): each candidate that can take
+// it booked it in the sums `ul_interference` starts from, but it is on the one `associate`
+// picks. Takes it back out of the others' (the losers'): their sector counts, the count of
+// the macro cell it left, the UL moves at the macro cells and the UL2 changes at every UAV
+// sector.
+fn undo_losers(u: u32, ab: u32) {
+    let row = users[u].first_pass;
+    let usr = bitcast<vec4<f32>>(row);
+    let best_macro = row.z;
+    let pm = usr.y;
+    load_cand_users(u);
+    let takes = vec3<bool>(cu[0].w > usr.x, cu[1].w > usr.x, cu[2].w > usr.x);
+    // A user all three can take is in all three lists; the list of UAVs 0 and 1 undoes it.
+    if ab != 1u && takes[3u - ab] {
+        return;
+    }
+    let won = associate(u, usr.x, pm, best_macro).cell - P.n_macro;
+    var n_lost = 0.0;
+    var p_lost = 0.0;
+    for (var m = 0u; m < UAVS; m++) {
+        if takes[m] && m != won / SECTORS {
+            let x = cand_users[cand_user(m, u)].winner;
+            let p = bitcast<f32>(x.x);
+            let own = SECTORS * m + x.y;
+            n_uav_load[own] -= 1u;
+            n_macro_load[best_macro] += 1u;
+            n_lost += 1.0;
+            p_lost += p;
+            for (var m2 = 0u; m2 < UAVS; m2++) {
+                for (var s = 0u; s < SECTORS; s++) {
+                    let j = SECTORS * m2 + s;
+                    i2_uav[j] -= select(p - pm, -pm, j == own) * cu[m2][s];
+                }
+            }
+        }
+    }
+    // Six calls, not a loop: a loop the compiler keeps would index i1 and i2 at run time.
+    undo_moves(0u, u, best_macro, pm, n_lost, p_lost);
+    undo_moves(1u, u, best_macro, pm, n_lost, p_lost);
+    undo_moves(2u, u, best_macro, pm, n_lost, p_lost);
+    undo_moves(3u, u, best_macro, pm, n_lost, p_lost);
+    undo_moves(4u, u, best_macro, pm, n_lost, p_lost);
+    undo_moves(5u, u, best_macro, pm, n_lost, p_lost);
+}
+
+// The `GpuPair` of UAV m's candidate and UAV o's.
+fn pair_of(m: u32, o: u32) -> u32 {
+    return cand[m] * P.n_cand + cand[o];
+}
+
+// The cell counts of `cell_load` and both UL sums of link.rs: the macro receivers (the
+// host's totals with every user at macro power, then the UAV users' moves) and the UAV
+// sectors (every user outside the sector). Each candidate's sums as if it were the only UAV
+// (`GpuCand`, host sums) and what its users change at the other two's sectors (`GpuPair`)
+// give both for every user but those two or three candidates can take; only those are
+// visited. Neither per-user sum needs the loads, only the final backhaul terms and the
 // activity mask do, so the CPU's two passes become one here.
 fn ul_interference() {
     let nc = P.n_macro;
@@ -202,40 +259,42 @@ fn ul_interference() {
         i2[r] = i1[r];
     }
     for (var v = 0u; v < MAX_MACRO; v++) {
-        n_macro_load[v] = P.macro_base[v / 4u][v % 4u];
+        n_macro_load[v] = P.n_best_macro[v / 4u][v % 4u];
     }
     for (var m = 0u; m < UAVS; m++) {
-        let rest = cands[cand[m]].ul_rest_mw;
+        let k = cand[m];
+        for (var r = 0u; r < MACRO_ROWS; r++) {
+            i1[r] += cands[k].ul1_moves_mw[r];
+            i2[r] += cands[k].ul2_moves_mw[r];
+            let taken = cands[k].n_alone_macro[r];
+            for (var l = 0u; l < 4u; l++) {
+                if 4u * r + l < MAX_MACRO {
+                    n_macro_load[4u * r + l] -= taken[l];
+                }
+            }
+        }
+        let ul = cands[k].ul_alone_mw;
+        let n = cands[k].n_alone;
         for (var s = 0u; s < SECTORS; s++) {
-            i2_uav[SECTORS * m + s] = rest[s];
-            n_uav_load[SECTORS * m + s] = 0u;
+            i2_uav[SECTORS * m + s] = ul[s];
+            n_uav_load[SECTORS * m + s] = n[s];
         }
     }
-    for (var u = 0u; u < P.first_pass; u++) {
-        let row = users[u].first_pass;
-        let usr = bitcast<vec4<f32>>(row);
-        let best_macro = row.z;
-        load_cand_users(u);
-        let a = associate(u, usr.x, usr.y, best_macro);
-        let on_uav = a.cell >= nc;
-        if on_uav {
-            n_uav_load[a.cell - nc] += 1u;
-        } else {
-            n_macro_load[a.cell] += 1u;
+    for (var m = 0u; m < UAVS; m++) {
+        for (var o = 0u; o < UAVS; o++) {
+            if o != m {
+                let d = pairs[pair_of(o, m)].ul_moves_mw;
+                for (var s = 0u; s < SECTORS; s++) {
+                    i2_uav[SECTORS * m + s] += d[s];
+                }
+            }
         }
-        let p_uav = select(0.0, a.p_ul, on_uav);
-        let p_macro = select(0.0, usr.y, on_uav);
-        // Six calls, not a loop: a loop the compiler keeps would index i1 and i2 at run time.
-        ul_move(0u, u, best_macro, p_macro, p_uav);
-        ul_move(1u, u, best_macro, p_macro, p_uav);
-        ul_move(2u, u, best_macro, p_macro, p_uav);
-        ul_move(3u, u, best_macro, p_macro, p_uav);
-        ul_move(4u, u, best_macro, p_macro, p_uav);
-        ul_move(5u, u, best_macro, p_macro, p_uav);
-        let own = a.cell - nc;
-        for (var m = 0u; m < UAVS; m++) {
-            for (var s = 0u; s < SECTORS; s++) {
-                i2_uav[SECTORS * m + s] += select(a.p_ul * cu[m][s], 0.0, own == SECTORS * m + s);
+    }
+    for (var a = 0u; a < UAVS; a++) {
+        for (var b = a + 1u; b < UAVS; b++) {
+            let list = pairs[pair_of(a, b)].overlap;
+            for (var t = list.x; t < list.x + list.y; t++) {
+                undo_losers(overlap[t], a + b);
             }
         }
     }

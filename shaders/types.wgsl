@@ -19,7 +19,7 @@ struct Params {
     truncated: u32,
     // Trip count of the final loop that proves no loop was cut short (2).
     canary_len: u32,
-    // Users the first pass visits (the MC users, then the others some candidate can take).
+    // The MC users and the others some candidate can take (the rest are never on a UAV).
     first_pass: u32,
     _pad1: u32,
     _pad2: u32,
@@ -39,8 +39,8 @@ struct Params {
     trunc_max: vec4<f32>,
     ul_macro_users: array<vec4<f32>, 6>,
     macro_ids: array<vec4<u32>, 6>,
-    // Users outside the first pass per best macro cell c, at row c/4, lane c%4.
-    macro_base: array<vec4<u32>, 6>,
+    // Users per best macro cell c (all users), at row c/4, lane c%4.
+    n_best_macro: array<vec4<u32>, 6>,
 }
 
 // Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One row per pass, so
@@ -64,12 +64,33 @@ struct GpuCandUser {
     _pad1: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuCand` (32 bytes).
+// Kept in sync with src/backend/gpu_types.rs `GpuCand` (432 bytes). The candidate's sums
+// as if it were the only UAV on air, every user it can take attached to it.
 struct GpuCand {
-    // UL2 power at sector 0..2 from the users the first pass skips, at macro power [mW]
-    ul_rest_mw: vec4<f32>,
+    // UL2 power at sectors 0..2 from every user outside the sector [mW]
+    ul_alone_mw: vec4<f32>,
+    // its users per best sector
+    n_alone: vec4<u32>,
     donor: u32,
     p_bh_ul_mw: f32,
+    _pad0: u32,
+    _pad1: u32,
+    // its users per best macro cell c at [c / 4][c % 4]
+    n_alone_macro: array<vec4<u32>, 6>,
+    // UL1 and UL2 changes at macro cell c from its users' moves to UAV power [mW]
+    ul1_moves_mw: array<vec4<f32>, 6>,
+    ul2_moves_mw: array<vec4<f32>, 6>,
+    // g_bh to macro cell c [linear]
+    g_bh: array<vec4<f32>, 6>,
+}
+
+// Kept in sync with src/backend/gpu_types.rs `GpuPair` (32 bytes): candidates `from` and
+// `to` of different UAVs at from * n_cand + to.
+struct GpuPair {
+    // UL2 change at to's sectors 0..2 when from's users move to their UAV power [mW]
+    ul_moves_mw: vec4<f32>,
+    // start and length in `overlap` of the users both can take (from's UAV first)
+    overlap: vec2<u32>,
     _pad0: u32,
     _pad1: u32,
 }

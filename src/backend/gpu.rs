@@ -12,12 +12,14 @@ use std::fmt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{mpsc, Arc, Mutex, OnceLock};
 
+use bytemuck::Zeroable;
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
 use super::cpu::CpuEvaluator;
 use super::gpu_types::{
-    GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuUser, LinkParams, Params,
+    GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuPair, GpuUser, LinkParams,
+    Params,
 };
 use super::Evaluator;
 use crate::antenna::Sector;
@@ -372,6 +374,7 @@ impl Context {
                 storage_entry(5, true),
                 storage_entry(6, false),
                 storage_entry(7, false),
+                storage_entry(8, true),
             ],
         });
         let links_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -742,7 +745,8 @@ impl GpuEvaluator {
         let g_um = ctx.storage("g_um", bytemuck::cast_slice(&inputs.g_um))?;
         let cand_users = ctx.storage("cand_users", bytemuck::cast_slice(&inputs.cand_users))?;
         let cands = ctx.storage("cands", bytemuck::cast_slice(&inputs.cands))?;
-        let g_bh = ctx.storage("g_bh", bytemuck::cast_slice(&inputs.g_bh))?;
+        let pairs = ctx.storage("pairs", bytemuck::cast_slice(&inputs.pairs))?;
+        let overlap = ctx.storage("overlap", bytemuck::cast_slice(&inputs.overlap))?;
         let out_bytes = (chunk * size_of::<GpuKpis>()) as u64;
         let out = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("kpis"),
@@ -791,7 +795,7 @@ impl GpuEvaluator {
                     },
                     wgpu::BindGroupEntry {
                         binding: 5,
-                        resource: g_bh.as_entire_binding(),
+                        resource: pairs.as_entire_binding(),
                     },
                     wgpu::BindGroupEntry {
                         binding: 6,
@@ -800,6 +804,10 @@ impl GpuEvaluator {
                     wgpu::BindGroupEntry {
                         binding: 7,
                         resource: scratch.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 8,
+                        resource: overlap.as_entire_binding(),
                     },
                 ],
             });
@@ -878,7 +886,8 @@ struct PhaseInputs {
     g_um: Vec<[f32; 4]>,
     cand_users: Vec<GpuCandUser>,
     cands: Vec<GpuCand>,
-    g_bh: Vec<f32>,
+    pairs: Vec<GpuPair>,
+    overlap: Vec<u32>,
 }
 
 impl PhaseInputs {
@@ -913,11 +922,9 @@ impl PhaseInputs {
         let private_rates = shaders::private_rates(seg_len[3] as usize);
         // f32 slots of scratch per invocation: none when the rates stay in private memory.
         let scratch_stride = if private_rates { 0 } else { 2 * seg_len[3] };
-        let rest = &order.users[order.first_pass..];
-        let mut macro_base = [[0u32; 4]; 6];
-        for &u in rest {
-            let c = g.best_macro[u] as usize;
-            macro_base[c / 4][c % 4] += 1;
+        let mut n_best_macro = [[0u32; 4]; 6];
+        for &b in &g.best_macro {
+            n_best_macro[b as usize / 4][b as usize % 4] += 1;
         }
         let params = Params {
             n_users: n as u32,
@@ -955,7 +962,7 @@ impl PhaseInputs {
             macro_ids: std::array::from_fn(|r| {
                 std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))
             }),
-            macro_base,
+            n_best_macro,
         };
         let users = order
             .users
@@ -993,21 +1000,9 @@ impl PhaseInputs {
                 });
             }
         }
-        let cands = (0..nk)
-            .map(|k| {
-                let ul_rest = |s: usize| {
-                    rest.iter()
-                        .map(|&u| g.p_ul_macro_mw[u] * g.g_au(k, s, u))
-                        .sum::<f64>()
-                };
-                GpuCand {
-                    ul_rest_mw: [ul_rest(0) as f32, ul_rest(1) as f32, ul_rest(2) as f32, 0.0],
-                    donor: g.donor[k],
-                    p_bh_ul_mw: g.p_bh_ul_mw[k] as f32,
-                    _pad: [0; 2],
-                }
-            })
-            .collect();
+        let alone = Alone::new(g, p, &order);
+        let cands = (0..nk).map(|k| alone.cand(g, k)).collect();
+        let (pairs, overlap) = alone.pairs(g);
         debug_assert_eq!(SECTORS * UAVS, 9);
         Ok(PhaseInputs {
             params,
@@ -1017,7 +1012,8 @@ impl PhaseInputs {
             g_um,
             cand_users,
             cands,
-            g_bh: g.g_bh.iter().map(|x| *x as f32).collect(),
+            pairs,
+            overlap,
         })
     }
 }
@@ -1029,6 +1025,118 @@ const _: () = assert!(MACRO_ROW == 24);
 /// so that the kernel compares the numbers the CPU does.
 fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
     g.rsrp_uav_mw[k * g.n_users + u] as f32
+}
+
+/// The users each candidate can take, as if it were the only UAV on air (`GpuCand`).
+struct Alone {
+    /// [k] positions, in visiting order, of the users candidate k can take.
+    takes: Vec<Vec<u32>>,
+    /// [k] the UAV whose candidate k is.
+    uav: Vec<usize>,
+    /// Original user index of each position.
+    users: Vec<usize>,
+}
+
+impl Alone {
+    fn new(g: &PhaseGains, p: &Placements, order: &VisitOrder) -> Self {
+        let uav = (0..g.n_cand)
+            .map(|k| (0..UAVS).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
+            .collect();
+        let takes = (0..g.n_cand)
+            .map(|k| {
+                let first: &[usize] = &order.users[..order.first_pass];
+                (0..first.len() as u32)
+                    .filter(|&i| takes_user(g, k, first[i as usize]))
+                    .collect()
+            })
+            .collect();
+        Alone {
+            takes,
+            uav,
+            users: order.users.clone(),
+        }
+    }
+
+    /// Candidate k's row: its users' counts, UL moves and UL2 sums, in f64 (the moves as
+    /// `link::ul_interference` makes them).
+    fn cand(&self, g: &PhaseGains, k: usize) -> GpuCand {
+        let (n, nc) = (g.n_users, g.n_macro());
+        let mut c = GpuCand::zeroed();
+        let (mut ul1, mut ul2) = ([0.0f64; MACRO_ROW], [0.0f64; MACRO_ROW]);
+        let mut mine = vec![false; n];
+        for &i in &self.takes[k] {
+            let u = self.users[i as usize];
+            mine[u] = true;
+            let (b, pm, pu) = (
+                g.best_macro[u] as usize,
+                g.p_ul_macro_mw[u],
+                g.p_ul_uav_mw[k * n + u],
+            );
+            c.n_alone[g.best_sector[k * n + u] as usize] += 1;
+            c.n_alone_macro[b / 4][b % 4] += 1;
+            for v in 0..nc {
+                let t = if v == b { 0.0 } else { pm } * g.g_mu(v, u);
+                ul1[v] -= t;
+                ul2[v] += pu * g.g_mu(v, u) - t;
+            }
+        }
+        for s in 0..SECTORS {
+            c.ul_alone_mw[s] = (0..n)
+                .map(|u| match mine[u] {
+                    true if g.best_sector[k * n + u] as usize == s => 0.0,
+                    true => g.p_ul_uav_mw[k * n + u] * g.g_au(k, s, u),
+                    false => g.p_ul_macro_mw[u] * g.g_au(k, s, u),
+                })
+                .sum::<f64>() as f32;
+        }
+        for v in 0..nc {
+            c.ul1_moves_mw[v / 4][v % 4] = ul1[v] as f32;
+            c.ul2_moves_mw[v / 4][v % 4] = ul2[v] as f32;
+            c.g_bh[v / 4][v % 4] = g.g_bh(k, v) as f32;
+        }
+        c.donor = g.donor[k];
+        c.p_bh_ul_mw = g.p_bh_ul_mw[k] as f32;
+        c
+    }
+
+    /// Every (from, to) pair of candidates of different UAVs: what from's users change at
+    /// to's sectors, and the users both can take (listed once, where from's UAV is first).
+    fn pairs(&self, g: &PhaseGains) -> (Vec<GpuPair>, Vec<u32>) {
+        let (n, nk) = (g.n_users, g.n_cand);
+        let mut pairs = vec![GpuPair::zeroed(); nk * nk];
+        let mut overlap = Vec::new();
+        for from in 0..nk {
+            for to in (0..nk).filter(|&to| self.uav[to] != self.uav[from]) {
+                let pair = &mut pairs[from * nk + to];
+                for s in 0..SECTORS {
+                    pair.ul_moves_mw[s] = self.takes[from]
+                        .iter()
+                        .map(|&i| {
+                            let u = self.users[i as usize];
+                            (g.p_ul_uav_mw[from * n + u] - g.p_ul_macro_mw[u]) * g.g_au(to, s, u)
+                        })
+                        .sum::<f64>() as f32;
+                }
+                if self.uav[from] < self.uav[to] {
+                    let start = overlap.len() as u32;
+                    let theirs = &self.takes[to];
+                    overlap.extend(
+                        self.takes[from]
+                            .iter()
+                            .filter(|i| theirs.binary_search(i).is_ok()),
+                    );
+                    pair.overlap = [start, overlap.len() as u32 - start];
+                }
+            }
+        }
+        (pairs, overlap)
+    }
+}
+
+/// Whether candidate k's biased RSRP beats the macro's for user u, in the f32 the kernel
+/// compares.
+fn takes_user(g: &PhaseGains, k: usize, u: usize) -> bool {
+    rsrp_uav_f32(g, k, u) > g.rsrp_macro_mw[u] as f32
 }
 
 /// The order the kernel visits the users in (see link.wgsl): the MC users region by region,
@@ -1043,10 +1151,7 @@ struct VisitOrder {
 
 fn visit_order(g: &PhaseGains) -> VisitOrder {
     let n = g.n_users;
-    let takeable = |u: usize| {
-        let macro_mw = g.rsrp_macro_mw[u] as f32;
-        (0..g.n_cand).any(|k| rsrp_uav_f32(g, k, u) > macro_mw)
-    };
+    let takeable = |u: usize| (0..g.n_cand).any(|k| takes_user(g, k, u));
     let mut users: Vec<usize> = g.mc.users.iter().map(|&u| u as usize).collect();
     let (mut can, mut never): (Vec<usize>, Vec<usize>) = (0..n)
         .filter(|&u| g.region[u] == 0)

@@ -29,8 +29,8 @@ pub struct Params {
     /// Trip count of the kernel's last loop, which proves that the adapter cut no loop short
     /// (`canary` in link.wgsl); 2.
     pub canary_len: u32,
-    /// Users the first pass visits: the MC users, then the others some candidate can take
-    /// (the users after them are never on a UAV).
+    /// The MC users and the others some candidate can take (the users after them are never
+    /// on a UAV).
     pub first_pass: u32,
     pub _pad: [u32; 2],
     /// Candidates per UAV (w unused).
@@ -55,8 +55,8 @@ pub struct Params {
     pub ul_macro_users: [[f32; 4]; 6],
     /// Global id of macro cell c at row c/4, lane c%4.
     pub macro_ids: [[u32; 4]; 6],
-    /// Users after the first pass's block per best macro cell c, at row c/4, lane c%4.
-    pub macro_base: [[u32; 4]; 6],
+    /// Users per best macro cell c (all users), at row c/4, lane c%4.
+    pub n_best_macro: [[u32; 4]; 6],
 }
 const _: () = assert!(size_of::<Params>() == 480);
 
@@ -91,18 +91,47 @@ pub struct GpuCandUser {
 }
 const _: () = assert!(size_of::<GpuCandUser>() == 32);
 
-/// One UAV candidate. Kept in sync with shaders/types.wgsl `GpuCand`.
+/// One UAV candidate, and its sums as if it were the only UAV on air: every user it would
+/// take (biased RSRP above the macro's, in the f32 the kernel compares) attached to it. The
+/// kernel starts a placement from its three candidates' sums and corrects them for the users
+/// two or three of them can take (`GpuPair`). Summed in f64. Kept in sync with
+/// shaders/types.wgsl `GpuCand`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCand {
-    /// UL2 power at sectors 0..2 from the users the kernel's first pass skips (never on a
-    /// UAV, so always at macro power), summed in f64 [mW]; lane 3 unused.
-    pub ul_rest_mw: [f32; 4],
+    /// UL2 power at sectors 0..2 from every user outside the sector, its own users at their
+    /// UAV power, the others at macro power [mW]; lane 3 unused.
+    pub ul_alone_mw: [f32; 4],
+    /// Its users per best sector (lane 3: 0).
+    pub n_alone: [u32; 4],
     pub donor: u32,
     pub p_bh_ul_mw: f32,
     pub _pad: [u32; 2],
+    /// Its users per best macro cell c, at row c/4, lane c%4.
+    pub n_alone_macro: [[u32; 4]; 6],
+    /// UL1 and UL2 at macro cell c (row c/4, lane c%4): what its users change by moving from
+    /// macro to UAV power (`link::ul_interference`) [mW].
+    pub ul1_moves_mw: [[f32; 4]; 6],
+    pub ul2_moves_mw: [[f32; 4]; 6],
+    /// g_bh to macro cell c, at row c/4, lane c%4 [linear].
+    pub g_bh: [[f32; 4]; 6],
 }
-const _: () = assert!(size_of::<GpuCand>() == 32);
+const _: () = assert!(size_of::<GpuCand>() == 432);
+
+/// Two candidates of different UAVs, at `from` · n_cand + `to`. Kept in sync with
+/// shaders/types.wgsl `GpuPair`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuPair {
+    /// UL2 change at `to`'s sectors 0..2 when `from`'s users (`GpuCand`) move from macro
+    /// to their UAV power [mW]; lane 3 unused.
+    pub ul_moves_mw: [f32; 4],
+    /// Start and length, in the `overlap` list, of the users both can take (where `from`'s
+    /// UAV comes before `to`'s; 0, 0 otherwise).
+    pub overlap: [u32; 2],
+    pub _pad: [u32; 2],
+}
+const _: () = assert!(size_of::<GpuPair>() == 32);
 
 /// Every column of `PlacementKpis` of one placement, in f32 (Kpis in `Kpis::NAMES` order).
 /// Kept in sync with shaders/types.wgsl `GpuKpis`.
