@@ -9,7 +9,7 @@
 //   recomputed in each pass over the users from the (candidate, user) rows the pass loads
 //   anyway.
 // - The host orders the users: the MC users region by region, then the other users some
-//   candidate can take, then the users no candidate can take (`first_pass` on). Those last
+//   candidate can take, then the users no candidate can take (`n_takeable` on). Those last
 //   never change cell, so the rate passes give them the macro-user formulas only; each MC
 //   region's users are one loop, whose region is known.
 // - The cell counts and UL sums (`ul_interference`) start from host sums per candidate, as
@@ -24,7 +24,7 @@
 // - The percentiles come from selecting ranks (`select_rank`), not from sorting: about 3n
 //   buffer accesses where a sort needs n log n.
 // - Every loop must end by itself: naga's loop counters are off (`runtime_checks` in
-//   src/backend/gpu.rs), since they cost 15-19 % of a table on lavapipe.
+//   src/backend/gpu.rs), since they cost 12-17 % of a table on lavapipe.
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> users: array<GpuUser>;
@@ -135,9 +135,10 @@ fn spectral_efficiency(sinr: f32, dir: u32) -> f32 {
     return select(truncated, shannon, P.truncated == 0u);
 }
 
-// Needs load_cand_users(u) first; `rsrp_macro` and `p_ul_macro` [mW] are the user's on its
-// best macro cell. The winner's UL power and sector are read for the winner only.
-fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc {
+// The UAV whose candidate the user attaches to, UAVS for its best macro cell, whose RSRP
+// is `rsrp_macro` [mW]: the highest biased RSRP, ties to the macro cell and then to the
+// lower UAV. Needs load_cand_users(u) first.
+fn winning_uav(rsrp_macro: f32) -> u32 {
     var best = rsrp_macro;
     var won = UAVS;
     for (var m = 0u; m < UAVS; m++) {
@@ -146,6 +147,13 @@ fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc
             won = m;
         }
     }
+    return won;
+}
+
+// Needs load_cand_users(u) first; `rsrp_macro` and `p_ul_macro` [mW] are the user's on its
+// best macro cell. The winner's UL power and sector are read for the winner only.
+fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc {
+    let won = winning_uav(rsrp_macro);
     if won == UAVS {
         return Assoc(best_macro, p_ul_macro);
     }
@@ -153,8 +161,8 @@ fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc
     return Assoc(P.n_macro + SECTORS * won + x.y, bitcast<f32>(x.x));
 }
 
-// Users per cell were counted by the pass over the users in `ul_interference`; this books
-// each UAV's users on its donor (b_m, b(d)).
+// Users per cell were counted by `ul_interference`; this books each UAV's users on its
+// donor (b_m, b(d)).
 fn cell_load() {
     for (var c = 0u; c < MAX_MACRO; c++) {
         b_donor[c] = 0u;
@@ -201,7 +209,7 @@ fn undo_moves(r: u32, u: u32, best_macro: u32, pm: f32, n: f32, p: f32) {
 // the macro cell it left, the UL moves at the macro cells and the UL2 changes at every UAV
 // sector.
 fn undo_losers(u: u32, ab: u32) {
-    let row = users[u].first_pass;
+    let row = users[u].on_macro;
     let usr = bitcast<vec4<f32>>(row);
     let best_macro = row.z;
     let pm = usr.y;
@@ -211,11 +219,11 @@ fn undo_losers(u: u32, ab: u32) {
     if ab != 1u && takes[3u - ab] {
         return;
     }
-    let won = associate(u, usr.x, pm, best_macro).cell - P.n_macro;
+    let won = winning_uav(usr.x);
     var n_lost = 0.0;
     var p_lost = 0.0;
     for (var m = 0u; m < UAVS; m++) {
-        if takes[m] && m != won / SECTORS {
+        if takes[m] && m != won {
             let x = cand_users[cand_user(m, u)].winner;
             let p = bitcast<f32>(x.x);
             let own = SECTORS * m + x.y;
@@ -461,7 +469,7 @@ fn uav_user_rates(j: u32, x: vec2<f32>, se: vec2<f32>) -> vec2<f32> {
     );
 }
 
-// (DL, UL) rate [Mbps] of a user of the first pass's block: either cell kind. One log2 per
+// (DL, UL) rate [Mbps] of a user some candidate can take: either cell kind. One log2 per
 // slot the user is served in, not one per formula: a UAV user's DL2 and UL2 take the slots
 // of a macro user's.
 fn user_rates(u: u32) -> vec2<f32> {
@@ -678,12 +686,12 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
         o.region[r][4] = dl.y;
         o.region[r][5] = ul.y;
     }
-    for (var u = P.n_mc; u < P.first_pass; u++) {
+    for (var u = P.n_mc; u < P.n_takeable; u++) {
         let rates = user_rates(u);
         sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
         sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));
     }
-    for (var u = P.first_pass; u < P.n_users; u++) {
+    for (var u = P.n_takeable; u < P.n_users; u++) {
         let rates = macro_only_user_rates(u);
         sum_dl = kahan_add(sum_dl, max(rates.x, 0.0));
         sum_ul = kahan_add(sum_ul, max(rates.y, 0.0));

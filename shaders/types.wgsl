@@ -20,7 +20,7 @@ struct Params {
     // Trip count of the final loop that proves no loop was cut short (2).
     canary_len: u32,
     // The MC users and the others some candidate can take (the rest are never on a UAV).
-    first_pass: u32,
+    n_takeable: u32,
     _pad1: u32,
     _pad2: u32,
     counts: vec4<u32>,
@@ -43,12 +43,12 @@ struct Params {
     n_best_macro: array<vec4<u32>, 6>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One row per pass, so
-// that a pass loads a user once. u32 rows holding f32 bits, so that the cell index never
+// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One row per use
+// (`undo_losers`, the rate passes), so that a use loads a user once. u32 rows holding f32 bits, so that the cell index never
 // passes through a float (an adapter could flush it as a denormal).
 struct GpuUser {
     // rsrp_macro_mw, p_ul_macro_mw (f32 bits), best_macro, -
-    first_pass: vec4<u32>,
+    on_macro: vec4<u32>,
     // rsrp_macro_mw, dl_other_macro_mw, UL power received at the best macro cell from the
     // macro power (p_ul_macro_mw · g_mu) [mW] (f32 bits), best_macro
     rates: vec4<u32>,

@@ -317,8 +317,8 @@ fn push_scopes(device: &wgpu::Device) -> [wgpu::ErrorScopeGuard; 3] {
 
 /// What naga adds to our shaders: everything wgpu adds by default except the counter it
 /// puts in every loop so that a malicious shader cannot hang the device. Our loops all end:
-/// the `for` loops run to counts from `Params`, and Wirth's selection (`select_rank`)
-/// narrows its range on every pass. The counters cost 15-19 % of a table on lavapipe
+/// the `for` loops run to counts from `Params` and the host's `GpuPair` rows, and Wirth's selection (`select_rank`)
+/// narrows its range on every pass. The counters cost 12-17 % of a table on lavapipe
 /// (medians 438-444 against 363-387 ms, alternated); on lavapipe the driver's own loop
 /// budget and the canary (`canary` in shaders/link.wgsl) still catch a loop cut short.
 /// Index clamps stay: without them the table took 580-618 ms instead of 404-421.
@@ -936,7 +936,7 @@ impl PhaseInputs {
             n_mc: seg_len[3],
             truncated: kc.truncated as u32,
             canary_len: 2,
-            first_pass: order.first_pass as u32,
+            n_takeable: order.n_takeable as u32,
             _pad: [0; 2],
             counts: [counts[0] as u32, counts[1] as u32, counts[2] as u32, 0],
             offsets: [
@@ -977,7 +977,7 @@ impl PhaseInputs {
                 ]
                 .map(|x| x as f32);
                 GpuUser {
-                    first_pass: [rsrp.to_bits(), p_ul.to_bits(), b, 0],
+                    on_macro: [rsrp.to_bits(), p_ul.to_bits(), b, 0],
                     rates: [rsrp.to_bits(), other.to_bits(), (rx as f32).to_bits(), b],
                 }
             })
@@ -1028,23 +1028,23 @@ fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
 }
 
 /// The users each candidate can take, as if it were the only UAV on air (`GpuCand`).
-struct Alone {
+struct Alone<'a> {
     /// [k] positions, in visiting order, of the users candidate k can take.
     takes: Vec<Vec<u32>>,
     /// [k] the UAV whose candidate k is.
     uav: Vec<usize>,
     /// Original user index of each position.
-    users: Vec<usize>,
+    users: &'a [usize],
 }
 
-impl Alone {
-    fn new(g: &PhaseGains, p: &Placements, order: &VisitOrder) -> Self {
+impl<'a> Alone<'a> {
+    fn new(g: &PhaseGains, p: &Placements, order: &'a VisitOrder) -> Self {
         let uav = (0..g.n_cand)
             .map(|k| (0..UAVS).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
             .collect();
         let takes = (0..g.n_cand)
             .map(|k| {
-                let first: &[usize] = &order.users[..order.first_pass];
+                let first: &[usize] = &order.users[..order.n_takeable];
                 (0..first.len() as u32)
                     .filter(|&i| takes_user(g, k, first[i as usize]))
                     .collect()
@@ -1053,7 +1053,7 @@ impl Alone {
         Alone {
             takes,
             uav,
-            users: order.users.clone(),
+            users: &order.users,
         }
     }
 
@@ -1141,12 +1141,12 @@ fn takes_user(g: &PhaseGains, k: usize, u: usize) -> bool {
 
 /// The order the kernel visits the users in (see link.wgsl): the MC users region by region,
 /// then the others that some candidate can take (biased RSRP above the macro's, in the f32
-/// the kernel compares), then those none can take, which the first pass skips.
+/// the kernel compares), then those none can take, which are never on a UAV.
 struct VisitOrder {
     /// Original user indices in visiting order.
     users: Vec<usize>,
-    /// Users the first pass visits: the MC users and those some candidate can take.
-    first_pass: usize,
+    /// The MC users and those some candidate can take, the users before the rest.
+    n_takeable: usize,
 }
 
 fn visit_order(g: &PhaseGains) -> VisitOrder {
@@ -1157,9 +1157,9 @@ fn visit_order(g: &PhaseGains) -> VisitOrder {
         .filter(|&u| g.region[u] == 0)
         .partition(|&u| takeable(u));
     users.append(&mut can);
-    let first_pass = users.len();
+    let n_takeable = users.len();
     users.append(&mut never);
-    VisitOrder { users, first_pass }
+    VisitOrder { users, n_takeable }
 }
 
 impl Evaluator for GpuEvaluator {

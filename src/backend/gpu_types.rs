@@ -31,7 +31,7 @@ pub struct Params {
     pub canary_len: u32,
     /// The MC users and the others some candidate can take (the users after them are never
     /// on a UAV).
-    pub first_pass: u32,
+    pub n_takeable: u32,
     pub _pad: [u32; 2],
     /// Candidates per UAV (w unused).
     pub counts: [u32; 4],
@@ -61,14 +61,16 @@ pub struct Params {
 const _: () = assert!(size_of::<Params>() == 480);
 
 /// Per-user, placement-independent data, in the order the kernel visits the users (see
-/// `PhaseInputs`): one 16-byte row per pass, so that a pass loads a user once. The rows are
+/// `PhaseInputs`): one 16-byte row per use (`on_macro` for the users the kernel takes back
+/// out of a candidate's sums, `rates` for the rate passes), so that a use loads a user once.
+/// The rows are
 /// u32 with the f32 values as bits, so that the cell index never passes through a float (an
 /// adapter could flush it as a denormal). Kept in sync with shaders/types.wgsl `GpuUser`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuUser {
     /// rsrp_macro_mw, p_ul_macro_mw [mW] (f32 bits), best_macro, 0.
-    pub first_pass: [u32; 4],
+    pub on_macro: [u32; 4],
     /// rsrp_macro_mw, dl_other_macro_mw, the UL power its best macro cell receives from it at
     /// macro power (p_ul_macro_mw · g_mu) [mW] (f32 bits), best_macro.
     pub rates: [u32; 4],
