@@ -319,9 +319,9 @@ fn push_scopes(device: &wgpu::Device) -> [wgpu::ErrorScopeGuard; 3] {
 /// puts in every loop so that a malicious shader cannot hang the device. Our loops all end:
 /// the `for` loops run to counts from `Params` and the host's `GpuPair` rows, and Wirth's
 /// selection (`select_rank`) narrows its range on every pass. The counters cost 12-17 % of
-/// a table on lavapipe
-/// (medians 438-444 against 363-387 ms, alternated); on lavapipe the driver's own loop
-/// budget and the canary (`canary` in shaders/link.wgsl) still catch a loop cut short.
+/// a table on lavapipe (medians 438-444 against 363-387 ms, alternated); on lavapipe the
+/// driver's own loop budget and the canary (`canary` in shaders/link.wgsl) still catch a
+/// loop cut short.
 /// Index clamps stay: without them the table took 580-618 ms instead of 404-421.
 fn runtime_checks() -> wgpu::ShaderRuntimeChecks {
     let mut checks = wgpu::ShaderRuntimeChecks::checked();
