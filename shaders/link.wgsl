@@ -13,9 +13,9 @@
 //   never change cell, so the rate passes give them the macro-user formulas only; each MC
 //   region's users are one loop, whose region is known.
 // - The cell counts and UL sums (`ul_interference`) start from host sums per candidate, as
-//   if it were the only UAV (`GpuCand`, `GpuPair`), and visit only the users two or three of
-//   the placement's candidates can take (for `paper` about 37 of 500), where the CPU visits
-//   every UAV user.
+//   if it were the only UAV (`GpuCand`, `GpuPair`, f32 casts of src/cand_sums.rs), and visit
+//   only the users two or three of the placement's candidates can take (for `paper` about 37
+//   of 500), as the CPU does.
 // - Storage loads are the expensive instruction on software adapters (Mesa's llvmpipe loads
 //   lane by lane, in branches not taken too), so what a pass needs of a user or of a
 //   (candidate, user) pair is one 16-byte row, the per-cell terms of the rates are tables in
@@ -162,8 +162,8 @@ fn associate(u: u32, rsrp_macro: f32, p_ul_macro: f32, best_macro: u32) -> Assoc
 }
 
 // Users per cell were counted by `ul_interference`; this books each UAV's users on its
-// donor (b_m, b(d)).
-fn cell_load() {
+// donor (b_m, b(d)); the shares follow in `cell_rows`.
+fn book_on_donors() {
     for (var c = 0u; c < MAX_MACRO; c++) {
         b_donor[c] = 0u;
     }
@@ -253,13 +253,12 @@ fn pair_of(m: u32, o: u32) -> u32 {
     return cand[m] * P.n_cand + cand[o];
 }
 
-// The cell counts of `cell_load` and both UL sums of link.rs: the macro receivers (the
+// The cell counts and both UL sums of link.rs `ul_interference`: the macro receivers (the
 // host's totals with every user at macro power, then the UAV users' moves) and the UAV
 // sectors (every user outside the sector). Each candidate's sums as if it were the only UAV
 // (`GpuCand`, host sums) and what its users change at the other two's sectors (`GpuPair`)
 // give both for every user but those two or three candidates can take; only those are
-// visited. Neither per-user sum needs the loads, only the final backhaul terms and the
-// activity mask do, so the CPU's two passes become one here.
+// visited.
 fn ul_interference() {
     let nc = P.n_macro;
     for (var r = 0u; r < MACRO_ROWS; r++) {
@@ -306,7 +305,7 @@ fn ul_interference() {
             }
         }
     }
-    cell_load();
+    book_on_donors();
     for (var m = 0u; m < UAVS; m++) {
         if b_load[m] == 0u {
             continue;

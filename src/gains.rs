@@ -8,6 +8,7 @@
 use glam::DVec3;
 
 use crate::antenna::{sector_gain_dbi, Sector};
+use crate::cand_sums::CandidateSums;
 use crate::kpi::McGroups;
 use crate::layout::{macro_cells, SECTORS};
 use crate::mobility::User;
@@ -136,7 +137,7 @@ pub struct PhaseGains {
     /// [mW].
     pub rsrp_uav_mw: Vec<f64>,
     /// [k][s] UL power received at UAV sector (k, s) from every user at its macro UL power
-    /// [mW] (the UL2 total that `link::ul_interference` corrects per placement).
+    /// [mW] (the UL2 total that `link::ul_interference_per_user` corrects per placement).
     pub ul_sector_macro_mw: Vec<f64>,
     /// [k] donor macro cell (index into `macro_ids`).
     pub donor: Vec<u32>,
@@ -144,6 +145,9 @@ pub struct PhaseGains {
     pub p_bh_ul_mw: Vec<f64>,
     /// [k][c] gain between the UAV's donor-facing sector and macro cell c [linear].
     pub g_bh: Vec<f64>,
+    /// Each candidate's users and UL sums as if it were the only UAV, and pairs' (what
+    /// `link::ul_interference` starts from). Derived by `derive_user_rows`.
+    pub cand_sums: CandidateSums,
 }
 
 /// Shadow fading of one link [dB], 0 unless enabled (profile `38901`).
@@ -236,6 +240,7 @@ impl PhaseGains {
             donor: Vec::new(),
             p_bh_ul_mw: Vec::new(),
             g_bh: Vec::new(),
+            cand_sums: CandidateSums::default(),
         };
         g.fill_macro_users(s);
         for (k, cand) in cands.iter().enumerate() {
@@ -245,8 +250,8 @@ impl PhaseGains {
         g
     }
 
-    /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, and
-    /// `g_best_sector` (also for gains built by hand).
+    /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, `g_best_sector`
+    /// and `cand_sums` (also for gains built by hand).
     pub fn derive_user_rows(&mut self) {
         let (n, nc) = (self.n_users, self.n_macro());
         assert!(nc <= MACRO_ROW, "{nc} macro cells exceed MACRO_ROW");
@@ -270,6 +275,7 @@ impl PhaseGains {
         self.g_best_sector = (0..self.n_cand * n)
             .map(|ku| self.g_au(ku / n, self.best_sector[ku] as usize, ku % n))
             .collect();
+        self.cand_sums = CandidateSums::new(self);
     }
 
     /// Number of macro cells on air.

@@ -33,6 +33,7 @@
 pub mod agents;
 pub mod antenna;
 pub mod backend;
+pub mod cand_sums;
 pub mod cli;
 pub mod error;
 pub mod export;

@@ -28,7 +28,8 @@ pub struct Scratch {
     now: Best,
     /// The first two candidates `pair` holds, if it holds any.
     pair_of: Option<[usize; 2]>,
-    /// The users attached to a UAV, ascending.
+    /// The users attached to a UAV, ascending, listed only where a step needs them
+    /// (`uav_users_of`): `ul_interference` does not.
     uav_users: Vec<u32>,
     /// The users the third UAV took over from `pair`, ascending (see `Best::take_over`).
     taken: Vec<u32>,
@@ -292,7 +293,7 @@ fn prefer_rows(
     }
 }
 
-/// `associate` of every user into `sc.now`, then the list of UAV users. The best of the
+/// `associate` of every user into `sc.now`. The best of the
 /// macro cells and the first two UAVs is kept in `sc.pair`: with `reuse` (the same phase
 /// and first two candidates as the call before) only the third UAV is compared. The same
 /// comparisons in the same order either way.
@@ -319,7 +320,6 @@ fn associate_all(g: &PhaseGains, cand: &[usize], sc: &mut Scratch, reuse: bool) 
         }
         None => sc.now.assign(sc.pair.rows()),
     }
-    uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
 }
 
 /// The users whose `cell` is a UAV cell, ascending.
@@ -356,7 +356,37 @@ fn users_where<A: Copy, B: Copy>(
 #[inline(always)]
 pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32], uav_users: &[u32]) -> Load {
     let nc = g.n_macro();
-    let mut l = Load {
+    let mut l = empty_load();
+    l.n_macro[..nc].copy_from_slice(&g.n_best_macro);
+    for &u in uav_users {
+        let u = u as usize;
+        l.n_macro[(g.best_macro[u] as usize).min(MAX_MACRO - 1)] -= 1;
+        l.n_uav[(cell[u] as usize - nc).min(UAV_CELLS - 1)] += 1;
+    }
+    book_on_donors(g, cand, &mut l);
+    l
+}
+
+/// `Load` from its cell counts: each UAV's users booked on its donor, and the shares.
+#[inline(always)]
+fn book_on_donors(g: &PhaseGains, cand: &[usize], l: &mut Load) {
+    for (m, &k) in cand.iter().enumerate() {
+        l.b[m] = l.n_uav[SECTORS * m..SECTORS * (m + 1)].iter().sum();
+        l.b_donor[g.donor[k] as usize] += l.b[m];
+    }
+    let inv = |n: u32| if n > 0 { 1.0 / n as f64 } else { 0.0 };
+    for c in 0..g.n_macro() {
+        l.share_bh[c] = inv(l.n_macro[c] + l.b_donor[c]);
+        l.share_acc[c] = inv(l.n_macro[c]);
+    }
+    for j in 0..UAV_CELLS {
+        l.share_uav[j] = inv(l.n_uav[j]);
+    }
+}
+
+/// A `Load` with no user counted anywhere.
+fn empty_load() -> Load {
+    Load {
         n_macro: [0; MAX_MACRO],
         n_uav: [0; UAV_CELLS],
         b: [0; UAVS],
@@ -364,37 +394,19 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32], uav_users: &[u32]
         share_bh: [0.0; MAX_MACRO],
         share_acc: [0.0; MAX_MACRO],
         share_uav: [0.0; UAV_CELLS],
-    };
-    l.n_macro[..nc].copy_from_slice(&g.n_best_macro);
-    for &u in uav_users {
-        let u = u as usize;
-        l.n_macro[(g.best_macro[u] as usize).min(MAX_MACRO - 1)] -= 1;
-        l.n_uav[(cell[u] as usize - nc).min(UAV_CELLS - 1)] += 1;
     }
-    for (m, &k) in cand.iter().enumerate() {
-        l.b[m] = l.n_uav[SECTORS * m..SECTORS * (m + 1)].iter().sum();
-        l.b_donor[g.donor[k] as usize] += l.b[m];
-    }
-    let inv = |n: u32| if n > 0 { 1.0 / n as f64 } else { 0.0 };
-    for c in 0..nc {
-        l.share_bh[c] = inv(l.n_macro[c] + l.b_donor[c]);
-        l.share_acc[c] = inv(l.n_macro[c]);
-    }
-    for j in 0..UAV_CELLS {
-        l.share_uav[j] = inv(l.n_uav[j]);
-    }
-    l
 }
 
-/// UL interference at every receiver: start from all users at their macro power (the
-/// phase's totals), then move the UAV users — they leave UL1, change power in UL2, and at
+/// UL interference at every receiver, user by user (the reference `ul_interference` is
+/// checked against, and the path for placements that repeat a candidate): start from all
+/// users at their macro power (the phase's totals), then move the UAV users — they leave UL1, change power in UL2, and at
 /// their own UAV sector are no interference at all — and add the UAVs' UL1 backhaul. Only the
 /// UAV users are visited, which is what keeps this cheap; the totals are f64 sums, so taking a
 /// sector's own (strong) users back out of them loses nothing that matters. (The f32 twin in
 /// `shaders/link.wgsl` sums a sector's interference directly instead: there the cancellation
 /// would matter.)
 #[inline(always)]
-pub fn ul_interference(
+pub fn ul_interference_per_user(
     g: &PhaseGains,
     cand: &[usize],
     load: &Load,
@@ -428,16 +440,161 @@ pub fn ul_interference(
     if !cand.is_empty() {
         ui.i2_uav = ul_uav_sectors(g, cand, q, uav_users, cell, p_ul);
     }
+    add_backhaul_ul1(g, cand, load, &mut ui.i1);
+    ui
+}
+
+/// The UAVs' UL1 backhaul at the macro cells other than their donor [mW], for the UAVs
+/// with users.
+#[inline(always)]
+fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; MAX_MACRO]) {
     for (m, &k) in cand.iter().enumerate() {
         if load.b[m] == 0 {
             continue;
         }
         let d = g.donor[k] as usize;
-        for v in (0..nc).filter(|v| *v != d) {
-            ui.i1[v] += g.p_bh_ul_mw[k] * g.g_bh(k, v);
+        for v in (0..g.n_macro()).filter(|v| *v != d) {
+            i1[v] += g.p_bh_ul_mw[k] * g.g_bh(k, v);
         }
     }
-    ui
+}
+
+/// Cell loads and UL interference of a placement (SPEC.md 6-7) from the candidates' sums
+/// (`CandidateSums`): each candidate's counts and UL moves as if it were the only UAV on air,
+/// what its users change at the other candidates' sectors, and then the users two or three
+/// of them can take, handed back by the candidates that lost them (`undo_losers`). It visits
+/// about 37 users per placement for `paper` where `cell_load` and `ul_interference_per_user`
+/// visit every UAV user (about 130), and gives their numbers to rounding. Twin of
+/// `ul_interference` in shaders/link.wgsl. The candidates must differ (`distinct`).
+#[inline(always)]
+pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, UlInterference) {
+    let (nc, cs) = (g.n_macro(), &g.cand_sums);
+    let mut acc = UlSums {
+        load: empty_load(),
+        i1: [0.0; MACRO_ROW],
+        i2: [0.0; MACRO_ROW],
+        i2_uav: [0.0; UAV_LANES],
+    };
+    acc.load.n_macro[..nc].copy_from_slice(&g.n_best_macro);
+    acc.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
+    acc.i2[..nc].copy_from_slice(&g.ul_macro_users_mw);
+    for (m, &k) in cand.iter().enumerate() {
+        let rows = k * MACRO_ROW..(k + 1) * MACRO_ROW;
+        let (ul1, ul2) = (
+            &cs.ul1_moves_mw[rows.clone()],
+            &cs.ul2_moves_mw[rows.clone()],
+        );
+        for c in 0..MACRO_ROW {
+            acc.i1[c] += ul1[c];
+            acc.i2[c] += ul2[c];
+        }
+        // A user two candidates can take is counted off its macro cell twice here and
+        // given back once by `undo_losers`: wrapping arithmetic, exact in the end.
+        let taken = &cs.n_alone_macro[rows][..MAX_MACRO];
+        for (n, t) in acc.load.n_macro.iter_mut().zip(taken) {
+            *n = n.wrapping_sub(*t);
+        }
+        for s in 0..SECTORS {
+            acc.load.n_uav[SECTORS * m + s] = cs.n_alone[k * SECTORS + s];
+            acc.i2_uav[UAV_ROW * m + s] = cs.ul_alone_mw[k * SECTORS + s];
+        }
+    }
+    for (m, &k) in cand.iter().enumerate() {
+        for (_, &o) in cand.iter().enumerate().filter(|(o, _)| *o != m) {
+            for (s, d) in cs.moves_at(o, k).iter().enumerate() {
+                acc.i2_uav[UAV_ROW * m + s] += d;
+            }
+        }
+    }
+    for a in 0..cand.len() {
+        for b in a + 1..cand.len() {
+            // A user all three can take is in all three lists; the first one undoes it.
+            let third = (a, b) != (0, 1) && cand.len() == UAVS;
+            let third = third.then(|| UAVS - a - b);
+            for &u in cs.overlap(cand[a], cand[b]) {
+                undo_losers(g, cand, cell, (u as usize, third), &mut acc);
+            }
+        }
+    }
+    let mut load = acc.load;
+    book_on_donors(g, cand, &mut load);
+    let mut ui = UlInterference {
+        i1: acc.i1[..MAX_MACRO].try_into().unwrap(),
+        i2: acc.i2[..MAX_MACRO].try_into().unwrap(),
+        i2_uav: std::array::from_fn(|j| acc.i2_uav[UAV_ROW * (j / SECTORS) + j % SECTORS]),
+    };
+    for (i2, n) in ui.i2_uav.iter_mut().zip(&load.n_uav) {
+        if *n == 0 {
+            *i2 = 0.0;
+        }
+    }
+    add_backhaul_ul1(g, cand, &load, &mut ui.i1);
+    (load, ui)
+}
+
+/// What `ul_interference` adds up: the cell counts and the UL sums at the macro cells and
+/// at the UAV sectors, in padded rows (`MACRO_ROW`; `UAV_ROW` per UAV) [mW].
+struct UlSums {
+    load: Load,
+    i1: [f64; MACRO_ROW],
+    i2: [f64; MACRO_ROW],
+    i2_uav: [f64; UAV_LANES],
+}
+
+/// The UAV sectors in `UAV_ROW`-padded rows, UAV after UAV.
+const UAV_LANES: usize = UAVS * UAV_ROW;
+
+/// User u of the overlap list of two of the candidates: every candidate that can take it
+/// booked it in its sums, but it is on the one `associate` picked (its `cell`). Takes it back
+/// out of the others' (the losers'): their sector counts, the count of its best macro cell,
+/// the UL moves at the macro cells and the UL2 changes at every UAV sector. `skip_if`: the
+/// third UAV, whose taking the user means another list undoes it.
+#[inline(always)]
+fn undo_losers(
+    g: &PhaseGains,
+    cand: &[usize],
+    cell: &[u32],
+    (u, skip_if): (usize, Option<usize>),
+    acc: &mut UlSums,
+) {
+    let n = g.n_users;
+    let takes = |m: usize| g.rsrp_uav_mw[cand[m] * n + u] > g.rsrp_macro_mw[u];
+    if skip_if.is_some_and(takes) {
+        return;
+    }
+    let won = (cell[u] as usize - g.n_macro()) / SECTORS;
+    let (b, pm) = (g.best_macro[u] as usize, g.p_ul_macro_mw[u]);
+    let (mut n_lost, mut p_lost) = (0.0, 0.0);
+    for m in (0..cand.len()).filter(|&m| m != won && takes(m)) {
+        let ku = cand[m] * n + u;
+        let p = g.p_ul_uav_mw[ku];
+        let sector = g.best_sector[ku] as usize;
+        acc.load.n_uav[SECTORS * m + sector] -= 1;
+        let own = UAV_ROW * m + sector;
+        acc.load.n_macro[b] = acc.load.n_macro[b].wrapping_add(1);
+        n_lost += 1.0;
+        p_lost += p;
+        // Twelve lanes, the padding's gains 0, so that the loop vectorises.
+        let k = uav_slots(cand);
+        let gains: [f64; UAV_LANES] =
+            std::array::from_fn(|l| g.g_ua_row(u, k[l / UAV_ROW])[l % UAV_ROW]);
+        for (l, gain) in gains.iter().enumerate() {
+            let w = if l == own { -pm } else { p - pm };
+            acc.i2_uav[l] -= w * gain;
+        }
+    }
+    let gains: &[f64; MACRO_ROW] = g.g_um[u * MACRO_ROW..][..MACRO_ROW].try_into().unwrap();
+    for (c, gain) in gains.iter().enumerate() {
+        let t = if c == b { 0.0 } else { pm } * gain;
+        acc.i1[c] += n_lost * t;
+        acc.i2[c] -= p_lost * gain - n_lost * t;
+    }
+}
+
+/// Whether no candidate appears twice (what `ul_interference` needs).
+#[inline(always)]
+fn distinct(cand: &[usize]) -> bool {
+    (0..cand.len()).all(|a| (a + 1..cand.len()).all(|b| cand[a] != cand[b]))
 }
 
 /// The candidate of each UAV slot; fewer than three UAVs (hand-made cases) borrow a real
@@ -838,6 +995,7 @@ fn sinr_rows(
 #[cold]
 fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
+    uav_users_of(nc as u32, &sc.now.cell, &mut sc.uav_users);
     for &u in &sc.uav_users {
         let u = u as usize;
         let j = sc.now.cell[u] as usize - nc;
@@ -886,15 +1044,28 @@ pub fn macro_user_rates(
 pub struct UavAccess {
     /// Band per unit of spectral efficiency, W · 1/n(m, s) [Mbps per bit/s/Hz].
     pub band_mbps: f64,
-    /// DL and UL backhaul rate per user of the UAV, rate / b_m [Mbps].
+    /// DL and UL backhaul rate per user of the UAV, rate / b_m [Mbps], or `DROPPED` where
+    /// the UAV's backhaul SINR is below Υmin (which drops all its users): one number per
+    /// direction for the rate pass to look up, not two.
     pub per_user_mbps: [f64; 2],
-    /// The UAV's DL and UL backhaul SINR [linear].
-    pub backhaul_sinr: [f64; 2],
+}
+
+impl UavAccess {
+    /// `per_user_mbps` of a UAV whose backhaul gives `rate` [bit/s] at `sinr` [linear] to
+    /// each of its `b` users.
+    #[inline(always)]
+    pub fn per_user(kc: &LinkConsts, rate: f64, sinr: f64, b: u32) -> f64 {
+        if sinr >= kc.drop_sinr {
+            rate / (1e6 * b.max(1) as f64)
+        } else {
+            DROPPED
+        }
+    }
 }
 
 /// DL and UL rate of a user on a UAV cell [Mbps] from its access SINRs and their log2(1 +
 /// SINR): min(access, backhaul per user), `DROPPED` when the access or the backhaul SINR is
-/// below Υmin (SPEC.md 7).
+/// below Υmin (SPEC.md 7; the backhaul's drop is `per_user_mbps`, below every rate).
 #[inline(always)]
 pub fn uav_user_rates(
     kc: &LinkConsts,
@@ -904,7 +1075,7 @@ pub fn uav_user_rates(
 ) -> [f64; 2] {
     let rate = |dir: usize, slot: usize| {
         let se = truncate(kc, sinr[dir], shannon[dir], dir);
-        if sinr[dir] >= kc.drop_sinr && a.backhaul_sinr[dir] >= kc.drop_sinr {
+        if sinr[dir] >= kc.drop_sinr {
             (kc.tdd[slot] * a.band_mbps * se).min(a.per_user_mbps[dir])
         } else {
             DROPPED
@@ -920,14 +1091,19 @@ fn user_rates(g: &PhaseGains, q: &Silent, load: &Load, bh: &[Backhaul; UAVS], sc
     let (n, nc, kc) = (g.n_users, g.n_macro() as u32, &g.consts);
     // Per UAV cell, as plain arrays the loop can gather from (cells without users get
     // finite values nobody reads).
-    let per_user = |j: usize| 1e6 * load.b[j / SECTORS].max(1) as f64;
     let band: [f64; UAV_CELLS] = std::array::from_fn(|j| kc.bandwidth_hz / 1e6 * load.share_uav[j]);
-    let cap_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].rate_dl / per_user(j));
-    let cap_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].rate_ul / per_user(j));
-    let bh_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].sinr_dl);
-    let bh_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| bh[j / SECTORS].sinr_ul);
+    let cap =
+        |j: usize, rate: f64, sinr: f64| UavAccess::per_user(kc, rate, sinr, load.b[j / SECTORS]);
+    let cap_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| {
+        let b = &bh[j / SECTORS];
+        cap(j, b.rate_dl, b.sinr_dl)
+    });
+    let cap_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| {
+        let b = &bh[j / SECTORS];
+        cap(j, b.rate_ul, b.sinr_ul)
+    });
     let macro_shares = (&load.share_bh, &load.share_acc);
-    let uav = (&band, &cap_dl, &cap_ul, &bh_dl, &bh_ul);
+    let uav = (&band, &cap_dl, &cap_ul);
     sc.rate.resize(2 * n, 0.0);
     let (dl, ul) = sc.rate.split_at_mut(n);
     let mut sinr: [&[f64]; 4] = std::array::from_fn(|slot| &sc.sinr[slot * n..][..n]);
@@ -947,11 +1123,9 @@ fn user_rates(g: &PhaseGains, q: &Silent, load: &Load, bh: &[Backhaul; UAVS], sc
     );
 }
 
-/// Per UAV cell: band per unit of efficiency, DL and UL backhaul per user, DL and UL
-/// backhaul SINR (see `UavAccess`).
+/// Per UAV cell: band per unit of efficiency, DL and UL backhaul per user (see
+/// `UavAccess`).
 type UavCells<'a> = (
-    &'a [f64; UAV_CELLS],
-    &'a [f64; UAV_CELLS],
     &'a [f64; UAV_CELLS],
     &'a [f64; UAV_CELLS],
     &'a [f64; UAV_CELLS],
@@ -966,7 +1140,7 @@ fn rate_rows(
     kc: &LinkConsts,
     nc: u32,
     (share_bh, share_acc): (&[f64; MAX_MACRO], &[f64; MAX_MACRO]),
-    (band, cap_dl, cap_ul, bh_dl, bh_ul): UavCells,
+    (band, cap_dl, cap_ul): UavCells,
     (sinr, shannon): ([&[f64]; 4], [&[f64]; 4]),
     (best, cell): (&[u32], &[u32]),
     dl: &mut [f64],
@@ -985,7 +1159,6 @@ fn rate_rows(
         let a = UavAccess {
             band_mbps: band[j],
             per_user_mbps: [cap_dl[j], cap_ul[j]],
-            backhaul_sinr: [bh_dl[j], bh_ul[j]],
         };
         let on_uav = uav_user_rates(kc, &a, [x[1], x[3]], [y[1], y[3]]);
         [dl[u], ul[u]] = if cell[u] >= nc { on_uav } else { on_macro };
@@ -1056,17 +1229,17 @@ fn evaluate_passes(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> Placemen
     let reuse = pair.is_some() && sc.pair_of == pair;
     associate_all(g, cand, sc, reuse);
     sc.pair_of = pair;
-    let load = cell_load(g, cand, &sc.now.cell, &sc.uav_users);
-    let q = silent_cells(g, cand, &load);
-    let ui = ul_interference(
-        g,
-        cand,
-        &load,
-        &q,
-        &sc.uav_users,
-        &sc.now.cell,
-        &sc.now.p_ul,
-    );
+    let (load, q, ui) = if distinct(cand) {
+        let (load, ui) = ul_interference(g, cand, &sc.now.cell);
+        (load, silent_cells(g, cand, &load), ui)
+    } else {
+        uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
+        let load = cell_load(g, cand, &sc.now.cell, &sc.uav_users);
+        let q = silent_cells(g, cand, &load);
+        let (cell, p_ul) = (&sc.now.cell, &sc.now.p_ul);
+        let ui = ul_interference_per_user(g, cand, &load, &q, &sc.uav_users, cell, p_ul);
+        (load, q, ui)
+    };
     let mut bh = [Backhaul::default(); UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
@@ -1146,6 +1319,7 @@ mod tests {
                 let one = evaluate(&g, &cand, &mut Scratch::default());
                 assert_eq!(sweep.evaluate(&cand), one, "placement {i}");
                 evaluate(&g, &cand, &mut sc);
+                uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
                 let load = cell_load(&g, &cand, &sc.now.cell, &sc.uav_users);
                 let q = silent_cells(&g, &cand, &load);
                 fixes += (q.n_access > 0 && !sc.uav_users.is_empty()) as usize;
@@ -1159,6 +1333,116 @@ mod tests {
         assert!(
             redone > 0,
             "no placement changed the first two UAVs' sectors on air"
+        );
+    }
+
+    /// Cell loads and UL interference straight from their definitions (SPEC.md 6-7), user
+    /// by user with `associate`: the reference both UL paths are checked against.
+    fn loads_and_ul_by_definition(g: &PhaseGains, cand: &[usize]) -> (Load, UlInterference) {
+        let (n, nc) = (g.n_users, g.n_macro());
+        let on: Vec<(u32, f64)> = (0..n).map(|u| associate(g, cand, u)).collect();
+        let mut l = empty_load();
+        for &(c, _) in &on {
+            match (c as usize).checked_sub(nc) {
+                Some(j) => l.n_uav[j] += 1,
+                None => l.n_macro[c as usize] += 1,
+            }
+        }
+        book_on_donors(g, cand, &mut l);
+        let mut ui = UlInterference {
+            i1: [0.0; MAX_MACRO],
+            i2: [0.0; MAX_MACRO],
+            i2_uav: [0.0; UAV_CELLS],
+        };
+        for (u, &(cell, p)) in on.iter().enumerate() {
+            for c in (0..nc).filter(|&c| c != cell as usize) {
+                ui.i2[c] += p * g.g_mu(c, u);
+                // In UL1 only the macro users send (the UAV users are served in UL2).
+                if (cell as usize) < nc {
+                    ui.i1[c] += p * g.g_mu(c, u);
+                }
+            }
+            for (m, &k) in cand.iter().enumerate() {
+                for s in (0..SECTORS).filter(|&s| nc + SECTORS * m + s != cell as usize) {
+                    ui.i2_uav[SECTORS * m + s] += p * g.g_au(k, s, u);
+                }
+            }
+        }
+        for (i2, n) in ui.i2_uav.iter_mut().zip(&l.n_uav) {
+            if *n == 0 {
+                *i2 = 0.0;
+            }
+        }
+        add_backhaul_ul1(g, cand, &l, &mut ui.i1);
+        (l, ui)
+    }
+
+    #[test]
+    fn ul_interference_from_the_sums_is_the_definition() {
+        // The candidates' sums plus the losers handed back must give every count exactly and
+        // every UL sum to rounding, as must the user-by-user path; the scenarios take in
+        // macro cells without users (60 users) and shadow fading.
+        let scenarios = [
+            "",
+            "[users]\ncount = 60\n",
+            "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n",
+        ];
+        // Relative to interference plus noise, what a SINR divides by: a cell whose true
+        // sum is ~0 may keep a residue of the cancelled terms far below the noise.
+        let close = |a: &[f64], b: &[f64], noise: f64, what: &str| {
+            for (x, y) in a.iter().zip(b) {
+                let scale = x.abs().max(y.abs()) + noise;
+                assert!((x - y).abs() <= 1e-9 * scale, "{what}: {a:?} against {b:?}");
+            }
+        };
+        let (mut twice, mut thrice) = (0, 0);
+        for toml in scenarios {
+            let s = Scenario::from_toml(toml).unwrap();
+            let p = Placements::new(&s);
+            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let mut sc = Scratch::default();
+            let noise = g.consts.noise_mw;
+            for i in (0..200).chain((200..p.len()).step_by(61)) {
+                let cand = global_candidates(&p, i);
+                evaluate(&g, &cand, &mut sc);
+                let (load, ui) = ul_interference(&g, &cand, &sc.now.cell);
+                let (want, want_ui) = loads_and_ul_by_definition(&g, &cand);
+                let at = format!("{toml:?} placement {i}");
+                assert_eq!(load.n_macro, want.n_macro, "{at}");
+                assert_eq!(load.n_uav, want.n_uav, "{at}");
+                assert_eq!((load.b, load.b_donor), (want.b, want.b_donor), "{at}");
+                close(&ui.i1, &want_ui.i1, noise, &format!("{at} i1"));
+                close(&ui.i2, &want_ui.i2, noise, &format!("{at} i2"));
+                close(&ui.i2_uav, &want_ui.i2_uav, noise, &format!("{at} i2_uav"));
+                uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
+                let q = silent_cells(&g, &cand, &load);
+                let (cell, p_ul) = (&sc.now.cell, &sc.now.p_ul);
+                let per_user =
+                    ul_interference_per_user(&g, &cand, &load, &q, &sc.uav_users, cell, p_ul);
+                close(
+                    &per_user.i2_uav,
+                    &want_ui.i2_uav,
+                    noise,
+                    &format!("{at} per user i2_uav"),
+                );
+                close(
+                    &per_user.i1,
+                    &want_ui.i1,
+                    noise,
+                    &format!("{at} per user i1"),
+                );
+                for u in 0..g.n_users {
+                    let n = (0..UAVS)
+                        .filter(|&m| g.rsrp_uav_mw[cand[m] * g.n_users + u] > g.rsrp_macro_mw[u])
+                        .count();
+                    twice += (n == 2) as usize;
+                    thrice += (n == 3) as usize;
+                }
+            }
+        }
+        assert!(
+            twice > 0 && thrice > 0,
+            "users two ({twice}) and three ({thrice}) candidates can take"
         );
     }
 
@@ -1178,6 +1462,7 @@ mod tests {
             last_pair = Some([cand[0], cand[1]]);
             updates += (reuse && !sc.taken.is_empty()) as usize;
             associate_all(&g, &cand, &mut sc, reuse);
+            uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
             let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(&g, &cand, u)).collect();
             let got: Vec<(u32, f64)> = sc
                 .now

@@ -8,6 +8,7 @@
 //! of memory, device lost, a panic inside wgpu — comes back as `Error::Gpu`, so that
 //! `oracle::build_phase` can finish on the CPU under `auto`.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{mpsc, Arc, Mutex, OnceLock};
@@ -23,6 +24,7 @@ use super::gpu_types::{
 };
 use super::Evaluator;
 use crate::antenna::Sector;
+use crate::cand_sums::{takes_by, CandidateSums};
 use crate::error::{Error, Result};
 use crate::gains::{PhaseGains, MACRO_ROW};
 use crate::kpi::{Kpis, PlacementKpis};
@@ -1001,9 +1003,9 @@ impl PhaseInputs {
                 });
             }
         }
-        let alone = Alone::new(g, p, &order);
-        let cands = (0..nk).map(|k| alone.cand(g, k)).collect();
-        let (pairs, overlap) = alone.pairs(g);
+        let sums = kernel_sums(g);
+        let cands = (0..nk).map(|k| gpu_cand(g, &sums, k)).collect();
+        let (pairs, overlap) = gpu_pairs(g, p, &sums, &order);
         debug_assert_eq!(SECTORS * UAVS, 9);
         Ok(PhaseInputs {
             params,
@@ -1028,110 +1030,70 @@ fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
     g.rsrp_uav_mw[k * g.n_users + u] as f32
 }
 
-/// The users each candidate can take, as if it were the only UAV on air (`GpuCand`).
-struct Alone<'a> {
-    /// [k] positions, in visiting order, of the users candidate k can take.
-    takes: Vec<Vec<u32>>,
-    /// [k] the UAV whose candidate k is.
-    uav: Vec<usize>,
-    /// Original user index of each position.
-    users: &'a [usize],
+/// The candidates' sums for the users the kernel's f32 comparison lets each candidate take
+/// (`takes_user`): the phase's own where that comparison agrees with the f64 one for every
+/// candidate and user (nearly always), else summed again.
+fn kernel_sums(g: &PhaseGains) -> Cow<'_, CandidateSums> {
+    let takes = takes_by(g, |k, u| takes_user(g, k, u));
+    if takes == g.cand_sums.takes {
+        Cow::Borrowed(&g.cand_sums)
+    } else {
+        Cow::Owned(CandidateSums::with_takes(g, takes))
+    }
 }
 
-impl<'a> Alone<'a> {
-    fn new(g: &PhaseGains, p: &Placements, order: &'a VisitOrder) -> Self {
-        let uav = (0..g.n_cand)
-            .map(|k| (0..UAVS).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
-            .collect();
-        let takes = (0..g.n_cand)
-            .map(|k| {
-                let first: &[usize] = &order.users[..order.n_takeable];
-                (0..first.len() as u32)
-                    .filter(|&i| takes_user(g, k, first[i as usize]))
-                    .collect()
-            })
-            .collect();
-        Alone {
-            takes,
-            uav,
-            users: &order.users,
-        }
+/// Candidate k's row of the sums in f32 (`GpuCand`).
+fn gpu_cand(g: &PhaseGains, cs: &CandidateSums, k: usize) -> GpuCand {
+    let mut c = GpuCand::zeroed();
+    for s in 0..SECTORS {
+        c.n_alone[s] = cs.n_alone[k * SECTORS + s];
+        c.ul_alone_mw[s] = cs.ul_alone_mw[k * SECTORS + s] as f32;
     }
+    for v in 0..g.n_macro() {
+        let (r, l) = (v / 4, v % 4);
+        c.n_alone_macro[r][l] = cs.n_alone_macro[k * MACRO_ROW + v];
+        c.ul1_moves_mw[r][l] = cs.ul1_moves_mw[k * MACRO_ROW + v] as f32;
+        c.ul2_moves_mw[r][l] = cs.ul2_moves_mw[k * MACRO_ROW + v] as f32;
+        c.g_bh[r][l] = g.g_bh(k, v) as f32;
+    }
+    c.donor = g.donor[k];
+    c.p_bh_ul_mw = g.p_bh_ul_mw[k] as f32;
+    c
+}
 
-    /// Candidate k's row: its users' counts, UL moves and UL2 sums, in f64 (the moves as
-    /// `link::ul_interference` makes them).
-    fn cand(&self, g: &PhaseGains, k: usize) -> GpuCand {
-        let (n, nc) = (g.n_users, g.n_macro());
-        let mut c = GpuCand::zeroed();
-        let (mut ul1, mut ul2) = ([0.0f64; MACRO_ROW], [0.0f64; MACRO_ROW]);
-        let mut mine = vec![false; n];
-        for &i in &self.takes[k] {
-            let u = self.users[i as usize];
-            mine[u] = true;
-            let (b, pm, pu) = (
-                g.best_macro[u] as usize,
-                g.p_ul_macro_mw[u],
-                g.p_ul_uav_mw[k * n + u],
-            );
-            c.n_alone[g.best_sector[k * n + u] as usize] += 1;
-            c.n_alone_macro[b / 4][b % 4] += 1;
-            for v in 0..nc {
-                let t = if v == b { 0.0 } else { pm } * g.g_mu(v, u);
-                ul1[v] -= t;
-                ul2[v] += pu * g.g_mu(v, u) - t;
+/// Every (from, to) pair of candidates of different UAVs in f32 (`GpuPair`), and the users
+/// both can take as positions in visiting order (listed once, where from's UAV is first).
+fn gpu_pairs(
+    g: &PhaseGains,
+    p: &Placements,
+    cs: &CandidateSums,
+    order: &VisitOrder,
+) -> (Vec<GpuPair>, Vec<u32>) {
+    let nk = g.n_cand;
+    let uav: Vec<usize> = (0..nk)
+        .map(|k| (0..UAVS).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
+        .collect();
+    let mut position = vec![0u32; g.n_users];
+    for (i, &u) in order.users.iter().enumerate() {
+        position[u] = i as u32;
+    }
+    let mut pairs = vec![GpuPair::zeroed(); nk * nk];
+    let mut overlap = Vec::new();
+    for from in 0..nk {
+        for to in (0..nk).filter(|&to| uav[to] != uav[from]) {
+            let pair = &mut pairs[from * nk + to];
+            for (s, d) in cs.moves_at(from, to).iter().enumerate() {
+                pair.ul_moves_mw[s] = *d as f32;
+            }
+            if uav[from] < uav[to] {
+                let start = overlap.len();
+                overlap.extend(cs.overlap(from, to).iter().map(|&u| position[u as usize]));
+                overlap[start..].sort_unstable();
+                pair.overlap = [start as u32, (overlap.len() - start) as u32];
             }
         }
-        for s in 0..SECTORS {
-            c.ul_alone_mw[s] = (0..n)
-                .map(|u| match mine[u] {
-                    true if g.best_sector[k * n + u] as usize == s => 0.0,
-                    true => g.p_ul_uav_mw[k * n + u] * g.g_au(k, s, u),
-                    false => g.p_ul_macro_mw[u] * g.g_au(k, s, u),
-                })
-                .sum::<f64>() as f32;
-        }
-        for v in 0..nc {
-            c.ul1_moves_mw[v / 4][v % 4] = ul1[v] as f32;
-            c.ul2_moves_mw[v / 4][v % 4] = ul2[v] as f32;
-            c.g_bh[v / 4][v % 4] = g.g_bh(k, v) as f32;
-        }
-        c.donor = g.donor[k];
-        c.p_bh_ul_mw = g.p_bh_ul_mw[k] as f32;
-        c
     }
-
-    /// Every (from, to) pair of candidates of different UAVs: what from's users change at
-    /// to's sectors, and the users both can take (listed once, where from's UAV is first).
-    fn pairs(&self, g: &PhaseGains) -> (Vec<GpuPair>, Vec<u32>) {
-        let (n, nk) = (g.n_users, g.n_cand);
-        let mut pairs = vec![GpuPair::zeroed(); nk * nk];
-        let mut overlap = Vec::new();
-        for from in 0..nk {
-            for to in (0..nk).filter(|&to| self.uav[to] != self.uav[from]) {
-                let pair = &mut pairs[from * nk + to];
-                for s in 0..SECTORS {
-                    pair.ul_moves_mw[s] = self.takes[from]
-                        .iter()
-                        .map(|&i| {
-                            let u = self.users[i as usize];
-                            (g.p_ul_uav_mw[from * n + u] - g.p_ul_macro_mw[u]) * g.g_au(to, s, u)
-                        })
-                        .sum::<f64>() as f32;
-                }
-                if self.uav[from] < self.uav[to] {
-                    let start = overlap.len() as u32;
-                    let theirs = &self.takes[to];
-                    overlap.extend(
-                        self.takes[from]
-                            .iter()
-                            .filter(|i| theirs.binary_search(i).is_ok()),
-                    );
-                    pair.overlap = [start, overlap.len() as u32 - start];
-                }
-            }
-        }
-        (pairs, overlap)
-    }
+    (pairs, overlap)
 }
 
 /// Whether candidate k's biased RSRP beats the macro's for user u, in the f32 the kernel

@@ -481,6 +481,7 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         donor: vec![0],
         p_bh_ul_mw: vec![100.0],
         g_bh: vec![g_bh],
+        cand_sums: Default::default(),
     };
     g.derive_user_rows();
     g

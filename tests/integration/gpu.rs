@@ -226,10 +226,16 @@ fn every_shader_parses_and_validates_with_naga() {
 #[test]
 fn shader_twins_carry_the_rust_function_names() {
     let link = shaders::LINK;
+    // Their Rust twins live in link.rs, and the percentiles in kpi.rs.
+    let rust_link = [
+        include_str!("../../src/link.rs"),
+        include_str!("../../src/kpi.rs"),
+    ]
+    .concat();
     for f in [
         "spectral_efficiency",
         "associate",
-        "cell_load",
+        "book_on_donors",
         "ul_interference",
         "backhaul",
         "macro_dl_power",
@@ -240,6 +246,10 @@ fn shader_twins_carry_the_rust_function_names() {
         "evaluate",
     ] {
         assert!(link.contains(&format!("fn {f}(")), "link.wgsl lacks {f}");
+        assert!(
+            rust_link.contains(&format!("fn {f}(")),
+            "src/link.rs and kpi.rs lack {f}"
+        );
     }
     for f in [
         "c_prime",
