@@ -859,10 +859,15 @@ fn third_uav_dl_rows(
 /// The DL power every user gets from the other macro cells on air [mW] (`macro_dl_power`
 /// without the best cell) into `sc.i_dl`: the phase's total less the silent cells, one row
 /// at a time; in DL2 always, in DL1 only when `with_dl1` (else the phase's DL1 applies).
+/// Left empty where that is the phase's total itself (`dl2_power`): no cell silent in the
+/// access slots and no DL1 wanted, as in most placements.
 #[inline(always)]
 fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scratch) {
     let (n, pm) = (g.n_users, g.consts.p_macro_mw);
     sc.i_dl.clear();
+    if q.n_access == 0 && !with_dl1 {
+        return;
+    }
     for _ in 0..1 + with_dl1 as usize {
         sc.i_dl.extend_from_slice(&g.dl_other_macro_mw);
     }
@@ -928,7 +933,10 @@ fn user_sinrs(
     let (dl1, rest) = sc.sinr.split_at_mut(n);
     let (dl2, rest) = rest.split_at_mut(n);
     let (ul1, ul2) = rest.split_at_mut(n);
-    let (i_dl2, i_dl1) = sc.i_dl.split_at(n);
+    let (i_dl2, i_dl1) = match sc.i_dl.is_empty() {
+        true => (&g.dl_other_macro_mw[..], &[][..]),
+        false => sc.i_dl.split_at(n),
+    };
     // With the phase's DL1 (`cached`) the DL1 rows stay unwritten: `user_rates` reads the
     // phase's.
     if !cached {
