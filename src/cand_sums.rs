@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::gains::{PhaseGains, MACRO_ROW};
+use crate::gains::{PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::layout::SECTORS;
 
 /// The sums, in f64. Index names as in `gains`: `k` candidate, `s` sector, `c` macro cell.
@@ -115,9 +115,7 @@ impl Rows {
             overlap: (k + 1..nk).map(|b| both(&takes[k], &takes[b])).collect(),
         };
         r.alone(g, &takes[k], k);
-        for to in (0..nk).filter(|&to| to != k) {
-            r.moves(g, &takes[k], (k, to));
-        }
+        r.moves(g, &takes[k], k);
         r
     }
 
@@ -152,17 +150,22 @@ impl Rows {
         }
     }
 
-    /// What from's users (`takes`) change at to's sectors.
-    fn moves(&mut self, g: &PhaseGains, takes: &[u32], (from, to): (usize, usize)) {
-        let n = g.n_users;
-        for sec in 0..SECTORS {
-            self.ul_moves_mw[to * SECTORS + sec] = takes
-                .iter()
-                .map(|&u| {
-                    let u = u as usize;
-                    (g.p_ul_uav_mw[from * n + u] - g.p_ul_macro_mw[u]) * g.g_au(to, sec, u)
-                })
-                .sum();
+    /// What from's users (`takes`) change at every other candidate's sectors: each user's
+    /// row of `g_ua` (all candidates' sector gains, contiguous) weighted and added, in the
+    /// users' order.
+    fn moves(&mut self, g: &PhaseGains, takes: &[u32], from: usize) {
+        let (n, nk) = (g.n_users, g.n_cand);
+        let mut acc = vec![0.0; nk * UAV_ROW];
+        for &u in takes {
+            let u = u as usize;
+            let w = g.p_ul_uav_mw[from * n + u] - g.p_ul_macro_mw[u];
+            for (a, gain) in acc.iter_mut().zip(g.g_ua_user(u)) {
+                *a += w * gain;
+            }
+        }
+        for to in (0..nk).filter(|&to| to != from) {
+            let row = &acc[to * UAV_ROW..][..SECTORS];
+            self.ul_moves_mw[to * SECTORS..][..SECTORS].copy_from_slice(row);
         }
     }
 }

@@ -6,6 +6,7 @@
 //! `macro_ids`), `k` global UAV candidate (UAV1's first), `s` UAV sector.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::antenna::{sector_gain_dbi, Sector};
 use crate::cand_sums::CandidateSums;
@@ -150,6 +151,19 @@ pub struct PhaseGains {
     pub cand_sums: CandidateSums,
 }
 
+/// One candidate's part of the `PhaseGains` rows named alike.
+#[derive(Debug, Default)]
+struct CandidateRows {
+    g_au: Vec<f64>,
+    best_sector: Vec<u32>,
+    p_ul_uav_mw: Vec<f64>,
+    rsrp_uav_mw: Vec<f64>,
+    ul_sector_macro_mw: Vec<f64>,
+    donor: u32,
+    p_bh_ul_mw: f64,
+    g_bh: Vec<f64>,
+}
+
 /// Shadow fading of one link [dB], 0 unless enabled (profile `38901`).
 fn shadow_db(s: &Scenario, phase: usize, kind: u64, a: usize, b: usize, p_los: f64) -> f64 {
     if !s.propagation.shadow_fading {
@@ -243,8 +257,12 @@ impl PhaseGains {
             cand_sums: CandidateSums::default(),
         };
         g.fill_macro_users(s);
-        for (k, cand) in cands.iter().enumerate() {
-            g.push_candidate(s, phase, k, cand.pos, users, &cells, mech);
+        let rows: Vec<CandidateRows> = (0..cands.len())
+            .into_par_iter()
+            .map(|k| g.candidate_rows(s, phase, k, cands[k].pos, users, &cells, mech))
+            .collect();
+        for r in rows {
+            g.push_candidate(r);
         }
         g.derive_user_rows();
         g
@@ -261,12 +279,18 @@ impl PhaseGains {
                 self.g_um[u * MACRO_ROW + c] = *g;
             }
         }
-        self.g_ua = vec![0.0; n * self.n_cand * UAV_ROW];
-        for (ks, row) in self.g_au.chunks_exact(n.max(1)).enumerate() {
-            let (k, sec) = (ks / SECTORS, ks % SECTORS);
-            for (u, g) in row.iter().enumerate() {
-                self.g_ua[(u * self.n_cand + k) * UAV_ROW + sec] = *g;
-            }
+        let (nk, g_au) = (self.n_cand, &self.g_au);
+        self.g_ua = vec![0.0; n * nk * UAV_ROW];
+        if nk > 0 {
+            // A user's row per task: the writes stay in one row, the reads stride.
+            let rows = self.g_ua.par_chunks_mut(nk * UAV_ROW).enumerate();
+            rows.for_each(|(u, row)| {
+                for (k, gains) in row.chunks_exact_mut(UAV_ROW).enumerate() {
+                    for (sec, g) in gains[..SECTORS].iter_mut().enumerate() {
+                        *g = g_au[(k * SECTORS + sec) * n + u];
+                    }
+                }
+            });
         }
         self.n_best_macro = vec![0; nc];
         for &b in &self.best_macro {
@@ -350,9 +374,24 @@ impl PhaseGains {
             .collect();
     }
 
+    /// Appends candidate k's rows (see `CandidateRows`).
+    fn push_candidate(&mut self, r: CandidateRows) {
+        self.g_au.extend(r.g_au);
+        self.best_sector.extend(r.best_sector);
+        self.p_ul_uav_mw.extend(r.p_ul_uav_mw);
+        self.rsrp_uav_mw.extend(r.rsrp_uav_mw);
+        self.ul_sector_macro_mw.extend(r.ul_sector_macro_mw);
+        self.donor.push(r.donor);
+        self.p_bh_ul_mw.push(r.p_bh_ul_mw);
+        self.g_bh.extend(r.g_bh);
+    }
+
+    /// Candidate k's rows at `pos`: its sectors' gains to every user, each user's best
+    /// sector, UL power and biased RSRP, its sectors' UL totals at macro power, and its
+    /// donor and backhaul. Needs only the macro users' rows, so candidates run in parallel.
     #[allow(clippy::too_many_arguments)]
-    fn push_candidate(
-        &mut self,
+    fn candidate_rows(
+        &self,
         s: &Scenario,
         phase: usize,
         k: usize,
@@ -360,7 +399,7 @@ impl PhaseGains {
         users: &[User],
         cells: &[crate::layout::MacroCell],
         mech: bool,
-    ) {
+    ) -> CandidateRows {
         let sectors: Vec<Sector> = s
             .layout
             .sector_azimuths_deg
@@ -370,34 +409,36 @@ impl PhaseGains {
                 downtilt_deg: s.uav.downtilt_deg,
             })
             .collect();
-        let first = self.g_au.len();
+        let mut g_au = Vec::with_capacity(SECTORS * users.len());
         for sec in &sectors {
             for u in users {
                 let tx = sector_gain_dbi(&s.antenna, *sec, pos, u.pos, mech);
-                self.g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| {
+                g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| {
                     shadow_db(s, phase, 1, k, u.id, p)
                 }));
             }
         }
         let n = self.n_users;
+        let mut r = CandidateRows::default();
         for u in 0..n {
-            let gs = |sec: usize| self.g_au[first + sec * n + u];
+            let gs = |sec: usize| g_au[sec * n + u];
             let best = (1..SECTORS).fold(0, |b, sec| if gs(sec) > gs(b) { sec } else { b });
-            self.best_sector.push(best as u32);
-            self.p_ul_uav_mw
+            r.best_sector.push(best as u32);
+            r.p_ul_uav_mw
                 .push(ul_power_mw(s, s.users.max_power_dbm, gs(best)));
-            self.rsrp_uav_mw
+            r.rsrp_uav_mw
                 .push(self.consts.p_uav_mw * self.consts.bias * gs(best));
         }
         for sec in 0..SECTORS {
-            let row = &self.g_au[first + sec * n..first + (sec + 1) * n];
+            let row = &g_au[sec * n..(sec + 1) * n];
             let total = row
                 .iter()
                 .zip(&self.p_ul_macro_mw)
                 .map(|(g, p)| g * p)
                 .sum();
-            self.ul_sector_macro_mw.push(total);
+            r.ul_sector_macro_mw.push(total);
         }
+        r.g_au = g_au;
         // Backhaul: [c][s] gains; the donor maximises received power over cells and sectors.
         let bh: Vec<[f64; SECTORS]> = cells
             .iter()
@@ -423,12 +464,9 @@ impl PhaseGains {
                 }
             }
         }
-        self.donor.push(donor as u32);
-        self.p_bh_ul_mw.push(ul_power_mw(
-            s,
-            s.uav.backhaul_max_power_dbm,
-            bh[donor][dsec],
-        ));
-        self.g_bh.extend(bh.iter().map(|row| row[dsec]));
+        r.donor = donor as u32;
+        r.p_bh_ul_mw = ul_power_mw(s, s.uav.backhaul_max_power_dbm, bh[donor][dsec]);
+        r.g_bh = bh.iter().map(|row| row[dsec]).collect();
+        r
     }
 }
