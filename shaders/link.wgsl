@@ -12,10 +12,6 @@
 //   candidate can take, then the users no candidate can take (`n_takeable` on). Those last
 //   never change cell, so the rate passes give them the macro-user formulas only; each MC
 //   region's users are one loop, whose region is known.
-// - The cell counts and UL sums (`ul_interference`) start from host sums per candidate, as
-//   if it were the only UAV (`GpuCand`, `GpuPair`, f32 casts of src/cand_sums.rs), and visit
-//   only the users two or three of the placement's candidates can take (for `paper` about 37
-//   of 500), as the CPU does.
 // - Storage loads are the expensive instruction on software adapters (Mesa's llvmpipe loads
 //   lane by lane, in branches not taken too), so what a pass needs of a user or of a
 //   (candidate, user) pair is one 16-byte row, the per-cell terms of the rates are tables in
@@ -25,6 +21,11 @@
 //   buffer accesses where a sort needs n log n.
 // - Every loop must end by itself: naga's loop counters are off (`runtime_checks` in
 //   src/backend/gpu.rs), since they cost 12-17 % of a table on lavapipe.
+//
+// Not a deviation: the cell counts and UL sums (`ul_interference`) start from sums per
+// candidate, as if it were the only UAV (`GpuCand`, `GpuPair`: f32 copies of
+// src/cand_sums.rs), and visit only the users two or three of the placement's candidates can
+// take (for `paper` about 37 of 500), as on the CPU.
 
 @group(0) @binding(0) var<uniform> P: Params;
 @group(0) @binding(1) var<storage, read> users: array<GpuUser>;
