@@ -3,8 +3,9 @@
 //! UL interference from, so that it visits only the users two or three of the placement's
 //! candidates can take (for `paper` about 37 of 500) instead of every UAV user (about 130).
 //!
-//! The GPU kernel does the same from f32 copies of sums like these (`backend::gpu`'s `Alone`,
-//! whose users are the ones the kernel's f32 comparison lets a candidate take).
+//! The GPU kernel does the same from f32 copies of these sums (`backend::gpu`'s
+//! `kernel_sums`), summed again where the kernel's f32 comparison lets a candidate take other
+//! users than the f64 one does.
 
 use rayon::prelude::*;
 

@@ -397,14 +397,12 @@ fn empty_load() -> Load {
     }
 }
 
-/// UL interference at every receiver, user by user (the reference `ul_interference` is
-/// checked against, and the path for placements that repeat a candidate): start from all
-/// users at their macro power (the phase's totals), then move the UAV users — they leave UL1, change power in UL2, and at
-/// their own UAV sector are no interference at all — and add the UAVs' UL1 backhaul. Only the
-/// UAV users are visited, which is what keeps this cheap; the totals are f64 sums, so taking a
-/// sector's own (strong) users back out of them loses nothing that matters. (The f32 twin in
-/// `shaders/link.wgsl` sums a sector's interference directly instead: there the cancellation
-/// would matter.)
+/// UL interference at every receiver, user by user: the reference `ul_interference` is
+/// checked against, and the path for placements that repeat a candidate. Starts from all
+/// users at their macro power (the phase's totals), then moves the UAV users — they leave
+/// UL1, change power in UL2, and at their own UAV sector are no interference at all — and
+/// adds the UAVs' UL1 backhaul. The totals are f64 sums, so taking a sector's own (strong)
+/// users back out of them loses nothing that matters.
 #[inline(always)]
 pub fn ul_interference_per_user(
     g: &PhaseGains,
@@ -468,6 +466,37 @@ fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; 
 /// `ul_interference` in shaders/link.wgsl. The candidates must differ (`distinct`).
 #[inline(always)]
 pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, UlInterference) {
+    let mut acc = candidates_alone(g, cand);
+    for a in 0..cand.len() {
+        for b in a + 1..cand.len() {
+            // A user all three can take is in all three lists; the first one undoes it.
+            let third = (a, b) != (0, 1) && cand.len() == UAVS;
+            let third = third.then(|| UAVS - a - b);
+            for &u in g.cand_sums.overlap(cand[a], cand[b]) {
+                undo_losers(g, cand, cell, (u as usize, third), &mut acc);
+            }
+        }
+    }
+    let mut load = acc.load;
+    book_on_donors(g, cand, &mut load);
+    let mut ui = UlInterference {
+        i1: acc.i1[..MAX_MACRO].try_into().unwrap(),
+        i2: acc.i2[..MAX_MACRO].try_into().unwrap(),
+        i2_uav: std::array::from_fn(|j| acc.i2_uav[UAV_ROW * (j / SECTORS) + j % SECTORS]),
+    };
+    for (i2, n) in ui.i2_uav.iter_mut().zip(&load.n_uav) {
+        if *n == 0 {
+            *i2 = 0.0;
+        }
+    }
+    add_backhaul_ul1(g, cand, &load, &mut ui.i1);
+    (load, ui)
+}
+
+/// The phase's totals plus each candidate's sums as if it were the only UAV, and what each
+/// one's users change at the others' sectors: `ul_interference` before the overlap users.
+#[inline(always)]
+fn candidates_alone(g: &PhaseGains, cand: &[usize]) -> UlSums {
     let (nc, cs) = (g.n_macro(), &g.cand_sums);
     let mut acc = UlSums {
         load: empty_load(),
@@ -506,30 +535,7 @@ pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, U
             }
         }
     }
-    for a in 0..cand.len() {
-        for b in a + 1..cand.len() {
-            // A user all three can take is in all three lists; the first one undoes it.
-            let third = (a, b) != (0, 1) && cand.len() == UAVS;
-            let third = third.then(|| UAVS - a - b);
-            for &u in cs.overlap(cand[a], cand[b]) {
-                undo_losers(g, cand, cell, (u as usize, third), &mut acc);
-            }
-        }
-    }
-    let mut load = acc.load;
-    book_on_donors(g, cand, &mut load);
-    let mut ui = UlInterference {
-        i1: acc.i1[..MAX_MACRO].try_into().unwrap(),
-        i2: acc.i2[..MAX_MACRO].try_into().unwrap(),
-        i2_uav: std::array::from_fn(|j| acc.i2_uav[UAV_ROW * (j / SECTORS) + j % SECTORS]),
-    };
-    for (i2, n) in ui.i2_uav.iter_mut().zip(&load.n_uav) {
-        if *n == 0 {
-            *i2 = 0.0;
-        }
-    }
-    add_backhaul_ul1(g, cand, &load, &mut ui.i1);
-    (load, ui)
+    acc
 }
 
 /// What `ul_interference` adds up: the cell counts and the UL sums at the macro cells and
@@ -564,21 +570,22 @@ fn undo_losers(
     }
     let won = (cell[u] as usize - g.n_macro()) / SECTORS;
     let (b, pm) = (g.best_macro[u] as usize, g.p_ul_macro_mw[u]);
+    // The nine sector gains as twelve lanes, the padding's gains 0, so that the loop over
+    // them vectorises.
+    let k = uav_slots(cand);
+    let sector_gains: [f64; UAV_LANES] =
+        std::array::from_fn(|l| g.g_ua_row(u, k[l / UAV_ROW])[l % UAV_ROW]);
     let (mut n_lost, mut p_lost) = (0.0, 0.0);
     for m in (0..cand.len()).filter(|&m| m != won && takes(m)) {
         let ku = cand[m] * n + u;
         let p = g.p_ul_uav_mw[ku];
         let sector = g.best_sector[ku] as usize;
         acc.load.n_uav[SECTORS * m + sector] -= 1;
-        let own = UAV_ROW * m + sector;
         acc.load.n_macro[b] = acc.load.n_macro[b].wrapping_add(1);
         n_lost += 1.0;
         p_lost += p;
-        // Twelve lanes, the padding's gains 0, so that the loop vectorises.
-        let k = uav_slots(cand);
-        let gains: [f64; UAV_LANES] =
-            std::array::from_fn(|l| g.g_ua_row(u, k[l / UAV_ROW])[l % UAV_ROW]);
-        for (l, gain) in gains.iter().enumerate() {
+        let own = UAV_ROW * m + sector;
+        for (l, gain) in sector_gains.iter().enumerate() {
             let w = if l == own { -pm } else { p - pm };
             acc.i2_uav[l] -= w * gain;
         }
@@ -859,8 +866,8 @@ fn third_uav_dl_rows(
 /// The DL power every user gets from the other macro cells on air [mW] (`macro_dl_power`
 /// without the best cell) into `sc.i_dl`: the phase's total less the silent cells, one row
 /// at a time; in DL2 always, in DL1 only when `with_dl1` (else the phase's DL1 applies).
-/// Left empty where that is the phase's total itself (`dl2_power`): no cell silent in the
-/// access slots and no DL1 wanted, as in most placements.
+/// Left empty where that is the phase's total itself, which `user_sinrs` then reads: no cell
+/// silent in the access slots and no DL1 wanted, as in most placements.
 #[inline(always)]
 fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scratch) {
     let (n, pm) = (g.n_users, g.consts.p_macro_mw);
