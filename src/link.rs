@@ -467,13 +467,14 @@ fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; 
 #[inline(always)]
 pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, UlInterference) {
     let mut acc = candidates_alone(g, cand);
+    let slots = uav_slots(cand);
     for a in 0..cand.len() {
         for b in a + 1..cand.len() {
             // A user all three can take is in all three lists; the first one undoes it.
             let third = (a, b) != (0, 1) && cand.len() == UAVS;
             let third = third.then(|| UAVS - a - b);
             for &u in g.cand_sums.overlap(cand[a], cand[b]) {
-                undo_losers(g, cand, cell, (u as usize, third), &mut acc);
+                undo_losers(g, (cand, &slots), cell, (u as usize, third), &mut acc);
             }
         }
     }
@@ -553,12 +554,13 @@ const UAV_LANES: usize = UAVS * UAV_ROW;
 /// User u of the overlap list of two of the candidates: every candidate that can take it
 /// booked it in its sums, but it is on the one `associate` picked (its `cell`). Takes it back
 /// out of the others' (the losers'): their sector counts, the count of its best macro cell,
-/// the UL moves at the macro cells and the UL2 changes at every UAV sector. `skip_if`: the
-/// third UAV, whose taking the user means another list undoes it.
+/// the UL moves at the macro cells and the UL2 changes at every UAV sector. `slots`: the
+/// placement's `uav_slots`; `skip_if`: the third UAV, whose taking the user means another
+/// list undoes it.
 #[inline(always)]
 fn undo_losers(
     g: &PhaseGains,
-    cand: &[usize],
+    (cand, slots): (&[usize], &[usize; UAVS]),
     cell: &[u32],
     (u, skip_if): (usize, Option<usize>),
     acc: &mut UlSums,
@@ -572,9 +574,8 @@ fn undo_losers(
     let (b, pm) = (g.best_macro[u] as usize, g.p_ul_macro_mw[u]);
     // The nine sector gains as twelve lanes, the padding's gains 0, so that the loop over
     // them vectorises.
-    let k = uav_slots(cand);
     let sector_gains: [f64; UAV_LANES] =
-        std::array::from_fn(|l| g.g_ua_row(u, k[l / UAV_ROW])[l % UAV_ROW]);
+        std::array::from_fn(|l| g.g_ua_row(u, slots[l / UAV_ROW])[l % UAV_ROW]);
     let (mut n_lost, mut p_lost) = (0.0, 0.0);
     for m in (0..cand.len()).filter(|&m| m != won && takes(m)) {
         let ku = cand[m] * n + u;

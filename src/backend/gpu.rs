@@ -906,7 +906,8 @@ impl PhaseInputs {
             return Err(Error::Gpu("the scenario exceeds 32-bit indices".into()));
         }
         let kc = &g.consts;
-        let order = visit_order(g);
+        let sums = kernel_sums(g);
+        let order = visit_order(g, &sums.takes);
         // The MC users come first, in `g.mc`'s order, so its regions are the segments.
         let start = g.mc.start.map(|x| x as u32);
         let seg_start = [start[0], start[1], start[2], 0];
@@ -1003,7 +1004,6 @@ impl PhaseInputs {
                 });
             }
         }
-        let sums = kernel_sums(g);
         let cands = (0..nk).map(|k| gpu_cand(g, &sums, k)).collect();
         let (pairs, overlap) = gpu_pairs(g, p, &sums, &order);
         debug_assert_eq!(SECTORS * UAVS, 9);
@@ -1103,8 +1103,8 @@ fn takes_user(g: &PhaseGains, k: usize, u: usize) -> bool {
 }
 
 /// The order the kernel visits the users in (see link.wgsl): the MC users region by region,
-/// then the others that some candidate can take (biased RSRP above the macro's, in the f32
-/// the kernel compares), then those none can take, which are never on a UAV.
+/// then the others that some candidate can take (in some list of `takes`, the kernel's
+/// `kernel_sums`), then those none can take, which are never on a UAV.
 struct VisitOrder {
     /// Original user indices in visiting order.
     users: Vec<usize>,
@@ -1112,9 +1112,13 @@ struct VisitOrder {
     n_takeable: usize,
 }
 
-fn visit_order(g: &PhaseGains) -> VisitOrder {
+fn visit_order(g: &PhaseGains, takes: &[Vec<u32>]) -> VisitOrder {
     let n = g.n_users;
-    let takeable = |u: usize| (0..g.n_cand).any(|k| takes_user(g, k, u));
+    let mut can_take = vec![false; n];
+    for &u in takes.iter().flatten() {
+        can_take[u as usize] = true;
+    }
+    let takeable = |u: usize| can_take[u];
     let mut users: Vec<usize> = g.mc.users.iter().map(|&u| u as usize).collect();
     let (mut can, mut never): (Vec<usize>, Vec<usize>) = (0..n)
         .filter(|&u| g.region[u] == 0)
