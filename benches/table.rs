@@ -1,6 +1,6 @@
 //! The paper table (phase 0, 18 928 placements) per backend: the evaluation alone
 //! (`evaluate_all` on gains built once) and the whole `oracle::build_phase` (users, gains,
-//! every placement, rewards, reference cases), plus `PhaseGains::new` on its own.
+//! every placement, rewards, reference cases), plus `Phase::new` (gains and candidate sums) on its own.
 //!
 //! `cpu` always runs; `gpu` runs on whatever adapter wgpu finds (a software adapter too, so
 //! that its ratio to rayon is measured) and prints a visible reason when there is none.
@@ -9,9 +9,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use skyhaul::backend::cpu::CpuEvaluator;
 use skyhaul::backend::gpu::GpuEvaluator;
 use skyhaul::backend::Evaluator;
-use skyhaul::gains::PhaseGains;
 use skyhaul::mobility::phase_users;
 use skyhaul::oracle::build_phase;
+use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::Scenario;
 
@@ -31,7 +31,7 @@ fn paper_table(c: &mut Criterion) {
     let s = Scenario::paper();
     let p = Placements::new(&s);
     let users = phase_users(&s, 0);
-    let gains = PhaseGains::new(&s, 0, &users, false, Some(&p));
+    let gains = Phase::new(&s, 0, &users, false, Some(&p));
     let backends = backends();
 
     let mut eval = c.benchmark_group("paper_phase0_evaluate_all");
@@ -57,8 +57,8 @@ fn paper_table(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("paper_phase0_gains");
     g.sample_size(10);
-    g.bench_function("PhaseGains::new", |bench| {
-        bench.iter(|| PhaseGains::new(&s, 0, &users, false, Some(&p)))
+    g.bench_function("Phase::new", |bench| {
+        bench.iter(|| Phase::new(&s, 0, &users, false, Some(&p)))
     });
     g.finish();
 }

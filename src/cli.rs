@@ -1,14 +1,12 @@
 //! Command-line interface: clap arguments → validated options → calls into the library.
 
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::backend::{self, BackendChoice, Evaluator};
+use crate::backend::{self, BackendChoice};
 
 /// `println!` that stops quietly when stdout is closed (`skyhaul … | head`) instead of
 /// panicking on the broken pipe.
@@ -18,7 +16,7 @@ macro_rules! say {
         let _ = writeln!(std::io::stdout(), $($t)*);
     }};
 }
-use crate::oracle::{build_phase, check_phase};
+use crate::oracle::{build_tables, check_phase};
 use crate::scenario::Scenario;
 use crate::table::PhaseTable;
 
@@ -142,20 +140,6 @@ pub fn load_scenario(spec: &str) -> Result<Scenario> {
     Scenario::resolve(spec).with_context(|| format!("cannot use scenario {spec:?}"))
 }
 
-/// A progress bar on stderr, hidden when stderr is not a terminal.
-pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
-    if !(std::io::stderr().is_terminal() && std::io::stdout().is_terminal()) {
-        return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
-    }
-    let pb = ProgressBar::new(len);
-    let style = ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} {elapsed}")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
-    pb.set_style(style);
-    pb.set_prefix(what.to_string());
-    pb
-}
-
 fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
     match c {
         ScenarioCmd::Show { scenario } => {
@@ -204,27 +188,6 @@ fn parse_backend(s: &str) -> Result<BackendChoice> {
     Ok(s.parse::<BackendChoice>()?)
 }
 
-/// Builds and writes the tables of `phases`; returns them.
-pub fn build_tables(
-    s: &Scenario,
-    phases: &[usize],
-    backend: &dyn Evaluator,
-    auto: bool,
-    out: &Path,
-) -> Result<Vec<PhaseTable>> {
-    let n = crate::placement::Placements::new(s).len() as u64;
-    let pb = progress_bar(n * phases.len() as u64, "tables");
-    let mut tables = Vec::new();
-    for (i, &p) in phases.iter().enumerate() {
-        let base = i as u64 * n;
-        let t = build_phase(s, p, backend, auto, &|d| pb.set_position(base + d as u64))?;
-        t.write(out)?;
-        tables.push(t);
-    }
-    pb.finish_and_clear();
-    Ok(tables)
-}
-
 fn table_cmd(a: TableArgs) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     let choice = parse_backend(&a.backend)?;
@@ -237,13 +200,10 @@ fn table_cmd(a: TableArgs) -> Result<()> {
         check_phase(&s, p)?;
     }
     let backend = backend::select(choice)?;
-    let tables = build_tables(
-        &s,
-        &phases,
-        backend.as_ref(),
-        choice == BackendChoice::Auto,
-        &a.out,
-    )?;
+    let tables = build_tables(&s, &phases, backend.as_ref(), choice == BackendChoice::Auto)?;
+    for t in &tables {
+        t.write(&a.out)?;
+    }
     for t in &tables {
         let m = &t.meta;
         let o = &m.opt;
@@ -307,7 +267,7 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
     };
     let p = crate::placement::Placements::new(&s);
     let users = crate::mobility::phase_users(&s, a.phase);
-    let g = crate::gains::PhaseGains::new(&s, a.phase, &users, false, Some(&p));
+    let g = crate::phase::Phase::new(&s, a.phase, &users, false, Some(&p));
     say!(
         "scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs",
         s.name,

@@ -7,12 +7,12 @@ use glam::DVec3;
 
 use crate::antenna::{sector_gain_dbi, Sector};
 use crate::error::{Error, Result};
+use crate::io::write_csv as csv_file;
 use crate::layout::macro_cells;
 use crate::mobility::phase_users;
 use crate::placement::Placements;
 use crate::propagation::link_loss;
-use crate::scenario::{Profile, Scenario};
-use crate::table::write_csv as csv_file;
+use crate::scenario::Scenario;
 
 /// Writes users.csv, cells.csv and candidates.csv of `phase` into `dir`; returns the paths.
 pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
@@ -108,7 +108,7 @@ pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
         (None, None) => None,
         _ => return Err(bad("az_deg and downtilt_deg go together".into())),
     };
-    let mech = s.antenna.mechanical_tilt && s.propagation.profile == Profile::Tr38901;
+    let mech = s.mechanical_tilt();
     let mut rows = Vec::new();
     for (i, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| bad(e.to_string()))?;

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::layout::UAVS;
+use crate::mobility::McGroups;
 
 /// The six reward KPIs over one user group (SPEC.md 8). Drop rates in [0, 1]; throughputs
 /// [Mbps] over served users (0 if nobody is served).
@@ -163,28 +164,6 @@ fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64
 
 /// Rate of a dropped user in the per-user rate rows [Mbps]; rates themselves are ≥ 0.
 pub const DROPPED: f64 = -1.0;
-
-/// The MC users grouped by region (SPEC.md 8): R1's, then R2's, then R3's, ascending
-/// within each, so that the KPIs read only them and never test a region.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct McGroups {
-    pub users: Vec<u32>,
-    /// Region r + 1 is `users[start[r]..start[r + 1]]`.
-    pub start: [usize; 1 + UAVS],
-}
-
-impl McGroups {
-    /// From each user's MC region (0 = not MC).
-    pub fn new(region: &[u32]) -> Self {
-        let mut g = McGroups::default();
-        for r in 1..=UAVS as u32 {
-            g.users
-                .extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
-            g.start[r as usize] = g.users.len();
-        }
-        g
-    }
-}
 
 /// Reusable buffers of `mc_kpis`, with each region's sort order from the last call.
 #[derive(Debug, Default, Clone)]

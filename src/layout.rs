@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3};
 use rand::Rng;
 
-use crate::scenario::Scenario;
+use crate::scenario::schema::Scenario;
 
 /// Number of macro sites; site 0 is the failed centre site (SPEC.md 1).
 pub const SITES: usize = 7;
@@ -13,6 +13,10 @@ pub const SITES: usize = 7;
 pub const SECTORS: usize = 3;
 /// Number of UAV base stations (SPEC.md 1).
 pub const UAVS: usize = 3;
+/// Most macro cells a scenario can have on air: every site, the failed one included.
+pub const MAX_MACRO: usize = SITES * SECTORS;
+/// UAV cells: every UAV's sectors.
+pub const UAV_CELLS: usize = UAVS * SECTORS;
 
 /// 2-D positions of the seven sites [m]: the centre, then ISD·(cos 60k°, sin 60k°).
 pub fn site_positions(s: &Scenario) -> [DVec2; SITES] {

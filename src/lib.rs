@@ -8,9 +8,10 @@
 //! against the cached tables.
 //!
 //! Data flows one way:
-//! `scenario` → `layout`/`mobility` (users per phase) → `propagation`/`antenna` → `gains`
-//! (placement-independent, once per phase) → `link` (one placement) → `kpi` → `reward` →
-//! `oracle` (all placements through a `backend`) → `table` → `agents`.
+//! `scenario` → `layout`/`mobility` (users per phase) → `propagation`/`antenna` → `phase`
+//! (placement-independent gains and sums, once per phase) → `link` (one placement) → `kpi` →
+//! `reward` → `oracle` (all placements through a `backend`) → `table` → `agents` →
+//! `reproduce` (figures and report).
 //!
 //! ```
 //! use skyhaul::{backend::cpu::CpuEvaluator, oracle::build_phase, Scenario};
@@ -30,29 +31,42 @@
 //! # Ok::<(), skyhaul::Error>(())
 //! ```
 
-pub mod agents;
-pub mod antenna;
-pub mod backend;
-pub mod cand_sums;
-pub mod cli;
+// Inputs: the scenario and what it places.
 pub mod error;
-pub mod export;
-pub mod gains;
-pub mod kpi;
 pub mod layout;
-pub mod link;
-pub mod log2;
 pub mod mobility;
-pub mod oracle;
 pub mod placement;
-pub mod plots;
-pub mod propagation;
-pub mod reproduce;
-pub mod reward;
 pub mod rng;
 pub mod scenario;
+
+// The radio model, per link.
+pub mod antenna;
+pub mod log2;
+pub mod propagation;
 pub mod simd;
+
+// Per phase, then per placement.
+pub mod kpi;
+pub mod link;
+pub mod phase;
+pub mod reward;
+
+// Every placement of a phase: backends, the oracle, its table.
+pub mod backend;
+pub mod export;
+pub mod oracle;
 pub mod table;
+
+// Learners and the reproduction of the paper.
+pub mod agents;
+pub mod plots;
+pub mod reproduce;
+pub mod stats;
+
+// Around it all: files, progress, the command line.
+pub mod cli;
+pub mod io;
+pub mod progress;
 
 pub use error::{Error, Result};
 pub use scenario::Scenario;

@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3};
 use rand::Rng;
 
-use crate::layout::{clear_of_sites, mc_region, uniform_in_disc, uniform_user_point};
+use crate::layout::{clear_of_sites, mc_region, uniform_in_disc, uniform_user_point, UAVS};
 use crate::rng::stream;
 use crate::scenario::Scenario;
 
@@ -110,4 +110,26 @@ fn member_point(s: &Scenario, rng: &mut impl Rng, centre: DVec2) -> DVec2 {
         }
     }
     p
+}
+
+/// The MC users grouped by region (SPEC.md 8): R1's, then R2's, then R3's, ascending
+/// within each, so that the KPIs read only them and never test a region.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct McGroups {
+    pub users: Vec<u32>,
+    /// Region r + 1 is `users[start[r]..start[r + 1]]`.
+    pub start: [usize; 1 + UAVS],
+}
+
+impl McGroups {
+    /// From each user's MC region (0 = not MC).
+    pub fn new(region: &[u32]) -> Self {
+        let mut g = McGroups::default();
+        for r in 1..=UAVS as u32 {
+            g.users
+                .extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
+            g.start[r as usize] = g.users.len();
+        }
+        g
+    }
 }

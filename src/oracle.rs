@@ -1,14 +1,15 @@
 //! The exhaustive oracle (SPEC.md 8-9): users of a phase → gains → every placement through a
-//! backend → rewards → the phase table with its Opt row and the reference cases.
+//! backend → rewards → the phase table with its Opt row and the reference cases. The one
+//! table loop (`build_tables`) serves `skyhaul table` and `skyhaul reproduce` alike.
 
 use std::time::Instant;
 
 use crate::backend::{cpu::CpuEvaluator, Evaluator};
 use crate::error::{Error, Result};
-use crate::gains::PhaseGains;
 use crate::kpi::PlacementKpis;
 use crate::link::{evaluate, Scratch};
-use crate::mobility::phase_users;
+use crate::mobility::{phase_users, User};
+use crate::phase::Phase;
 use crate::placement::Placements;
 use crate::reward::{rewards, Normalisation};
 use crate::scenario::Scenario;
@@ -25,11 +26,16 @@ pub fn check_phase(s: &Scenario, phase: usize) -> Result<()> {
     Ok(())
 }
 
-/// KPIs without any UAV (SPEC.md 9): all seven sites (`centre_on`) or the six survivors.
-pub fn reference_case(s: &Scenario, phase: usize, centre_on: bool) -> ReferenceKpis {
-    let users = phase_users(s, phase);
-    let g = PhaseGains::new(s, phase, &users, centre_on, None);
-    let k = evaluate(&g, &[], &mut Scratch::default());
+/// KPIs of the phase's `users` without any UAV (SPEC.md 9): all seven sites (`centre_on`) or
+/// the six survivors.
+pub fn reference_case(
+    s: &Scenario,
+    phase: usize,
+    users: &[User],
+    centre_on: bool,
+) -> ReferenceKpis {
+    let ph = Phase::new(s, phase, users, centre_on, None);
+    let k = evaluate(&ph, &[], &mut Scratch::default());
     ReferenceKpis {
         mc: k.mc,
         region: k.region,
@@ -84,13 +90,12 @@ pub fn build_phase(
     let placements = Placements::new(s);
     let users = phase_users(s, phase);
     let t0 = Instant::now();
-    let gains = PhaseGains::new(s, phase, &users, false, Some(&placements));
-    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&gains, &placements, progress)
-    {
+    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&ph, &placements, progress) {
         Ok(k) => (k, backend.name(), backend.adapter(), None),
         Err(e) if fallback_to_cpu && backend.name() != "cpu" => {
             let cpu = CpuEvaluator;
-            let k = cpu.evaluate_all(&gains, &placements, progress)?;
+            let k = cpu.evaluate_all(&ph, &placements, progress)?;
             (
                 k,
                 cpu.name(),
@@ -114,8 +119,8 @@ pub fn build_phase(
         placements: rows.len(),
         opt,
         reference: References {
-            seven_macro: reference_case(s, phase, true),
-            six_macro: reference_case(s, phase, false),
+            seven_macro: reference_case(s, phase, &users, true),
+            six_macro: reference_case(s, phase, &users, false),
         },
         normalisation,
         backend: name.to_string(),
@@ -124,4 +129,27 @@ pub fn build_phase(
         fallback,
     };
     Ok(PhaseTable { meta, rows })
+}
+
+/// The tables of `phases` in order, through `backend` (with `fallback_to_cpu` as in
+/// `build_phase`), with one progress bar over all their placements.
+pub fn build_tables(
+    s: &Scenario,
+    phases: &[usize],
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+) -> Result<Vec<PhaseTable>> {
+    for &p in phases {
+        check_phase(s, p)?;
+    }
+    let n = Placements::new(s).len() as u64;
+    let pb = crate::progress::bar(n * phases.len() as u64, "tables");
+    let mut tables = Vec::with_capacity(phases.len());
+    for (i, &p) in phases.iter().enumerate() {
+        let base = i as u64 * n;
+        let progress = |d: usize| pb.set_position(base + d as u64);
+        tables.push(build_phase(s, p, backend, fallback_to_cpu, &progress)?);
+    }
+    pb.finish_and_clear();
+    Ok(tables)
 }

@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use super::decrl::{DecRl, Variant};
 use super::dqn::{Dqn, Transition};
 use super::env::{Env, Observation, MOVES, STAY};
-use super::train::{Record, Runner};
+use super::runner::{Record, Runner};
 use super::AgentSettings;
 use crate::layout::UAVS;
 use crate::reward::agent_reward;
@@ -50,7 +50,7 @@ pub struct Crl {
 impl Crl {
     /// A fresh central agent.
     pub fn new(settings: &AgentSettings, mut rng: ChaCha8Rng) -> Self {
-        let dqn = Dqn::new(settings.dqn_config(3 * UAVS, UAVS), &mut rng);
+        let dqn = Dqn::new(super::dqn_config(settings, 3 * UAVS, UAVS), &mut rng);
         Crl {
             dqn,
             epsilon: 1.0,

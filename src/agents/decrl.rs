@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::dqn::{epsilon_greedy, Dqn, Transition};
 use super::env::{move_vector, Env, MOVES, STAY};
-use super::train::{Record, Runner};
+use super::runner::{Record, Runner};
 use super::AgentSettings;
 use crate::layout::UAVS;
 use crate::reward::agent_reward;
@@ -83,7 +83,7 @@ impl DecRl {
         } else {
             3
         };
-        let cfg = settings.dqn_config(inputs, 1);
+        let cfg = super::dqn_config(settings, inputs, 1);
         let agents = (0..UAVS)
             .map(|_| Agent {
                 dqn: Dqn::new(cfg.clone(), &mut rng),

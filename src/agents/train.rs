@@ -20,11 +20,14 @@ use serde::Serialize;
 use super::baselines::{irl, team_reward, Annealing, Crl, HillClimb};
 use super::decrl::{DecRl, Variant};
 use super::env::{Env, Observation};
+use super::runner::{Record, Runner};
 use crate::error::{Error, Result};
+use crate::io::write_atomic;
 use crate::layout::UAVS;
 use crate::rng::stream;
 use crate::scenario::Scenario;
-use crate::table::{write_atomic, PhaseTable};
+use crate::stats::{interval, mean};
+use crate::table::PhaseTable;
 
 /// A training method (SPEC.md 10; the last two are beyond the paper).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -115,28 +118,6 @@ impl FromStr for Method {
                 ))
             })
     }
-}
-
-/// What a method reports after one iteration.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Record {
-    /// The placement the method holds after the iteration: where the UAVs are (the last
-    /// placement looked up), for every method — what a deployed system delivers.
-    pub obs: Observation,
-    /// The reward each agent learned from (eq. 10, or M_m for IRL).
-    pub agent_rewards: [f64; UAVS],
-    /// Mean ε over the agents; NaN for the non-learning baselines.
-    pub epsilon: f64,
-}
-
-/// A method driven phase by phase.
-pub trait Runner: Send {
-    /// Called after the environment switched to `phase` (phase 0 included), which will last
-    /// `iterations` iterations. Only the retrained baseline and the searches use it; the
-    /// DecRL-AE&VAS agents are not told of the change.
-    fn start_phase(&mut self, env: &mut Env, phase: usize, iterations: usize);
-    /// One iteration.
-    fn iterate(&mut self, env: &mut Env) -> Record;
 }
 
 /// One line of a curves file.
@@ -450,43 +431,6 @@ fn phase_curve(
     c
 }
 
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
-
-/// 95 % Student-t interval of the mean of `v`; a single value is its own interval.
-pub fn interval(v: &[f64]) -> (f64, f64) {
-    let n = v.len();
-    let m = mean(v);
-    if n < 2 {
-        return (m, m);
-    }
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
-    let h = t975(n - 1) * (var / n as f64).sqrt();
-    (m - h, m + h)
-}
-
-/// The 97.5 % quantile of Student's t with `df` degrees of freedom (table to 30, then the
-/// normal limit's slow approach, within 0.3 % of the exact value).
-fn t975(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    if df == 0 {
-        f64::NAN
-    } else if df <= 30 {
-        T[df - 1]
-    } else {
-        1.960 + 2.4 / df as f64
-    }
-}
-
 fn fmt_opt(x: f64) -> String {
     if x.is_nan() {
         String::new()
@@ -667,15 +611,6 @@ mod tests {
                 .all(|(x, y)| x.record.obs.index == y.record.obs.index);
             assert!(same, "{m} changed its path when unvisited rows changed");
         }
-    }
-
-    #[test]
-    fn interval_matches_a_hand_computed_t_interval() {
-        // mean 3, sample sd sqrt(2.5), t(0.975, 4) = 2.776.
-        let (lo, hi) = interval(&[1.0, 2.0, 3.0, 4.0, 5.0]);
-        let h = 2.776 * 2.5f64.sqrt() / 5f64.sqrt();
-        assert!((lo - (3.0 - h)).abs() < 1e-12 && (hi - (3.0 + h)).abs() < 1e-12);
-        assert_eq!(interval(&[2.0]), (2.0, 2.0));
     }
 
     #[test]

@@ -4,10 +4,10 @@ use rayon::prelude::*;
 
 use super::Evaluator;
 use crate::error::Result;
-use crate::gains::PhaseGains;
 use crate::kpi::PlacementKpis;
 use crate::layout::UAVS;
 use crate::link::Sweep;
+use crate::phase::Phase;
 use crate::placement::Placements;
 
 /// Placements per work item and progress report: small enough that two threads finish
@@ -40,7 +40,7 @@ impl Evaluator for CpuEvaluator {
 
     fn evaluate_all(
         &self,
-        g: &PhaseGains,
+        ph: &Phase,
         p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
@@ -48,7 +48,7 @@ impl Evaluator for CpuEvaluator {
         let done = std::sync::atomic::AtomicUsize::new(0);
         let mut out = vec![PlacementKpis::default(); n];
         out.par_chunks_mut(CHUNK).enumerate().for_each_init(
-            || Sweep::new(g),
+            || Sweep::new(ph),
             |sweep, (ci, chunk)| {
                 for (j, row) in chunk.iter_mut().enumerate() {
                     *row = sweep.evaluate(&global_candidates(p, ci * CHUNK + j));

@@ -3,13 +3,12 @@
 
 pub mod cpu;
 pub mod gpu;
-pub mod gpu_types;
 
 use std::str::FromStr;
 
 use crate::error::{Error, Result};
-use crate::gains::PhaseGains;
 use crate::kpi::PlacementKpis;
+use crate::phase::Phase;
 use crate::placement::Placements;
 
 /// Evaluates all placements of a phase.
@@ -22,7 +21,7 @@ pub trait Evaluator: Send + Sync {
     /// the number of placements finished.
     fn evaluate_all(
         &self,
-        g: &PhaseGains,
+        ph: &Phase,
         p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>>;

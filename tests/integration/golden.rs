@@ -3,9 +3,11 @@
 
 use glam::DVec3;
 use skyhaul::antenna::{sector_gain_dbi, Sector};
-use skyhaul::gains::{LinkConsts, PhaseGains};
-use skyhaul::kpi::{Kpis, McGroups, PlacementKpis};
+use skyhaul::kpi::{Kpis, PlacementKpis};
 use skyhaul::link::{evaluate, Scratch};
+use skyhaul::mobility::McGroups;
+use skyhaul::phase::gains::{LinkConsts, PhaseGains};
+use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::propagation::{link_loss, los_probability};
 use skyhaul::reward::{agent_reward, rewards, weighted, Bounds, Normalisation};
@@ -434,7 +436,7 @@ fn placement_count_is_18928_and_36864_without_the_separation_rule() {
 
 /// One macro cell (global id 4) and one UAV (candidate 0, only sector 0 reaches anyone),
 /// three users; W = 1 MHz so that rates in Mbps are plain efficiencies times fractions.
-fn two_cell_gains(g_bh: f64) -> PhaseGains {
+fn two_cell_gains(g_bh: f64) -> Phase {
     let consts = LinkConsts {
         p_macro_mw: 100.0,
         p_uav_mw: 10.0,
@@ -481,10 +483,9 @@ fn two_cell_gains(g_bh: f64) -> PhaseGains {
         donor: vec![0],
         p_bh_ul_mw: vec![100.0],
         g_bh: vec![g_bh],
-        cand_sums: Default::default(),
     };
     g.derive_user_rows();
-    g
+    Phase::from_gains(g)
 }
 
 #[test]
@@ -595,7 +596,7 @@ impl skyhaul::backend::Evaluator for LostDevice {
     }
     fn evaluate_all(
         &self,
-        _g: &PhaseGains,
+        _ph: &Phase,
         _p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
     ) -> skyhaul::Result<Vec<PlacementKpis>> {

@@ -10,12 +10,12 @@ use skyhaul::antenna::{sector_gain_dbi, Sector};
 use skyhaul::backend::cpu::{global_candidates, CpuEvaluator};
 use skyhaul::backend::gpu::{self, shaders, GpuEvaluator, LinkQuery};
 use skyhaul::backend::Evaluator;
-use skyhaul::gains::PhaseGains;
 use skyhaul::kpi::{Kpis, PlacementKpis};
 use skyhaul::layout::macro_cells;
 use skyhaul::link::{associate, cell_load};
 use skyhaul::mobility::phase_users;
 use skyhaul::oracle::{argmax_reward, build_phase, rows_from_kpis};
+use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::propagation::link_loss;
 use skyhaul::scenario::RateModel;
@@ -76,7 +76,7 @@ y_m = [171.0, 342.0]
 struct Run {
     s: Scenario,
     p: Placements,
-    g: PhaseGains,
+    ph: Phase,
     cpu: Vec<PlacementKpis>,
     gpu: Vec<PlacementKpis>,
 }
@@ -84,13 +84,13 @@ struct Run {
 fn run_both(s: Scenario, phase: usize, ev: &GpuEvaluator) -> Run {
     let p = Placements::new(&s);
     let users = phase_users(&s, phase);
-    let g = PhaseGains::new(&s, phase, &users, false, Some(&p));
+    let ph = Phase::new(&s, phase, &users, false, Some(&p));
     let cpu = CpuEvaluator
-        .evaluate_all(&g, &p, &|_| {})
+        .evaluate_all(&ph, &p, &|_| {})
         .expect("the CPU path never fails");
-    let gpu = ev.evaluate_all(&g, &p, &|_| {}).expect("GPU evaluation");
+    let gpu = ev.evaluate_all(&ph, &p, &|_| {}).expect("GPU evaluation");
     assert_eq!(gpu.len(), p.len());
-    Run { s, p, g, cpu, gpu }
+    Run { s, p, ph, cpu, gpu }
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -133,7 +133,7 @@ fn compare_group(what: &str, row: usize, n: usize, c: &Kpis, g: &Kpis) -> usize 
 /// number of placements with a drop flip (reported by the caller).
 fn assert_parity(label: &str, r: &Run) -> usize {
     let mut n_region = [0usize; 3];
-    for reg in &r.g.region {
+    for reg in &r.ph.gains.region {
         if *reg > 0 {
             n_region[*reg as usize - 1] += 1;
         }
@@ -194,7 +194,7 @@ fn assert_parity(label: &str, r: &Run) -> usize {
         "{label}: {} placements, {} users ({n_mc} MC, rates in {}), parity ok; worst relative error of bh/mean columns \
          {worst_rel:.2e}; {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
         r.cpu.len(),
-        r.g.n_users,
+        r.ph.gains.n_users,
         if shaders::private_rates(n_mc) { "private memory" } else { "the scratch buffer" }
     ));
     flipped_rows
@@ -228,7 +228,7 @@ fn shader_twins_carry_the_rust_function_names() {
     let link = shaders::LINK;
     // Their Rust twins live in link.rs, and the percentiles in kpi.rs.
     let rust_link = [
-        include_str!("../../src/link.rs"),
+        include_str!("../../src/link/mod.rs"),
         include_str!("../../src/kpi.rs"),
     ]
     .concat();
@@ -408,7 +408,7 @@ fn parity_paper_phase0() {
     let r = run_both(Scenario::paper(), 0, &ev);
     assert_eq!(r.cpu.len(), 18_928);
     // The module with the MC users' rates in private memory (109 of them).
-    assert!(shaders::private_rates(r.g.mc.users.len()));
+    assert!(shaders::private_rates(r.ph.gains.mc.users.len()));
     assert_parity("paper phase 0", &r);
 }
 
@@ -443,19 +443,19 @@ fn parity_donor_without_own_users() {
     // users of their own once the UAVs attach them.
     let s = Scenario::from_toml(&format!("[users]\ncount = 60\n{SMALL_GRID}")).expect("scenario");
     let r = run_both(s, 0, &ev);
-    let n = r.g.n_users;
+    let n = r.ph.gains.n_users;
     let mut cell = vec![0u32; n];
     let mut hits = 0;
     for i in 0..r.p.len() {
         let cand = global_candidates(&r.p, i);
         for (u, c) in cell.iter_mut().enumerate() {
-            *c = associate(&r.g, &cand, u).0;
+            *c = associate(&r.ph.gains, &cand, u).0;
         }
-        let nc = r.g.n_macro() as u32;
+        let nc = r.ph.gains.n_macro() as u32;
         let uav_users: Vec<u32> = (0..n as u32).filter(|&u| cell[u as usize] >= nc).collect();
-        let load = cell_load(&r.g, &cand, &cell, &uav_users);
+        let load = cell_load(&r.ph.gains, &cand, &cell, &uav_users);
         if cand.iter().any(|k| {
-            let d = r.g.donor[*k] as usize;
+            let d = r.ph.gains.donor[*k] as usize;
             load.n_macro[d] == 0 && load.b_donor[d] > 0
         }) {
             hits += 1;
@@ -508,7 +508,7 @@ fn parity_ten_times_the_users_over_many_dispatches() {
     let ev = ev.with_max_placements_per_dispatch(100);
     let r = run_both(s, 0, &ev);
     // The module with the MC users' rates in the scratch buffer.
-    assert!(!shaders::private_rates(r.g.mc.users.len()));
+    assert!(!shaders::private_rates(r.ph.gains.mc.users.len()));
     assert_parity("5000 users, 100 placements per dispatch", &r);
 }
 
@@ -517,7 +517,7 @@ fn chunk_boundaries_do_not_change_results() {
     let Some(ev) = gpu() else { return };
     let s = Scenario::from_toml(SMALL_GRID).expect("scenario");
     let p = Placements::new(&s);
-    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    let g = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
     let whole = ev.evaluate_all(&g, &p, &|_| {}).expect("one dispatch");
     let seen = std::sync::Mutex::new(Vec::new());
     let chunked = ev
@@ -547,7 +547,7 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
     // Reference-case gains (no candidates) are not a placement table: refused cleanly, and
     // build_phase's fallback contract needs exactly that (Err, never a panic).
     let s = Scenario::paper();
-    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), true, None);
+    let g = Phase::new(&s, 0, &phase_users(&s, 0), true, None);
     let e = ev
         .evaluate_all(&g, &Placements::new(&s), &|_| {})
         .expect_err("no candidates");
@@ -566,11 +566,20 @@ fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
     )
     .expect("scenario");
     let p = Placements::new(&s);
-    let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    let g = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
     match ev.evaluate_all(&g, &p, &|_| {}) {
         Ok(gpu) => {
             let cpu = CpuEvaluator.evaluate_all(&g, &p, &|_| {}).expect("cpu");
-            assert_parity("30 000 users", &Run { s, p, g, cpu, gpu });
+            assert_parity(
+                "30 000 users",
+                &Run {
+                    s,
+                    p,
+                    ph: g,
+                    cpu,
+                    gpu,
+                },
+            );
         }
         Err(e) => {
             assert!(e.to_string().contains("cut placement"), "{e}");

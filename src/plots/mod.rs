@@ -1,9 +1,8 @@
 //! The figures of `skyhaul reproduce` (issue 5), drawn with plotters from plain data that
 //! `reproduce` computes, so that every figure's numbers are the numbers of its CSV.
 //!
-//! Each figure is written twice, as SVG and as PNG, both atomically: the SVG is rendered into
-//! a string and written through `write_atomic`; the PNG is rendered into a temporary file in
-//! the destination folder and renamed, so an interrupted run never leaves half an image.
+//! Each figure is written twice, as SVG and as PNG, both rendered in memory and written
+//! through `io::write_atomic`, so an interrupted run never leaves half an image.
 //! Text uses the embedded DejaVu Sans (assets/), so machines without fonts render it too.
 
 use std::path::{Path, PathBuf};
@@ -15,8 +14,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
+use crate::io::write_atomic;
 use crate::layout::UAVS;
-use crate::table::write_atomic;
+use crate::stats::finite_range;
 
 /// Result of drawing on a backend `DB`.
 pub type DrawResult<DB> =
@@ -68,7 +68,7 @@ fn register_font() {
         let _ = plotters::style::register_font(
             "sans-serif",
             FontStyle::Normal,
-            include_bytes!("../assets/DejaVuSans.ttf"),
+            include_bytes!("../../assets/DejaVuSans.ttf"),
         );
     });
 }
@@ -96,30 +96,21 @@ pub fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>> {
     Ok(vec![svg, png])
 }
 
+/// Draws `fig` into an RGB buffer and writes it as PNG through `io::write_atomic`.
 fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
-    let dir = png
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
-    // The bitmap backend picks its encoder from the extension, so the temporary file must end
-    // in .png; a leading dot keeps it out of the way until the rename.
-    let tmp = tempfile::Builder::new()
-        .prefix(".skyhaul-fig")
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(format!("writing {}", png.display()), e))?;
+    let (w, h) = fig.size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
-        let root = BitMapBackend::new(tmp.path(), fig.size()).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         fig.draw(&root).map_err(|e| draw_error(png, e))?;
         root.present().map_err(|e| draw_error(png, e))?;
     }
-    crate::table::set_readable(tmp.as_file())
-        .map_err(|e| Error::io(format!("writing {}", png.display()), e))?;
-    tmp.persist(png)
-        .map_err(|e| Error::io(format!("writing {}", png.display()), e.error))?;
-    Ok(())
+    write_atomic(png, |out| {
+        use image::ImageEncoder;
+        image::codecs::png::PngEncoder::new(out)
+            .write_image(&rgb, w, h, image::ColorType::Rgb8)
+            .map_err(std::io::Error::other)
+    })
 }
 
 fn font(size: u32) -> TextStyle<'static> {
@@ -568,14 +559,6 @@ pub struct RewardCurves {
     pub phase_starts: Vec<(f64, String)>,
 }
 
-fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        })
-}
-
 /// At most `n` evenly spaced indices of `len` points, the last included: curves of thousands
 /// of iterations would make the SVG heavy without showing more.
 fn thin(len: usize, n: usize) -> Vec<usize> {
@@ -608,24 +591,28 @@ impl Figure for RewardCurves {
         entries.push(("Opt (exhaustive search)".into(), BLACK, Swatch::Line));
         draw_legend(&side, &entries)?;
         let root = &plot;
-        let (x0, x1) = finite_range(
+        let xs = finite_range(
             self.series
                 .iter()
                 .flat_map(|s| s.x.iter().copied())
                 .chain(self.opt.iter().flat_map(|o| [o.0, o.1])),
         );
-        let (y0, y1) = finite_range(
+        let ys = finite_range(
             self.series
                 .iter()
                 .flat_map(|s| s.lo.iter().chain(&s.hi).copied())
                 .chain(self.opt.iter().map(|o| o.2)),
         );
-        let (x0, x1) = if x0 < x1 { (x0, x1) } else { (0.0, 1.0) };
-        let pad = ((y1 - y0) * 0.05).max(0.01);
-        let (y0, y1) = if y0 <= y1 {
-            (y0 - pad, y1 + pad)
-        } else {
-            (0.0, 1.0)
+        let (x0, x1) = match xs {
+            Some((a, b)) if a < b => (a, b),
+            _ => (0.0, 1.0),
+        };
+        let (y0, y1) = match ys {
+            Some((a, b)) => {
+                let pad = ((b - a) * 0.05).max(0.01);
+                (a - pad, b + pad)
+            }
+            None => (0.0, 1.0),
         };
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, font(22))
@@ -729,11 +716,9 @@ impl GroupedBars {
             .iter()
             .flat_map(|s| s.1.iter().flat_map(|b| [b.value, b.lo, b.hi]));
         let refs = self.reference.iter().flat_map(|r| r.1.iter().copied());
-        let (lo, hi) = finite_range(vals.chain(refs));
-        // finite_range of nothing is (+inf, -inf).
-        if lo > hi {
+        let Some((lo, hi)) = finite_range(vals.chain(refs)) else {
             return (0.0, 1.0);
-        }
+        };
         let top = if hi > 0.0 { hi * 1.12 } else { 1.0 };
         if self.zoom {
             let pad = ((hi - lo) * 0.3).max(0.01);

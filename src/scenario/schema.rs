@@ -1,17 +1,10 @@
-//! The scenario: every parameter of SPEC.md as one TOML document, the built-in `paper`
-//! scenario (exactly SPEC.md's defaults) and its validation.
-//!
-//! A scenario file may be partial: every missing key takes the `paper` value, so a user can
-//! start from `skyhaul scenario show` and keep only what they change. Unknown keys are errors.
-//! Units are in each field's name (`_m`, `_db`, `_dbm`, `_deg`, `_hz`, `_s`, `_kmh`).
-
-use std::path::Path;
+//! The scenario's schema: every section of SPEC.md as a struct, and its `Default`, which is
+//! the built-in `paper` scenario (exactly SPEC.md's defaults). Pure data: loading, hashing
+//! and validation live in `scenario` (mod.rs) and `scenario::validate`.
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
-use crate::agents::AgentSettings;
-use crate::error::{Error, Result};
+use super::agents::AgentSettings;
 
 /// A whole scenario (SPEC.md sections 1-10).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -155,9 +148,10 @@ pub struct CandidateGrid {
     pub y_m: Vec<f64>,
 }
 
-/// UAV candidate positions (SPEC.md 3).
+/// UAV candidate positions (SPEC.md 3). A file may give any part of it: each UAV's axes
+/// default one by one to the `paper` grid of that UAV.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(default, from = "PartialCandidates")]
 pub struct Candidates {
     pub uav1: CandidateGrid,
     pub uav2: CandidateGrid,
@@ -167,6 +161,42 @@ pub struct Candidates {
     /// A ground point closer than this (2-D) to a surviving macro site is excluded [m];
     /// 0 turns the rule off.
     pub min_site_separation_m: f64,
+}
+
+/// `Candidates` as a file gives it: every key optional.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct PartialCandidates {
+    uav1: PartialGrid,
+    uav2: PartialGrid,
+    uav3: PartialGrid,
+    z_m: Option<Vec<f64>>,
+    min_site_separation_m: Option<f64>,
+}
+
+/// `CandidateGrid` as a file gives it.
+#[derive(Debug, Default, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct PartialGrid {
+    x_m: Option<Vec<f64>>,
+    y_m: Option<Vec<f64>>,
+}
+
+impl From<PartialCandidates> for Candidates {
+    fn from(p: PartialCandidates) -> Self {
+        let d = Candidates::default();
+        let grid = |g: PartialGrid, d: CandidateGrid| CandidateGrid {
+            x_m: g.x_m.unwrap_or(d.x_m),
+            y_m: g.y_m.unwrap_or(d.y_m),
+        };
+        Candidates {
+            uav1: grid(p.uav1, d.uav1),
+            uav2: grid(p.uav2, d.uav2),
+            uav3: grid(p.uav3, d.uav3),
+            z_m: p.z_m.unwrap_or(d.z_m),
+            min_site_separation_m: p.min_site_separation_m.unwrap_or(d.min_site_separation_m),
+        }
+    }
 }
 
 /// Path-loss profile (SPEC.md 4).
@@ -435,340 +465,5 @@ impl Candidates {
     /// The grid of UAV `m` (0-based).
     pub fn grid(&self, m: usize) -> &CandidateGrid {
         [&self.uav1, &self.uav2, &self.uav3][m]
-    }
-}
-
-/// Heights above this are outside the UMa model (TR 36.777 UMa-AV would be needed) [m].
-pub const MAX_UAV_HEIGHT_M: f64 = 22.5;
-
-impl Scenario {
-    /// The built-in `paper` scenario: SPEC.md's defaults.
-    pub fn paper() -> Self {
-        Scenario::default()
-    }
-
-    /// `paper` for the name "paper", else a TOML file; validated either way.
-    pub fn resolve(spec: &str) -> Result<Self> {
-        if spec == "paper" {
-            return Ok(Scenario::paper());
-        }
-        Scenario::from_file(Path::new(spec))
-    }
-
-    /// Reads and validates a TOML scenario file.
-    pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::io(format!("reading scenario {}", path.display()), e))?;
-        Scenario::from_toml(&text).map_err(|e| e.in_file(path))
-    }
-
-    /// Parses and validates a TOML document.
-    pub fn from_toml(text: &str) -> Result<Self> {
-        let s: Scenario =
-            toml::from_str(text).map_err(|e| Error::Scenario(e.to_string().trim().to_string()))?;
-        s.validate()?;
-        Ok(s)
-    }
-
-    /// The resolved scenario as TOML.
-    pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).expect("a scenario always serialises")
-    }
-
-    /// SHA-256 of the model part of the scenario (everything but `agents`), hex.
-    /// Tables carry it so a reader can refuse a table made from another scenario.
-    pub fn model_hash(&self) -> String {
-        // Drop the keys rather than resetting them, so that new agent settings (or new
-        // defaults) never change the hash of the model.
-        let mut v = toml::Value::try_from(self).expect("a scenario always serialises");
-        if let Some(t) = v.as_table_mut() {
-            t.remove("agents");
-            t.remove("name");
-        }
-        let text = toml::to_string(&v).expect("a TOML value always serialises");
-        let digest = Sha256::digest(text.as_bytes());
-        digest.iter().map(|b| format!("{b:02x}")).collect()
-    }
-
-    /// Number of teams' members in total.
-    pub fn team_users(&self) -> usize {
-        self.teams.count * self.teams.size
-    }
-
-    /// Checks every field; the error names the field and the problem.
-    pub fn validate(&self) -> Result<()> {
-        let l = &self.layout;
-        positive("layout.isd_m", l.isd_m)?;
-        positive("layout.carrier_ghz", l.carrier_ghz)?;
-        positive("layout.bandwidth_hz", l.bandwidth_hz)?;
-        finite("layout.noise_psd_dbm_hz", l.noise_psd_dbm_hz)?;
-        non_negative("layout.noise_figure_db", l.noise_figure_db)?;
-        for (i, a) in l.sector_azimuths_deg.iter().enumerate() {
-            finite(&format!("layout.sector_azimuths_deg[{i}]"), *a)?;
-        }
-        positive("macro_bs.height_m", self.macro_bs.height_m)?;
-        finite("macro_bs.power_dbm", self.macro_bs.power_dbm)?;
-        in_range(
-            "macro_bs.downtilt_deg",
-            self.macro_bs.downtilt_deg,
-            -90.0,
-            90.0,
-        )?;
-        finite("uav.power_dbm", self.uav.power_dbm)?;
-        in_range("uav.downtilt_deg", self.uav.downtilt_deg, -90.0, 90.0)?;
-        finite(
-            "uav.backhaul_max_power_dbm",
-            self.uav.backhaul_max_power_dbm,
-        )?;
-        finite(
-            "uav.range_expansion_bias_db",
-            self.uav.range_expansion_bias_db,
-        )?;
-        finite("antenna.max_gain_dbi", self.antenna.max_gain_dbi)?;
-        positive("antenna.beamwidth_deg", self.antenna.beamwidth_deg)?;
-        non_negative(
-            "antenna.max_attenuation_db",
-            self.antenna.max_attenuation_db,
-        )?;
-        self.validate_users()?;
-        self.validate_candidates()?;
-        self.validate_propagation()?;
-        self.validate_link()?;
-        self.agents.validate()?;
-        Ok(())
-    }
-
-    fn validate_users(&self) -> Result<()> {
-        let u = &self.users;
-        if u.count == 0 {
-            return Err(field("users.count", "must be at least 1"));
-        }
-        positive("users.height_m", u.height_m)?;
-        finite("users.max_power_dbm", u.max_power_dbm)?;
-        non_negative("users.min_site_distance_m", u.min_site_distance_m)?;
-        if u.min_site_distance_m >= self.layout.isd_m / 2.0 {
-            return Err(field(
-                "users.min_site_distance_m",
-                "must be below half the ISD",
-            ));
-        }
-        positive("mc_area.radius_m", self.mc_area.radius_m)?;
-        if self.team_users() > u.count {
-            return Err(field(
-                "teams.count",
-                &format!(
-                    "teams.count × teams.size = {} exceeds users.count = {}",
-                    self.team_users(),
-                    u.count
-                ),
-            ));
-        }
-        non_negative("teams.speed_kmh", self.teams.speed_kmh)?;
-        non_negative("teams.member_radius_m", self.teams.member_radius_m)?;
-        if self.teams.count > 0 && self.teams.member_radius_m >= self.mc_area.radius_m {
-            return Err(field(
-                "teams.member_radius_m",
-                "must be below mc_area.radius_m",
-            ));
-        }
-        if self.phases.count == 0 {
-            return Err(field("phases.count", "must be at least 1"));
-        }
-        non_negative("phases.interval_s", self.phases.interval_s)?;
-        Ok(())
-    }
-
-    fn validate_candidates(&self) -> Result<()> {
-        let c = &self.candidates;
-        for m in 0..3 {
-            let g = c.grid(m);
-            axis(&format!("candidates.uav{}.x_m", m + 1), &g.x_m)?;
-            axis(&format!("candidates.uav{}.y_m", m + 1), &g.y_m)?;
-        }
-        axis("candidates.z_m", &c.z_m)?;
-        for z in &c.z_m {
-            if *z <= self.users.height_m {
-                return Err(field(
-                    "candidates.z_m",
-                    "every height must exceed users.height_m",
-                ));
-            }
-            if *z > MAX_UAV_HEIGHT_M {
-                return Err(field(
-                    "candidates.z_m",
-                    &format!(
-                        "height {z} m is above {MAX_UAV_HEIGHT_M} m, outside the UMa model \
-                         (TR 36.777 UMa-AV is not implemented)"
-                    ),
-                ));
-            }
-        }
-        non_negative("candidates.min_site_separation_m", c.min_site_separation_m)?;
-        for m in 0..3 {
-            if crate::layout::ground_points(self, m).is_empty() {
-                return Err(field(
-                    "candidates.min_site_separation_m",
-                    &format!("the separation rule leaves UAV{} no candidate", m + 1),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn validate_propagation(&self) -> Result<()> {
-        let p = &self.propagation;
-        non_negative("propagation.sigma_los_db", p.sigma_los_db)?;
-        non_negative("propagation.sigma_nlos_db", p.sigma_nlos_db)?;
-        if p.shadow_fading && p.profile != Profile::Tr38901 {
-            return Err(field(
-                "propagation.shadow_fading",
-                "shadow fading is part of profile \"38901\" only",
-            ));
-        }
-        if self.antenna.mechanical_tilt && p.profile != Profile::Tr38901 {
-            return Err(field(
-                "antenna.mechanical_tilt",
-                "mechanical tilt is an option of profile \"38901\" only",
-            ));
-        }
-        Ok(())
-    }
-
-    fn validate_link(&self) -> Result<()> {
-        let t = &self.tdd;
-        for (name, v) in [
-            ("tdd.dl1", t.dl1),
-            ("tdd.dl2", t.dl2),
-            ("tdd.ul1", t.ul1),
-            ("tdd.ul2", t.ul2),
-        ] {
-            in_range(name, v, 0.0, 1.0)?;
-        }
-        let sum = t.dl1 + t.dl2 + t.ul1 + t.ul2;
-        if (sum - 1.0).abs() > 1e-9 {
-            return Err(field(
-                "tdd",
-                &format!("the four time fractions sum to {sum:.6}, not 1"),
-            ));
-        }
-        finite("power_control.p0_dbm", self.power_control.p0_dbm)?;
-        in_range("power_control.alpha", self.power_control.alpha, 0.0, 1.0)?;
-        finite("link.drop_threshold_db", self.link.drop_threshold_db)?;
-        for i in 0..2 {
-            positive(
-                &format!("link.truncated_attenuation[{i}]"),
-                self.link.truncated_attenuation[i],
-            )?;
-            finite(
-                &format!("link.truncated_sinr_min_db[{i}]"),
-                self.link.truncated_sinr_min_db[i],
-            )?;
-            positive(
-                &format!("link.truncated_max_bps_hz[{i}]"),
-                self.link.truncated_max_bps_hz[i],
-            )?;
-        }
-        let w = &self.reward;
-        for (name, v) in [
-            ("reward.drop", w.drop),
-            ("reward.p5", w.p5),
-            ("reward.p50", w.p50),
-        ] {
-            in_range(name, v, 0.0, 1.0)?;
-        }
-        let sum = w.drop + w.p5 + w.p50;
-        if (sum - 1.0).abs() > 1e-9 {
-            return Err(field(
-                "reward",
-                &format!("the weights sum to {sum:.6}, not 1"),
-            ));
-        }
-        Ok(())
-    }
-}
-
-fn field(name: &str, problem: &str) -> Error {
-    Error::Field {
-        field: name.to_string(),
-        problem: problem.to_string(),
-    }
-}
-
-fn finite(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be a finite number, got {v}")))
-    }
-}
-
-fn positive(name: &str, v: f64) -> Result<()> {
-    finite(name, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be > 0, got {v}")))
-    }
-}
-
-fn non_negative(name: &str, v: f64) -> Result<()> {
-    finite(name, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be >= 0, got {v}")))
-    }
-}
-
-fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
-    finite(name, v)?;
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be in [{lo}, {hi}], got {v}")))
-    }
-}
-
-fn axis(name: &str, values: &[f64]) -> Result<()> {
-    if values.is_empty() {
-        return Err(field(name, "must list at least one value"));
-    }
-    for v in values {
-        finite(name, *v)?;
-    }
-    if values.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(field(name, "values must be strictly ascending"));
-    }
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn paper_round_trips_through_toml() {
-        let p = Scenario::paper();
-        let back = Scenario::from_toml(&p.to_toml()).unwrap();
-        assert_eq!(p, back);
-        assert_eq!(p.model_hash(), back.model_hash());
-    }
-
-    #[test]
-    fn partial_file_takes_paper_defaults() {
-        let s = Scenario::from_toml("seed = 7\n[users]\ncount = 100\n").unwrap();
-        assert_eq!(s.seed, 7);
-        assert_eq!(s.users.count, 100);
-        assert_eq!(s.macro_bs, MacroBs::default());
-    }
-
-    #[test]
-    fn hash_ignores_agents_but_not_model() {
-        let p = Scenario::paper();
-        let mut q = p.clone();
-        q.agents.learning_rate *= 2.0;
-        assert_eq!(p.model_hash(), q.model_hash());
-        q.users.count += 1;
-        assert_ne!(p.model_hash(), q.model_hash());
     }
 }

@@ -9,7 +9,7 @@
 
 use rayon::prelude::*;
 
-use crate::gains::{PhaseGains, MACRO_ROW, UAV_ROW};
+use super::gains::{PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::layout::SECTORS;
 
 /// The sums, in f64. Index names as in `gains`: `k` candidate, `s` sector, `c` macro cell.

@@ -18,31 +18,33 @@ use glam::DVec3;
 use wgpu::util::DeviceExt;
 
 use super::cpu::CpuEvaluator;
-use super::gpu_types::{
-    GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuPair, GpuUser, LinkParams,
-    Params,
-};
 use super::Evaluator;
 use crate::antenna::Sector;
-use crate::cand_sums::{takes_by, CandidateSums};
 use crate::error::{Error, Result};
-use crate::gains::{PhaseGains, MACRO_ROW};
 use crate::kpi::{Kpis, PlacementKpis};
-use crate::layout::{SECTORS, UAVS};
-use crate::link::MAX_MACRO;
+use crate::layout::{MAX_MACRO, SECTORS, UAVS};
+use crate::phase::cand_sums::{takes_by, CandidateSums};
+use crate::phase::gains::{PhaseGains, MACRO_ROW};
+use crate::phase::Phase;
 use crate::placement::Placements;
 use crate::propagation::LinkLoss;
 use crate::scenario::{Profile, Scenario};
+use types::{
+    GpuCand, GpuCandUser, GpuKpis, GpuLinkQuery, GpuLinkResult, GpuPair, GpuUser, LinkParams,
+    Params,
+};
+
+pub mod types;
 
 /// WGSL sources. WGSL has no `#include`: each module is its files concatenated, types first.
 pub mod shaders {
-    pub const TYPES: &str = include_str!("../../shaders/types.wgsl");
-    pub const PROPAGATION: &str = include_str!("../../shaders/propagation.wgsl");
-    pub const ANTENNA: &str = include_str!("../../shaders/antenna.wgsl");
-    pub const LINK: &str = include_str!("../../shaders/link.wgsl");
-    pub const RATES_SCRATCH: &str = include_str!("../../shaders/rates_scratch.wgsl");
-    pub const RATES_PRIVATE: &str = include_str!("../../shaders/rates_private.wgsl");
-    pub const LINKS: &str = include_str!("../../shaders/links.wgsl");
+    pub const TYPES: &str = include_str!("../../../shaders/types.wgsl");
+    pub const PROPAGATION: &str = include_str!("../../../shaders/propagation.wgsl");
+    pub const ANTENNA: &str = include_str!("../../../shaders/antenna.wgsl");
+    pub const LINK: &str = include_str!("../../../shaders/link.wgsl");
+    pub const RATES_SCRATCH: &str = include_str!("../../../shaders/rates_scratch.wgsl");
+    pub const RATES_PRIVATE: &str = include_str!("../../../shaders/rates_private.wgsl");
+    pub const LINKS: &str = include_str!("../../../shaders/links.wgsl");
 
     /// Every shader file with the files it needs before it, in order: (name, sources).
     pub const FILES: [(&str, &[&str]); 6] = [
@@ -657,7 +659,7 @@ impl GpuEvaluator {
         }
         let lp = LinkParams {
             profile: tr as u32,
-            mechanical: (s.antenna.mechanical_tilt && tr) as u32,
+            mechanical: s.mechanical_tilt() as u32,
             n: n as u32,
             _pad: 0,
             fc_ghz: s.layout.carrier_ghz as f32,
@@ -737,11 +739,12 @@ impl GpuEvaluator {
     fn evaluate_inner(
         &self,
         ctx: &Context,
-        g: &PhaseGains,
+        ph: &Phase,
         p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
-        let inputs = PhaseInputs::new(g, p)?;
+        let g = &ph.gains;
+        let inputs = PhaseInputs::new(ph, p)?;
         let total = p.len();
         let chunk = self.chunk_len(ctx, inputs.scratch_stride).min(total);
         let users = ctx.storage("users", bytemuck::cast_slice(&inputs.users))?;
@@ -894,7 +897,8 @@ struct PhaseInputs {
 }
 
 impl PhaseInputs {
-    fn new(g: &PhaseGains, p: &Placements) -> Result<Self> {
+    fn new(ph: &Phase, p: &Placements) -> Result<Self> {
+        let g = &ph.gains;
         let (n, nc, nk) = (g.n_users, g.n_macro(), g.n_cand);
         if nc > MAX_MACRO || nk == 0 || p.all().len() != nk {
             return Err(Error::Gpu(format!(
@@ -906,7 +910,7 @@ impl PhaseInputs {
             return Err(Error::Gpu("the scenario exceeds 32-bit indices".into()));
         }
         let kc = &g.consts;
-        let sums = kernel_sums(g);
+        let sums = kernel_sums(ph);
         let order = visit_order(g, &sums.takes);
         // The MC users come first, in `g.mc`'s order, so its regions are the segments.
         let start = g.mc.start.map(|x| x as u32);
@@ -1033,10 +1037,11 @@ fn rsrp_uav_f32(g: &PhaseGains, k: usize, u: usize) -> f32 {
 /// The candidates' sums for the users the kernel's f32 comparison lets each candidate take
 /// (`takes_user`): the phase's own where that comparison agrees with the f64 one for every
 /// candidate and user (nearly always), else summed again.
-fn kernel_sums(g: &PhaseGains) -> Cow<'_, CandidateSums> {
+fn kernel_sums(ph: &Phase) -> Cow<'_, CandidateSums> {
+    let g = &ph.gains;
     let takes = takes_by(g, |k, u| takes_user(g, k, u));
-    if takes == g.cand_sums.takes {
-        Cow::Borrowed(&g.cand_sums)
+    if takes == ph.sums.takes {
+        Cow::Borrowed(&ph.sums)
     } else {
         Cow::Owned(CandidateSums::with_takes(g, takes))
     }
@@ -1142,12 +1147,12 @@ impl Evaluator for GpuEvaluator {
 
     fn evaluate_all(
         &self,
-        g: &PhaseGains,
+        ph: &Phase,
         p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
-        guarded(ctx, || self.evaluate_inner(ctx, g, p, progress))
+        guarded(ctx, || self.evaluate_inner(ctx, ph, p, progress))
     }
 }

@@ -1,5 +1,5 @@
-//! Placement-independent quantities of one phase (SPEC.md 4-7), computed once so that the
-//! per-placement work (`link`) is only association and sums over ~27 cells per user.
+//! The gains of one phase (SPEC.md 4-7): everything between users, macro cells and UAV
+//! candidates that does not depend on the placement.
 //!
 //! Layout: flat row-major slices, identical for the CPU path and the GPU buffers
 //! (`backend::gpu` casts them to f32). Index names: `u` user, `c` macro cell (position in
@@ -9,14 +9,12 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::antenna::{sector_gain_dbi, Sector};
-use crate::cand_sums::CandidateSums;
-use crate::kpi::McGroups;
-use crate::layout::{macro_cells, SECTORS};
-use crate::mobility::User;
+use crate::layout::{macro_cells, SECTORS, SITES};
+use crate::mobility::{McGroups, User};
 use crate::placement::Placements;
 use crate::propagation::{link_loss, shadow_sigma_db};
 use crate::rng::{standard_normal, stream};
-use crate::scenario::{Profile, RateModel, Scenario};
+use crate::scenario::{RateModel, Scenario};
 
 /// dBm → mW.
 pub fn dbm_to_mw(dbm: f64) -> f64 {
@@ -79,7 +77,7 @@ impl LinkConsts {
 pub const MACRO_ROW: usize = 24;
 /// Width of a user's row of one candidate's sector gains in `PhaseGains::g_ua`.
 pub const UAV_ROW: usize = 4;
-const _: () = assert!(MACRO_ROW >= crate::layout::SITES * SECTORS && UAV_ROW >= SECTORS);
+const _: () = assert!(MACRO_ROW >= SITES * SECTORS && UAV_ROW >= SECTORS);
 
 /// Everything of a phase that does not depend on the placement.
 #[derive(Debug, Clone)]
@@ -146,9 +144,6 @@ pub struct PhaseGains {
     pub p_bh_ul_mw: Vec<f64>,
     /// [k][c] gain between the UAV's donor-facing sector and macro cell c [linear].
     pub g_bh: Vec<f64>,
-    /// Each candidate's users and UL sums as if it were the only UAV, and pairs' (what
-    /// `link::ul_interference` starts from). Derived by `derive_user_rows`.
-    pub cand_sums: CandidateSums,
 }
 
 /// One candidate's part of the `PhaseGains` rows named alike.
@@ -208,7 +203,7 @@ impl PhaseGains {
         centre_on: bool,
         placements: Option<&Placements>,
     ) -> Self {
-        let mech = s.antenna.mechanical_tilt && s.propagation.profile == Profile::Tr38901;
+        let mech = s.mechanical_tilt();
         let cells = macro_cells(s, centre_on);
         let n_users = users.len();
         let mut g_mu = Vec::with_capacity(cells.len() * n_users);
@@ -254,7 +249,6 @@ impl PhaseGains {
             donor: Vec::new(),
             p_bh_ul_mw: Vec::new(),
             g_bh: Vec::new(),
-            cand_sums: CandidateSums::default(),
         };
         g.fill_macro_users(s);
         let rows: Vec<CandidateRows> = (0..cands.len())
@@ -268,8 +262,8 @@ impl PhaseGains {
         g
     }
 
-    /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, `g_best_sector`
-    /// and `cand_sums` (also for gains built by hand).
+    /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, `n_best_macro` and
+    /// `g_best_sector` (also for gains built by hand).
     pub fn derive_user_rows(&mut self) {
         let (n, nc) = (self.n_users, self.n_macro());
         assert!(nc <= MACRO_ROW, "{nc} macro cells exceed MACRO_ROW");
@@ -299,7 +293,6 @@ impl PhaseGains {
         self.g_best_sector = (0..self.n_cand * n)
             .map(|ku| self.g_au(ku / n, self.best_sector[ku] as usize, ku % n))
             .collect();
-        self.cand_sums = CandidateSums::new(self);
     }
 
     /// Number of macro cells on air.

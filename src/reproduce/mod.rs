@@ -21,21 +21,22 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::agents::train::interval;
 use crate::agents::{train, Method, TrainReport};
 use crate::backend::{select, BackendChoice, Evaluator};
 use crate::error::{Error, Result};
+use crate::io::write_atomic;
 use crate::kpi::Kpis;
 use crate::layout::{ground_points, site_positions, UAVS};
 use crate::mobility::phase_users;
-use crate::oracle::build_phase;
+use crate::oracle::build_tables;
 use crate::placement::Placements;
 use crate::plots::{
     self, BackhaulPoint, BackhaulRange, Bar, BarGrid, CurveSeries, GroupedBars, MapData,
     RewardCurves, UserKind,
 };
 use crate::scenario::Scenario;
-use crate::table::{write_atomic, PhaseTable};
+use crate::stats::{finite_range, interval};
+use crate::table::PhaseTable;
 
 /// The figures, by file stem under `figures/`, with what each shows.
 pub const FIGURES: [(&str, &str); 6] = [
@@ -333,24 +334,14 @@ fn tables_stage(
 ) -> Result<Vec<PhaseTable>> {
     let backend: Box<dyn Evaluator> = select(opts.backend)?;
     let dir = opts.out.join("tables");
-    let n = Placements::new(s).len() as u64;
-    let pb = crate::cli::progress_bar(n * s.phases.count as u64, "tables");
-    let mut tables = Vec::with_capacity(s.phases.count);
-    for p in 0..s.phases.count {
-        let base = p as u64 * n;
-        let t = build_phase(
-            s,
-            p,
-            backend.as_ref(),
-            opts.backend == BackendChoice::Auto,
-            &|d| pb.set_position(base + d as u64),
-        )?;
+    let phases: Vec<usize> = (0..s.phases.count).collect();
+    let auto = opts.backend == BackendChoice::Auto;
+    let tables = build_tables(s, &phases, backend.as_ref(), auto)?;
+    for t in &tables {
         t.write(&dir)?;
-        files.push(crate::table::csv_path(&dir, p));
-        files.push(crate::table::json_path(&dir, p));
-        tables.push(t);
+        files.push(crate::table::csv_path(&dir, t.meta.phase));
+        files.push(crate::table::json_path(&dir, t.meta.phase));
     }
-    pb.finish_and_clear();
     Ok(tables)
 }
 
@@ -362,7 +353,7 @@ fn train_stage(
 ) -> Result<TrainReport> {
     let dir = opts.out.join("train");
     // `train` reports no progress; a ticking spinner at least shows the stage is alive.
-    let pb = crate::cli::progress_bar(1, "train");
+    let pb = crate::progress::bar(1, "train");
     pb.enable_steady_tick(std::time::Duration::from_millis(200));
     let report = train(s, tables, &opts.methods, opts.seeds, &dir)?;
     pb.finish_and_clear();
@@ -474,7 +465,7 @@ fn csv_rows(
     rows: Vec<Vec<String>>,
     files: &mut Vec<PathBuf>,
 ) -> Result<()> {
-    crate::table::write_csv(path, header, rows)?;
+    crate::io::write_csv(path, header, rows)?;
     files.push(path.to_path_buf());
     Ok(())
 }
@@ -553,7 +544,7 @@ fn figures_stage(
     dir: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<()> {
-    let pb = crate::cli::progress_bar(FIGURES.len() as u64, "figures");
+    let pb = crate::progress::bar(FIGURES.len() as u64, "figures");
     let done = |stem: &str, fs: Vec<PathBuf>, files: &mut Vec<PathBuf>| {
         files.extend(fs);
         files.push(dir.join(format!("{stem}.csv")));
@@ -1246,16 +1237,6 @@ fn convergence(report: &TrainReport, traces: &[Traces]) -> Claim {
     }
 }
 
-/// Smallest and largest finite value, None if there is none.
-fn finite_range(v: &[f64]) -> Option<(f64, f64)> {
-    v.iter()
-        .filter(|x| x.is_finite())
-        .fold(None, |acc, &x| match acc {
-            None => Some((x, x)),
-            Some((a, b)) => Some((a.min(x), b.max(x))),
-        })
-}
-
 fn validation_gap(report: &TrainReport) -> Claim {
     let mut numbers = Vec::new();
     let mut verdict = Verdict::NotMeasured;
@@ -1302,7 +1283,7 @@ fn validation_gap(report: &TrainReport) -> Claim {
                  Holds if the average-reward gap is at most 6 % in every validation phase, partly if in some."
             .into(),
         verdict,
-        headline: match finite_range(&gaps) {
+        headline: match finite_range(gaps.iter().copied()) {
             Some((lo, hi)) => format!(
                 "average-reward gap to Opt {} % to {} % over the {} validation phases",
                 fmt_number(lo),

@@ -5,16 +5,12 @@
 //! Twin: `shaders/link.wgsl` — same steps, same order, same function names. The CPU path is
 //! the reference (f64).
 
-use crate::gains::{LinkConsts, PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::kpi::{mc_kpis, served_sum, KpiBuffers, PlacementKpis, DROPPED};
-use crate::layout::{SECTORS, SITES, UAVS};
+use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
 use crate::log2::{log2_1p, log2_1p_into};
+use crate::phase::gains::{LinkConsts, PhaseGains, MACRO_ROW, UAV_ROW};
+use crate::phase::{CandidateSums, Phase};
 use crate::simd::Simd;
-
-/// Most macro cells a scenario can have on air.
-pub const MAX_MACRO: usize = SITES * SECTORS;
-/// UAV cells: three UAVs of three sectors.
-pub const UAV_CELLS: usize = UAVS * SECTORS;
 
 /// Per-thread buffers, reused across placements. Rows are [u]-indexed so that the passes
 /// over the users are straight loops the compiler vectorises.
@@ -465,15 +461,20 @@ fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; 
 /// visit every UAV user (about 130), and gives their numbers to rounding. Twin of
 /// `ul_interference` in shaders/link.wgsl. The candidates must differ (`distinct`).
 #[inline(always)]
-pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, UlInterference) {
-    let mut acc = candidates_alone(g, cand);
+pub fn ul_interference(
+    g: &PhaseGains,
+    cs: &CandidateSums,
+    cand: &[usize],
+    cell: &[u32],
+) -> (Load, UlInterference) {
+    let mut acc = candidates_alone(g, cs, cand);
     let slots = uav_slots(cand);
     for a in 0..cand.len() {
         for b in a + 1..cand.len() {
             // A user all three can take is in all three lists; the first one undoes it.
             let third = (a, b) != (0, 1) && cand.len() == UAVS;
             let third = third.then(|| UAVS - a - b);
-            for &u in g.cand_sums.overlap(cand[a], cand[b]) {
+            for &u in cs.overlap(cand[a], cand[b]) {
                 undo_losers(g, (cand, &slots), cell, (u as usize, third), &mut acc);
             }
         }
@@ -497,8 +498,8 @@ pub fn ul_interference(g: &PhaseGains, cand: &[usize], cell: &[u32]) -> (Load, U
 /// The phase's totals plus each candidate's sums as if it were the only UAV, and what each
 /// one's users change at the others' sectors: `ul_interference` before the overlap users.
 #[inline(always)]
-fn candidates_alone(g: &PhaseGains, cand: &[usize]) -> UlSums {
-    let (nc, cs) = (g.n_macro(), &g.cand_sums);
+fn candidates_alone(g: &PhaseGains, cs: &CandidateSums, cand: &[usize]) -> UlSums {
+    let nc = g.n_macro();
     let mut acc = UlSums {
         load: empty_load(),
         i1: [0.0; MACRO_ROW],
@@ -1184,10 +1185,10 @@ fn rate_rows(
 /// Evaluates one placement: `cand[m]` is UAV m's global candidate index (an empty slice for
 /// the reference cases without UAVs). Each step is one short pass over the users or cells.
 /// For many placements of one phase, `Sweep` is faster.
-pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+pub fn evaluate(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
     // `sc` may come from another phase: nothing of it is reused.
     sc.pair_of = None;
-    evaluate_simd(g, cand, sc)
+    evaluate_simd(ph, cand, sc)
 }
 
 /// Placements of one phase evaluated one after another. Consecutive table indices differ
@@ -1195,58 +1196,59 @@ pub fn evaluate(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKp
 /// holding the phase borrowed is what makes that safe.
 #[derive(Debug)]
 pub struct Sweep<'g> {
-    g: &'g PhaseGains,
+    ph: &'g Phase,
     sc: Scratch,
 }
 
 impl<'g> Sweep<'g> {
-    pub fn new(g: &'g PhaseGains) -> Self {
+    pub fn new(ph: &'g Phase) -> Self {
         Sweep {
-            g,
+            ph,
             sc: Scratch::default(),
         }
     }
 
     /// `evaluate` of `cand` (the same numbers).
     pub fn evaluate(&mut self, cand: &[usize]) -> PlacementKpis {
-        evaluate_simd(self.g, cand, &mut self.sc)
+        evaluate_simd(self.ph, cand, &mut self.sc)
     }
 }
 
 /// Compiled for plain x86-64, AVX2 and AVX-512F, the widest the CPU has picked at run time
 /// (`Simd::detect`): the passes are written for SIMD, and the baseline's SSE2 has a quarter
 /// of AVX-512's width and no gathers. No build fuses multiply-adds, so all give the same bits.
-fn evaluate_simd(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+fn evaluate_simd(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
     match Simd::detect() {
         // SAFETY: `detect` has checked the CPU for the build's instruction set.
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx512 => unsafe { evaluate_avx512(g, cand, sc) },
+        Simd::Avx512 => unsafe { evaluate_avx512(ph, cand, sc) },
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => unsafe { evaluate_avx2(g, cand, sc) },
-        _ => evaluate_passes(g, cand, sc),
+        Simd::Avx2 => unsafe { evaluate_avx2(ph, cand, sc) },
+        _ => evaluate_passes(ph, cand, sc),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn evaluate_avx512(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
-    evaluate_passes(g, cand, sc)
+unsafe fn evaluate_avx512(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    evaluate_passes(ph, cand, sc)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn evaluate_avx2(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
-    evaluate_passes(g, cand, sc)
+unsafe fn evaluate_avx2(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    evaluate_passes(ph, cand, sc)
 }
 
 #[inline(always)]
-fn evaluate_passes(g: &PhaseGains, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+fn evaluate_passes(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    let g = &ph.gains;
     let pair = (cand.len() == UAVS).then(|| [cand[0], cand[1]]);
     let reuse = pair.is_some() && sc.pair_of == pair;
     associate_all(g, cand, sc, reuse);
     sc.pair_of = pair;
     let (load, q, ui) = if distinct(cand) {
-        let (load, ui) = ul_interference(g, cand, &sc.now.cell);
+        let (load, ui) = ul_interference(g, &ph.sums, cand, &sc.now.cell);
         (load, silent_cells(g, cand, &load), ui)
     } else {
         uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
@@ -1297,16 +1299,16 @@ mod tests {
         s.link.rate = crate::scenario::RateModel::Truncated;
         for s in [Scenario::paper(), s] {
             let p = Placements::new(&s);
-            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
             let mut sc = Scratch::default();
             for i in (0..p.len()).step_by(1009) {
                 let cand = global_candidates(&p, i);
-                let base = evaluate_passes(&g, &cand, &mut sc);
-                assert_eq!(evaluate(&g, &cand, &mut sc), base, "placement {i}");
+                let base = evaluate_passes(&ph, &cand, &mut sc);
+                assert_eq!(evaluate(&ph, &cand, &mut sc), base, "placement {i}");
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: checked just above.
-                    assert_eq!(unsafe { evaluate_avx2(&g, &cand, &mut sc) }, base);
+                    assert_eq!(unsafe { evaluate_avx2(&ph, &cand, &mut sc) }, base);
                 }
             }
         }
@@ -1325,19 +1327,20 @@ mod tests {
         let mut redone = 0;
         for s in [Scenario::paper(), sixty] {
             let p = Placements::new(&s);
-            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
-            let mut sweep = Sweep::new(&g);
+            let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let g = &ph.gains;
+            let mut sweep = Sweep::new(&ph);
             let mut sc = Scratch::default();
             let picks = (0..400).chain((400..p.len()).step_by(173)).chain([5, 5, 0]);
             let mut last: Option<(Vec<usize>, Vec<bool>)> = None;
             for i in picks {
                 let cand = global_candidates(&p, i);
-                let one = evaluate(&g, &cand, &mut Scratch::default());
+                let one = evaluate(&ph, &cand, &mut Scratch::default());
                 assert_eq!(sweep.evaluate(&cand), one, "placement {i}");
-                evaluate(&g, &cand, &mut sc);
+                evaluate(&ph, &cand, &mut sc);
                 uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
-                let load = cell_load(&g, &cand, &sc.now.cell, &sc.uav_users);
-                let q = silent_cells(&g, &cand, &load);
+                let load = cell_load(g, &cand, &sc.now.cell, &sc.uav_users);
+                let q = silent_cells(g, &cand, &load);
                 fixes += (q.n_access > 0 && !sc.uav_users.is_empty()) as usize;
                 let now = (cand[..2].to_vec(), q.on[..2 * SECTORS].to_vec());
                 if let Some((pair, on)) = last.replace(now.clone()) {
@@ -1415,14 +1418,15 @@ mod tests {
         for toml in scenarios {
             let s = Scenario::from_toml(toml).unwrap();
             let p = Placements::new(&s);
-            let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let g = &ph.gains;
             let mut sc = Scratch::default();
             let noise = g.consts.noise_mw;
             for i in (0..200).chain((200..p.len()).step_by(61)) {
                 let cand = global_candidates(&p, i);
-                evaluate(&g, &cand, &mut sc);
-                let (load, ui) = ul_interference(&g, &cand, &sc.now.cell);
-                let (want, want_ui) = loads_and_ul_by_definition(&g, &cand);
+                evaluate(&ph, &cand, &mut sc);
+                let (load, ui) = ul_interference(g, &ph.sums, &cand, &sc.now.cell);
+                let (want, want_ui) = loads_and_ul_by_definition(g, &cand);
                 let at = format!("{toml:?} placement {i}");
                 assert_eq!(load.n_macro, want.n_macro, "{at}");
                 assert_eq!(load.n_uav, want.n_uav, "{at}");
@@ -1431,10 +1435,10 @@ mod tests {
                 close(&ui.i2, &want_ui.i2, noise, &format!("{at} i2"));
                 close(&ui.i2_uav, &want_ui.i2_uav, noise, &format!("{at} i2_uav"));
                 uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
-                let q = silent_cells(&g, &cand, &load);
+                let q = silent_cells(g, &cand, &load);
                 let (cell, p_ul) = (&sc.now.cell, &sc.now.p_ul);
                 let per_user =
-                    ul_interference_per_user(&g, &cand, &load, &q, &sc.uav_users, cell, p_ul);
+                    ul_interference_per_user(g, &cand, &load, &q, &sc.uav_users, cell, p_ul);
                 close(
                     &per_user.i2_uav,
                     &want_ui.i2_uav,
@@ -1466,7 +1470,8 @@ mod tests {
     fn bulk_association_is_the_per_user_one() {
         let s = Scenario::paper();
         let p = Placements::new(&s);
-        let g = PhaseGains::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+        let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+        let g = &ph.gains;
         let mut sc = Scratch::default();
         // Runs of the third UAV (the pair kept, its users handed back and taken over), then
         // jumps between pairs.
@@ -1477,9 +1482,9 @@ mod tests {
             let reuse = last_pair == Some([cand[0], cand[1]]);
             last_pair = Some([cand[0], cand[1]]);
             updates += (reuse && !sc.taken.is_empty()) as usize;
-            associate_all(&g, &cand, &mut sc, reuse);
+            associate_all(g, &cand, &mut sc, reuse);
             uav_users_of(g.n_macro() as u32, &sc.now.cell, &mut sc.uav_users);
-            let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(&g, &cand, u)).collect();
+            let want: Vec<(u32, f64)> = (0..g.n_users).map(|u| associate(g, &cand, u)).collect();
             let got: Vec<(u32, f64)> = sc
                 .now
                 .cell
