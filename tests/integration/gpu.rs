@@ -226,9 +226,14 @@ fn every_shader_parses_and_validates_with_naga() {
 #[test]
 fn shader_twins_carry_the_rust_function_names() {
     let link = shaders::LINK;
-    // Their Rust twins live in link.rs, and the percentiles in kpi.rs.
+    // Their Rust twins live in src/link/, and the percentiles in kpi.rs.
     let rust_link = [
         include_str!("../../src/link/mod.rs"),
+        include_str!("../../src/link/associate.rs"),
+        include_str!("../../src/link/cells.rs"),
+        include_str!("../../src/link/ul.rs"),
+        include_str!("../../src/link/sinr.rs"),
+        include_str!("../../src/link/rates.rs"),
         include_str!("../../src/kpi.rs"),
     ]
     .concat();
@@ -248,7 +253,7 @@ fn shader_twins_carry_the_rust_function_names() {
         assert!(link.contains(&format!("fn {f}(")), "link.wgsl lacks {f}");
         assert!(
             rust_link.contains(&format!("fn {f}(")),
-            "src/link.rs and kpi.rs lack {f}"
+            "src/link/ and kpi.rs lack {f}"
         );
     }
     for f in [
