@@ -339,7 +339,7 @@ pub struct ReproduceArgs {
 }
 
 fn train_cmd(a: TrainArgs) -> Result<()> {
-    use crate::agents::train::{train, Method};
+    use crate::agents::train::{train, write_training, Method};
     let s = load_scenario(&a.scenario)?;
     let methods = Method::parse_list(&a.method)?;
     let hash = s.model_hash();
@@ -347,7 +347,9 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
         .map(|p| PhaseTable::read(&a.tables, p, Some(&hash)))
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
-    let report = train(&s, &tables, &methods, a.seeds, &a.out)?;
+    let training = train(&s, &tables, &methods, a.seeds)?;
+    write_training(&a.out, &training)?;
+    let report = &training.report;
     say!(
         "trained {} method(s) × {} seeds in {:.2} s",
         report.methods.len(),

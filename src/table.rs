@@ -87,22 +87,39 @@ pub fn json_path(dir: &Path, p: usize) -> PathBuf {
     dir.join(format!("phase{p}.json"))
 }
 
-/// The CSV header.
+/// Column name of coordinate `a` (0 = x, 1 = y, 2 = z) of UAV `m` (0-based).
+fn pos_column(m: usize, a: usize) -> String {
+    format!("uav{}_{}", m + 1, ["x", "y", "z"][a])
+}
+
+/// Column name of KPI `k` (`Kpis::NAMES` order) of region `r` (0-based; None = MC users).
+fn kpi_column(r: Option<usize>, k: usize) -> String {
+    match r {
+        None => Kpis::NAMES[k].to_string(),
+        Some(r) => format!("r{}_{}", r + 1, Kpis::NAMES[k]),
+    }
+}
+
+/// Column name of the per-UAV quantity `kind` ("bh_dl", "bh_ul", "donor", "m") of UAV `m`.
+fn uav_column(kind: &str, m: usize) -> String {
+    if kind == "m" {
+        format!("m{}", m + 1)
+    } else {
+        format!("{kind}_{}", m + 1)
+    }
+}
+
+/// The CSV header, in the order `PhaseTable::write` writes the columns.
 pub fn header() -> Vec<String> {
     let mut h = vec!["index".to_string()];
-    for m in 1..=UAVS {
-        for a in ["x", "y", "z"] {
-            h.push(format!("uav{m}_{a}"));
-        }
-    }
-    h.extend(Kpis::NAMES.iter().map(|s| s.to_string()));
-    for r in 1..=UAVS {
-        h.extend(Kpis::NAMES.iter().map(|s| format!("r{r}_{s}")));
-    }
+    h.extend((0..UAVS).flat_map(|m| (0..3).map(move |a| pos_column(m, a))));
+    h.extend((0..6).map(|k| kpi_column(None, k)));
+    h.extend((0..UAVS).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
     for kind in ["bh_dl", "bh_ul", "donor"] {
-        h.extend((1..=UAVS).map(|m| format!("{kind}_{m}")));
+        h.extend((0..UAVS).map(|m| uav_column(kind, m)));
     }
-    h.extend(["mean_dl_all", "mean_ul_all", "reward", "m1", "m2", "m3"].map(String::from));
+    h.extend(["mean_dl_all", "mean_ul_all", "reward"].map(String::from));
+    h.extend((0..UAVS).map(|m| uav_column("m", m)));
     h
 }
 
@@ -126,54 +143,151 @@ fn record(r: &TableRow) -> Vec<String> {
     v
 }
 
-fn parse_record(rec: &csv::StringRecord) -> std::result::Result<TableRow, String> {
-    let f = |i: usize| -> std::result::Result<f64, String> {
-        let s = rec.get(i).ok_or_else(|| format!("missing column {i}"))?;
-        s.parse::<f64>()
-            .map_err(|_| format!("column {} is not a number: {s:?}", header()[i]))
-    };
-    let kpis = |at: usize| -> std::result::Result<Kpis, String> {
-        Ok(Kpis::from_array([
-            f(at)?,
-            f(at + 1)?,
-            f(at + 2)?,
-            f(at + 3)?,
-            f(at + 4)?,
-            f(at + 5)?,
-        ]))
-    };
-    let index = rec
-        .get(0)
-        .unwrap_or("")
-        .parse::<usize>()
-        .map_err(|_| "bad index".to_string())?;
-    let mut pos = [[0.0; 3]; UAVS];
-    for (m, p) in pos.iter_mut().enumerate() {
-        for (a, v) in p.iter_mut().enumerate() {
-            *v = f(1 + 3 * m + a)?;
+/// Where each field of a row sits in a table CSV, found by name in its header once, so that
+/// a file with its columns in another order reads the same.
+#[derive(Debug, Clone)]
+struct Columns {
+    index: usize,
+    pos: [[usize; 3]; UAVS],
+    mc: [usize; 6],
+    region: [[usize; 6]; UAVS],
+    bh_dl: [usize; UAVS],
+    bh_ul: [usize; UAVS],
+    donor: [usize; UAVS],
+    mean_dl_all: usize,
+    mean_ul_all: usize,
+    reward: usize,
+    m: [usize; UAVS],
+}
+
+impl Columns {
+    /// Positions of every column of `header()` in `hdr`; an error names a missing or
+    /// repeated column. Columns beyond `header()` are ignored.
+    fn from_header(hdr: &csv::StringRecord) -> std::result::Result<Self, String> {
+        let mut at = std::collections::HashMap::new();
+        for (i, name) in hdr.iter().enumerate() {
+            if at.insert(name, i).is_some() {
+                return Err(format!("column `{name}` appears twice"));
+            }
         }
+        let col = |name: &str| {
+            at.get(name)
+                .copied()
+                .ok_or_else(|| format!("no column `{name}`"))
+        };
+        let per_uav = |kind: &str| -> std::result::Result<[usize; UAVS], String> {
+            let v: Vec<usize> = (0..UAVS)
+                .map(|m| col(&uav_column(kind, m)))
+                .collect::<std::result::Result<_, _>>()?;
+            Ok(std::array::from_fn(|m| v[m]))
+        };
+        let kpis = |r: Option<usize>| -> std::result::Result<[usize; 6], String> {
+            let v: Vec<usize> = (0..6)
+                .map(|k| col(&kpi_column(r, k)))
+                .collect::<std::result::Result<_, _>>()?;
+            Ok(std::array::from_fn(|k| v[k]))
+        };
+        let mut pos = [[0; 3]; UAVS];
+        for (m, p) in pos.iter_mut().enumerate() {
+            for (a, c) in p.iter_mut().enumerate() {
+                *c = col(&pos_column(m, a))?;
+            }
+        }
+        Ok(Columns {
+            index: col("index")?,
+            pos,
+            mc: kpis(None)?,
+            region: [kpis(Some(0))?, kpis(Some(1))?, kpis(Some(2))?],
+            bh_dl: per_uav("bh_dl")?,
+            bh_ul: per_uav("bh_ul")?,
+            donor: per_uav("donor")?,
+            mean_dl_all: col("mean_dl_all")?,
+            mean_ul_all: col("mean_ul_all")?,
+            reward: col("reward")?,
+            m: per_uav("m")?,
+        })
     }
-    let mc = kpis(10)?;
-    let region = [kpis(16)?, kpis(22)?, kpis(28)?];
-    let bh_dl = [f(34)?, f(35)?, f(36)?];
-    let bh_ul = [f(37)?, f(38)?, f(39)?];
-    let donor = [f(40)? as u32, f(41)? as u32, f(42)? as u32];
-    let kpi = PlacementKpis {
-        mc,
-        region,
-        bh_dl,
-        bh_ul,
-        donor,
-        mean_dl_all: f(43)?,
-        mean_ul_all: f(44)?,
-    };
-    Ok(TableRow {
-        index,
-        pos,
-        kpi,
-        reward: f(45)?,
-        m: [f(46)?, f(47)?, f(48)?],
-    })
+
+    /// One row of the table.
+    fn parse(
+        &self,
+        hdr: &csv::StringRecord,
+        rec: &csv::StringRecord,
+    ) -> std::result::Result<TableRow, String> {
+        let text = |i: usize| {
+            rec.get(i)
+                .ok_or_else(|| format!("no value in column `{}`", hdr.get(i).unwrap_or_default()))
+        };
+        let f = |i: usize| -> std::result::Result<f64, String> {
+            let s = text(i)?;
+            s.parse::<f64>().map_err(|_| {
+                format!(
+                    "column `{}` is not a number: {s:?}",
+                    hdr.get(i).unwrap_or_default()
+                )
+            })
+        };
+        let all = |cols: &[usize]| -> std::result::Result<Vec<f64>, String> {
+            cols.iter().map(|&i| f(i)).collect()
+        };
+        let arr3 = |cols: &[usize; UAVS]| -> std::result::Result<[f64; UAVS], String> {
+            let v = all(cols)?;
+            Ok(std::array::from_fn(|m| v[m]))
+        };
+        let kpis = |cols: &[usize; 6]| -> std::result::Result<Kpis, String> {
+            let v = all(cols)?;
+            Ok(Kpis::from_array(std::array::from_fn(|k| v[k])))
+        };
+        let s = text(self.index)?;
+        let index = s
+            .parse::<usize>()
+            .map_err(|_| format!("column `index` is not a placement index: {s:?}"))?;
+        let mut pos = [[0.0; 3]; UAVS];
+        for (p, cols) in pos.iter_mut().zip(&self.pos) {
+            let v = all(cols)?;
+            *p = [v[0], v[1], v[2]];
+        }
+        let kpi = PlacementKpis {
+            mc: kpis(&self.mc)?,
+            region: [
+                kpis(&self.region[0])?,
+                kpis(&self.region[1])?,
+                kpis(&self.region[2])?,
+            ],
+            bh_dl: arr3(&self.bh_dl)?,
+            bh_ul: arr3(&self.bh_ul)?,
+            donor: arr3(&self.donor)?.map(|d| d as u32),
+            mean_dl_all: f(self.mean_dl_all)?,
+            mean_ul_all: f(self.mean_ul_all)?,
+        };
+        Ok(TableRow {
+            index,
+            pos,
+            kpi,
+            reward: f(self.reward)?,
+            m: arr3(&self.m)?,
+        })
+    }
+}
+
+/// Every row of a table CSV, in file order.
+fn read_rows<R: std::io::Read>(
+    rd: &mut csv::Reader<R>,
+) -> std::result::Result<Vec<TableRow>, String> {
+    let hdr = rd.headers().map_err(|e| e.to_string())?.clone();
+    let cols = Columns::from_header(&hdr)?;
+    let mut rows = Vec::new();
+    for (i, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| e.to_string())?;
+        let row = cols
+            .parse(&hdr, &rec)
+            .map_err(|e| format!("row {}: {e}", i + 1))?;
+        if row.index != i {
+            return Err(format!("row {} has index {}", i + 1, row.index));
+        }
+        rows.push(row);
+    }
+    Ok(rows)
 }
 
 impl PhaseTable {
@@ -216,23 +330,7 @@ impl PhaseTable {
         }
         let cp = csv_path(dir, p);
         let mut rd = csv::Reader::from_path(&cp).map_err(|e| Error::table(&cp, e.to_string()))?;
-        let hdr = rd.headers().map_err(|e| Error::table(&cp, e.to_string()))?;
-        if hdr.iter().collect::<Vec<_>>() != header() {
-            return Err(Error::table(&cp, "unexpected columns"));
-        }
-        let mut rows = Vec::with_capacity(meta.placements);
-        for (i, rec) in rd.records().enumerate() {
-            let rec = rec.map_err(|e| Error::table(&cp, e.to_string()))?;
-            let row =
-                parse_record(&rec).map_err(|e| Error::table(&cp, format!("row {}: {e}", i + 1)))?;
-            if row.index != i {
-                return Err(Error::table(
-                    &cp,
-                    format!("row {} has index {}", i + 1, row.index),
-                ));
-            }
-            rows.push(row);
-        }
+        let rows = read_rows(&mut rd).map_err(|e| Error::table(&cp, e))?;
         if rows.len() != meta.placements {
             return Err(Error::table(
                 &cp,
@@ -251,14 +349,106 @@ fn short(h: &str) -> &str {
 mod tests {
     use super::*;
 
+    /// Two rows in which every field holds a different value, so a column read from the
+    /// wrong place shows.
+    fn rows() -> Vec<TableRow> {
+        (0..2)
+            .map(|index| {
+                let n = std::cell::Cell::new(100.0 * index as f64);
+                let next = || {
+                    n.set(n.get() + 1.0);
+                    n.get() + 0.25
+                };
+                let kpis = || Kpis::from_array(std::array::from_fn(|_| next()));
+                let three = || std::array::from_fn(|_| next());
+                TableRow {
+                    index,
+                    pos: std::array::from_fn(|_| three()),
+                    kpi: PlacementKpis {
+                        mc: kpis(),
+                        region: [kpis(), kpis(), kpis()],
+                        bh_dl: three(),
+                        bh_ul: three(),
+                        donor: [index as u32 + 3, index as u32 + 7, index as u32 + 11],
+                        mean_dl_all: next(),
+                        mean_ul_all: next(),
+                    },
+                    reward: next(),
+                    m: three(),
+                }
+            })
+            .collect()
+    }
+
+    /// The CSV of `rows` with its columns in the order `order` (positions into `header()`).
+    fn csv_text(rows: &[TableRow], order: &[usize]) -> String {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let h = header();
+        w.write_record(order.iter().map(|&i| &h[i])).unwrap();
+        for r in rows {
+            let rec = record(r);
+            w.write_record(order.iter().map(|&i| &rec[i])).unwrap();
+        }
+        String::from_utf8(w.into_inner().unwrap()).unwrap()
+    }
+
+    fn read(text: &str) -> std::result::Result<Vec<TableRow>, String> {
+        read_rows(&mut csv::Reader::from_reader(text.as_bytes()))
+    }
+
     #[test]
     fn header_has_the_promised_columns() {
         let h = header();
         assert_eq!(h.len(), 49);
+        assert_eq!(h[1], "uav1_x");
         assert_eq!(h[10], "drop_dl");
         assert_eq!(h[16], "r1_drop_dl");
         assert_eq!(h[34], "bh_dl_1");
         assert_eq!(h[40], "donor_1");
         assert_eq!(h[45], "reward");
+        assert_eq!(h[48], "m3");
+        let mut unique = h.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), h.len());
+    }
+
+    #[test]
+    fn rows_read_back_as_written() {
+        let order: Vec<usize> = (0..header().len()).collect();
+        assert_eq!(read(&csv_text(&rows(), &order)).unwrap(), rows());
+    }
+
+    #[test]
+    fn reordered_columns_read_back_the_same_rows() {
+        let n = header().len();
+        // Reversed, and every 5th column (5 and 49 are coprime, so each column once).
+        let reversed: Vec<usize> = (0..n).rev().collect();
+        let shuffled: Vec<usize> = (0..n).map(|i| (i * 5 + 3) % n).collect();
+        for order in [reversed, shuffled] {
+            let mut sorted = order.clone();
+            sorted.sort();
+            assert_eq!(sorted, (0..n).collect::<Vec<_>>());
+            assert_ne!(order, sorted);
+            assert_eq!(read(&csv_text(&rows(), &order)).unwrap(), rows());
+        }
+    }
+
+    #[test]
+    fn a_missing_column_is_named() {
+        let h = header();
+        for gone in ["r2_ul_p5", "donor_3", "m1", "index"] {
+            let order: Vec<usize> = (0..h.len()).filter(|&i| h[i] != gone).collect();
+            let err = read(&csv_text(&rows(), &order)).unwrap_err();
+            assert!(err.contains(&format!("`{gone}`")), "{gone}: {err}");
+        }
+    }
+
+    #[test]
+    fn a_repeated_column_is_refused() {
+        let mut order: Vec<usize> = (0..header().len()).collect();
+        order.push(45);
+        let err = read(&csv_text(&rows(), &order)).unwrap_err();
+        assert!(err.contains("`reward` appears twice"), "{err}");
     }
 }

@@ -6,9 +6,11 @@
 //! - `decrl`: DecRL-AE&VAS and the retrained DecRL baseline (Algorithms 1-4).
 //! - `baselines`: CRL, IRL, hill climbing with restarts, simulated annealing.
 //! - `runner`: the `Runner` trait every method implements and the `Record` it reports.
-//! - `train`: methods × seeds × phases, curves and summaries.
+//! - `curves`: a seed's trajectory and a method's mean curve with its band.
+//! - `train`: methods × seeds × phases, scored per phase; writing the runs is its own step.
 
 pub mod baselines;
+pub mod curves;
 pub mod decrl;
 pub mod dqn;
 pub mod env;
@@ -17,7 +19,7 @@ pub mod train;
 
 pub use crate::scenario::agents::AgentSettings;
 
-pub use train::{train, Method, TrainReport};
+pub use train::{train, write_training, Method, TrainReport, Training};
 
 /// The DQN configuration of `settings` for `inputs` state features and `branches` heads of
 /// 27 moves.

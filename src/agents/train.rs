@@ -1,8 +1,9 @@
-//! Training runs: methods × seeds × phases against the cached tables (SPEC.md 10), with the
-//! curves and per-phase summaries of issue 4 item 5. Opt and the table maximum enter only
-//! here, after the runs, to score them.
+//! Training runs: methods × seeds × phases against the cached tables (SPEC.md 10), scored
+//! per phase after the runs. Opt and the table maximum enter only here, after the runs, to
+//! score them; no agent sees them.
 //!
-//! Files written into `out` (each atomically):
+//! `train` returns the runs and their scores in memory (`Training`); `write_training` writes
+//! them (each file atomically):
 //! - `<method>-curves.csv`: seed, phase, iteration, reward (R of the placement held, for
 //!   every method), agent1_reward..agent3_reward, epsilon (empty for the non-learning
 //!   baselines), placement, best_reward, best_placement (`CurveRow::best`);
@@ -10,17 +11,18 @@
 //! - `train-report.json`: the `TrainReport`.
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 use super::baselines::{irl, team_reward, Annealing, Crl, HillClimb};
+use super::curves::{iterations_to, CurveRow, PhaseCurve, SeedRun};
 use super::decrl::{DecRl, Variant};
 use super::env::{Env, Observation};
-use super::runner::{Record, Runner};
+use super::runner::Runner;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use crate::layout::UAVS;
@@ -30,7 +32,7 @@ use crate::stats::{interval, mean};
 use crate::table::PhaseTable;
 
 /// A training method (SPEC.md 10; the last two are beyond the paper).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Method {
     /// The paper's DecRL with adaptive exploration and value-based action selection.
     DecrlAeVas,
@@ -99,7 +101,14 @@ impl Method {
 
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
+    }
+}
+
+/// Serialised as its CLI name, as the reports and file names spell it.
+impl Serialize for Method {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
 }
 
@@ -120,22 +129,8 @@ impl FromStr for Method {
     }
 }
 
-/// One line of a curves file.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CurveRow {
-    pub seed: usize,
-    pub phase: usize,
-    /// Iteration within the phase, from 0.
-    pub iteration: usize,
-    pub record: Record,
-    /// Of the placements held at the end of this phase's iterations so far, the one with the
-    /// best team objective (mean of M1..M3, what the methods can observe; never R): the
-    /// answer a method would give if asked for the best placement it has stood on.
-    pub best: Observation,
-}
-
-/// Summary of one method in one phase over the seeds (issue 4 item 5). Intervals are 95 %
-/// Student-t intervals of the mean over seeds.
+/// Summary of one method in one phase over the seeds. Intervals are 95 % Student-t
+/// intervals of the mean over seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PhaseSummary {
     pub phase: usize,
@@ -167,28 +162,17 @@ pub struct PhaseSummary {
     pub ceiling_ratio: f64,
 }
 
-/// Mean curve of one phase across seeds, with its 95 % band.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PhaseCurve {
-    pub phase: usize,
-    pub mean: Vec<f64>,
-    pub lo: Vec<f64>,
-    pub hi: Vec<f64>,
-    /// Mean ε; NaN for the non-learning baselines.
-    pub epsilon: Vec<f64>,
-}
-
-/// Everything one method produced.
+/// The scores of one method.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MethodReport {
-    pub method: String,
+    pub method: Method,
     pub phases: Vec<PhaseSummary>,
     pub curves: Vec<PhaseCurve>,
     /// Wall time of all this method's seeds [s] (they ran in parallel with other methods').
     pub seconds: f64,
 }
 
-/// The result of `train`.
+/// The scores of a training: what `train-report.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrainReport {
     pub scenario_name: String,
@@ -201,6 +185,35 @@ pub struct TrainReport {
     pub methods: Vec<MethodReport>,
     /// Wall time of the whole training [s].
     pub wall_seconds: f64,
+}
+
+impl TrainReport {
+    /// The scores of `method`, if it was trained.
+    pub fn method(&self, method: Method) -> Option<&MethodReport> {
+        self.methods.iter().find(|m| m.method == method)
+    }
+}
+
+/// Every seed's run of one method, in seed order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodRuns {
+    pub method: Method,
+    pub seeds: Vec<SeedRun>,
+}
+
+/// What `train` returns: the scores and every run behind them, methods in the order asked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Training {
+    pub report: TrainReport,
+    /// In the order of `report.methods`.
+    pub runs: Vec<MethodRuns>,
+}
+
+impl Training {
+    /// The runs of `method`, if it was trained.
+    pub fn runs(&self, method: Method) -> Option<&MethodRuns> {
+        self.runs.iter().find(|r| r.method == method)
+    }
 }
 
 /// Iterations of phase `p` (SPEC.md 10: 1500 in phase 0, 500 in each validation phase).
@@ -249,15 +262,14 @@ pub fn run(env: &Env, scenario: &Scenario, method: Method, seed: usize) -> Vec<C
 }
 
 /// Trains `methods` for `seeds` seeds (0..seeds) on `tables` (phase p at position p) and
-/// writes the curves, summaries and report into `out`. Seeds run in parallel; each is
-/// deterministic, so the same scenario seed and seed number give the same curve.
+/// scores every phase. Seeds run in parallel; each is deterministic, so the same scenario
+/// seed and seed number give the same curve. Nothing is written (see `write_training`).
 pub fn train(
     scenario: &Scenario,
     tables: &[PhaseTable],
     methods: &[Method],
     seeds: usize,
-    out: &Path,
-) -> Result<TrainReport> {
+) -> Result<Training> {
     if seeds == 0 {
         return Err(Error::Invalid("--seeds must be at least 1".into()));
     }
@@ -271,12 +283,12 @@ pub fn train(
         .iter()
         .flat_map(|m| (0..seeds).map(move |s| (*m, s)))
         .collect();
-    let runs: Vec<(Method, Vec<CurveRow>, f64)> = jobs
+    let done: Vec<(Method, SeedRun, f64)> = jobs
         .par_iter()
         .map(|(m, s)| {
             let t = Instant::now();
             let rows = run(&env, scenario, *m, *s);
-            (*m, rows, t.elapsed().as_secs_f64())
+            (*m, SeedRun { seed: *s, rows }, t.elapsed().as_secs_f64())
         })
         .collect();
     let iterations: Vec<usize> = (0..tables.len())
@@ -285,16 +297,16 @@ pub fn train(
     let opt: Vec<f64> = tables.iter().map(|t| t.meta.opt.reward).collect();
     let ceiling: Vec<f64> = tables.iter().map(ceiling_ratio).collect();
     let mut reports = Vec::new();
+    let mut runs = Vec::new();
+    // `done` is in job order: each method's seeds together, in seed order.
+    let mut done = done.into_iter();
     for m in methods {
-        let mine: Vec<&Vec<CurveRow>> = runs.iter().filter(|r| r.0 == *m).map(|r| &r.1).collect();
-        let seconds = runs.iter().filter(|r| r.0 == *m).map(|r| r.2).sum();
-        write_curves(&out.join(format!("{}-curves.csv", m.name())), &mine)?;
-        let report = summarise(*m, &mine, &iterations, &opt, &ceiling, seconds);
-        write_summary(
-            &out.join(format!("{}-summary.csv", m.name())),
-            &report.phases,
-        )?;
-        reports.push(report);
+        let (seeds, times): (Vec<SeedRun>, Vec<f64>) =
+            done.by_ref().take(seeds).map(|d| (d.1, d.2)).unzip();
+        let mine = MethodRuns { method: *m, seeds };
+        let seconds = times.iter().sum();
+        reports.push(summarise(&mine, &opt, &ceiling, seconds));
+        runs.push(mine);
     }
     let report = TrainReport {
         scenario_name: scenario.name.clone(),
@@ -305,11 +317,28 @@ pub fn train(
         methods: reports,
         wall_seconds: started.elapsed().as_secs_f64(),
     };
-    write_atomic(&out.join("train-report.json"), |w| {
-        serde_json::to_writer(&mut *w, &report)?;
+    Ok(Training { report, runs })
+}
+
+/// Writes `training` into `dir`: every method's curves and summary, then
+/// `train-report.json`, each atomically. Returns the paths in the order written.
+pub fn write_training(dir: &Path, training: &Training) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for (runs, report) in training.runs.iter().zip(&training.report.methods) {
+        let curves = dir.join(format!("{}-curves.csv", runs.method.name()));
+        write_curves(&curves, &runs.seeds)?;
+        files.push(curves);
+        let summary = dir.join(format!("{}-summary.csv", runs.method.name()));
+        write_summary(&summary, &report.phases)?;
+        files.push(summary);
+    }
+    let json = dir.join("train-report.json");
+    write_atomic(&json, |w| {
+        serde_json::to_writer(&mut *w, &training.report)?;
         writeln!(w)
     })?;
-    Ok(report)
+    files.push(json);
+    Ok(files)
 }
 
 /// R / Opt of the row that maximises the team objective mean(M1..M3) (the first such row
@@ -325,46 +354,33 @@ pub fn ceiling_ratio(table: &PhaseTable) -> f64 {
     best.map_or(f64::NAN, |r| r.reward / table.meta.opt.reward)
 }
 
-/// Rewards R of seed run `rows` in `phase`, in iteration order.
-fn phase_rewards(rows: &[CurveRow], phase: usize) -> Vec<f64> {
-    rows.iter()
-        .filter(|r| r.phase == phase)
-        .map(|r| r.record.obs.reward)
-        .collect()
-}
-
-fn summarise(
-    method: Method,
-    runs: &[&Vec<CurveRow>],
-    iterations: &[usize],
-    opt: &[f64],
-    ceiling: &[f64],
-    seconds: f64,
-) -> MethodReport {
+/// The per-phase scores and mean curves of one method; `opt` and `ceiling` per phase.
+fn summarise(runs: &MethodRuns, opt: &[f64], ceiling: &[f64], seconds: f64) -> MethodReport {
+    let seeds = &runs.seeds;
     let mut phases = Vec::new();
     let mut curves = Vec::new();
-    for (p, &n) in iterations.iter().enumerate() {
-        let per_seed: Vec<Vec<f64>> = runs.iter().map(|r| phase_rewards(r, p)).collect();
+    for (p, &opt_p) in opt.iter().enumerate() {
+        let per_seed: Vec<Vec<f64>> = seeds.iter().map(|r| r.rewards(p)).collect();
         let finals: Vec<f64> = per_seed.iter().filter_map(|v| v.last().copied()).collect();
-        let best_finals: Vec<f64> = runs
+        let best_finals: Vec<f64> = seeds
             .iter()
-            .filter_map(|r| r.iter().rfind(|c| c.phase == p).map(|c| c.best.reward))
+            .filter_map(|r| r.last(p).map(|c| c.best.reward))
             .collect();
         let averages: Vec<f64> = per_seed.iter().map(|v| mean(v)).collect();
         let reach: Vec<Option<usize>> = per_seed
             .iter()
-            .map(|v| v.iter().position(|r| *r >= 0.95 * opt[p]).map(|i| i + 1))
+            .map(|v| iterations_to(v, 0.95 * opt_p))
             .collect();
         let reached: Vec<f64> = reach.iter().flatten().map(|i| *i as f64).collect();
         let (f_lo, f_hi) = interval(&finals);
         let (a_lo, a_hi) = interval(&averages);
         phases.push(PhaseSummary {
             phase: p,
-            opt_reward: opt[p],
+            opt_reward: opt_p,
             final_mean: mean(&finals),
             final_lo: f_lo,
             final_hi: f_hi,
-            final_ratio: mean(&finals) / opt[p],
+            final_ratio: mean(&finals) / opt_p,
             average_mean: mean(&averages),
             average_lo: a_lo,
             average_hi: a_hi,
@@ -374,61 +390,19 @@ fn summarise(
                 mean(&reached)
             },
             never_reached_95: reach.iter().filter(|r| r.is_none()).count(),
-            seeds: runs.len(),
+            seeds: seeds.len(),
             best_final_mean: mean(&best_finals),
-            best_final_ratio: mean(&best_finals) / opt[p],
+            best_final_ratio: mean(&best_finals) / opt_p,
             ceiling_ratio: ceiling.get(p).copied().unwrap_or(f64::NAN),
         });
-        curves.push(phase_curve(
-            method,
-            runs,
-            p,
-            iterations[..p].iter().sum(),
-            n,
-        ));
+        curves.push(PhaseCurve::over(seeds, p, runs.method.learns()));
     }
     MethodReport {
-        method: method.name().to_string(),
+        method: runs.method,
         phases,
         curves,
         seconds,
     }
-}
-
-/// Mean curve of phase `p`, which starts at row `offset` of every run and lasts `n`.
-fn phase_curve(
-    method: Method,
-    runs: &[&Vec<CurveRow>],
-    p: usize,
-    offset: usize,
-    n: usize,
-) -> PhaseCurve {
-    let mut c = PhaseCurve {
-        phase: p,
-        mean: Vec::new(),
-        lo: Vec::new(),
-        hi: Vec::new(),
-        epsilon: Vec::new(),
-    };
-    for i in 0..n {
-        let recs: Vec<&Record> = runs
-            .iter()
-            .filter_map(|r| r.get(offset + i))
-            .map(|c| &c.record)
-            .collect();
-        let v: Vec<f64> = recs.iter().map(|r| r.obs.reward).collect();
-        let (lo, hi) = interval(&v);
-        c.mean.push(mean(&v));
-        c.lo.push(lo);
-        c.hi.push(hi);
-        let eps: Vec<f64> = recs.iter().map(|r| r.epsilon).collect();
-        c.epsilon.push(if method.learns() {
-            mean(&eps)
-        } else {
-            f64::NAN
-        });
-    }
-    c
 }
 
 fn fmt_opt(x: f64) -> String {
@@ -439,7 +413,7 @@ fn fmt_opt(x: f64) -> String {
     }
 }
 
-fn write_curves(path: &Path, runs: &[&Vec<CurveRow>]) -> Result<()> {
+fn write_curves(path: &Path, seeds: &[SeedRun]) -> Result<()> {
     write_atomic(path, |w| {
         let mut c = csv::Writer::from_writer(w);
         c.write_record([
@@ -455,7 +429,7 @@ fn write_curves(path: &Path, runs: &[&Vec<CurveRow>]) -> Result<()> {
             "best_reward",
             "best_placement",
         ])?;
-        for row in runs.iter().flat_map(|r| r.iter()) {
+        for row in seeds.iter().flat_map(|r| &r.rows) {
             let r = &row.record;
             let mut rec = vec![
                 row.seed.to_string(),
@@ -630,16 +604,26 @@ mod tests {
     fn train_writes_curves_and_summaries_that_agree() {
         let (s, tables) = setup();
         let dir = tempfile::tempdir().unwrap();
-        let report = train(
-            &s,
-            &tables,
-            &[Method::Irl, Method::HillClimb],
-            3,
-            dir.path(),
-        )
-        .unwrap();
+        let training = train(&s, &tables, &[Method::Irl, Method::HillClimb], 3).unwrap();
+        let files = write_training(dir.path(), &training).unwrap();
+        let report = &training.report;
         assert_eq!(report.methods.len(), 2);
-        for mr in &report.methods {
+        let names: Vec<String> = files
+            .iter()
+            .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "irl-curves.csv",
+                "irl-summary.csv",
+                "hill-climb-curves.csv",
+                "hill-climb-summary.csv",
+                "train-report.json"
+            ]
+        );
+        for (mr, runs) in report.methods.iter().zip(&training.runs) {
+            assert_eq!(mr.method, runs.method);
             let mut rd =
                 csv::Reader::from_path(dir.path().join(format!("{}-curves.csv", mr.method)))
                     .unwrap();
@@ -649,6 +633,14 @@ mod tests {
             assert_eq!(hdr[9], "best_reward");
             let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
             assert_eq!(rows.len(), 3 * 80);
+            // The file is the runs held in memory, row for row.
+            let held: Vec<&CurveRow> = runs.seeds.iter().flat_map(|r| &r.rows).collect();
+            assert_eq!(held.len(), rows.len());
+            for (h, r) in held.iter().zip(&rows) {
+                assert_eq!(r[0].parse::<usize>().unwrap(), h.seed);
+                assert_eq!(r[3].parse::<f64>().unwrap(), h.record.obs.reward);
+                assert_eq!(r[8].parse::<usize>().unwrap(), h.record.obs.index);
+            }
             for (ph, last_it) in [(0usize, 59usize), (1, 19)] {
                 // Final reward and first 95 % crossing recomputed from the file.
                 let opt = tables[ph].meta.opt.reward;
@@ -671,13 +663,18 @@ mod tests {
                 assert_eq!(sum.never_reached_95, never);
             }
             let eps_blank = rows.iter().all(|r| r[7].is_empty());
-            assert_eq!(eps_blank, mr.method == "hill-climb");
+            assert_eq!(eps_blank, mr.method == Method::HillClimb);
             let summary =
                 std::fs::read_to_string(dir.path().join(format!("{}-summary.csv", mr.method)))
                     .unwrap();
             assert_eq!(summary.lines().count(), 3);
         }
-        assert!(dir.path().join("train-report.json").exists());
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("train-report.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["methods"][0]["method"], "irl");
+        assert_eq!(json["methods"][1]["method"], "hill-climb");
     }
 
     /// Every method's curve is the R of the placement it holds (the searches included), and

@@ -1,5 +1,5 @@
-//! `skyhaul reproduce` through the real binary on a reduced scenario (issue 5 item 6): every
-//! promised file exists and parses, the report's numbers are the summaries' numbers, and the
+//! `skyhaul reproduce` through the real binary on a reduced scenario: every promised file
+//! exists and parses, the report's numbers are the summaries' numbers, and the
 //! Opt row of the KPI figure's CSV is the table's best row.
 
 use std::collections::HashMap;
@@ -162,9 +162,9 @@ fn reproduce_writes_every_promised_file_each_parses_and_a_rerun_overwrites() {
         );
         check_parses(f);
     }
-    for (stem, _) in FIGURES {
+    for job in FIGURES {
         for ext in ["svg", "png", "csv"] {
-            let p = r.out.join("figures").join(format!("{stem}.{ext}"));
+            let p = r.out.join("figures").join(format!("{}.{ext}", job.stem));
             assert!(listed.contains(&p), "{} is not in the summary", p.display());
         }
     }

@@ -1,0 +1,219 @@
+//! Figs. 6, 7 and 8, from the training: each method's mean reward curve with its 95 % band
+//! (the training phase; the validation phases back to back) and its average reward per
+//! validation phase, each against Opt.
+
+use std::ops::Range;
+
+use super::output::{Csv, FigureOutput};
+use crate::agents::TrainReport;
+use crate::error::Result;
+use crate::plots::bars::{Bar, GroupedBars};
+use crate::plots::curves::{CurveSeries, RewardCurves};
+use crate::reproduce::context::{paper_name, Context};
+
+/// Fig. 7: the training phase.
+pub fn training_curves(ctx: &Context<'_>) -> Result<FigureOutput> {
+    let report = &ctx.training.report;
+    let figure = curves(
+        report,
+        0..1,
+        "Reward in the training phase (phase 0)",
+        "iteration",
+    );
+    Ok(FigureOutput {
+        figure: Box::new(figure),
+        csv: curves_csv(report, 0..1),
+    })
+}
+
+/// Fig. 6: the validation phases, back to back.
+pub fn validation_curves(ctx: &Context<'_>) -> Result<FigureOutput> {
+    let report = &ctx.training.report;
+    let phases = 1..ctx.tables.len();
+    let figure = curves(
+        report,
+        phases.clone(),
+        "Reward in the validation phases",
+        "iteration (validation phases back to back)",
+    );
+    Ok(FigureOutput {
+        figure: Box::new(figure),
+        csv: curves_csv(report, phases),
+    })
+}
+
+/// Fig. 8: the average reward of each validation phase.
+pub fn validation_average(ctx: &Context<'_>) -> Result<FigureOutput> {
+    let report = &ctx.training.report;
+    Ok(FigureOutput {
+        figure: Box::new(average_bars(report)),
+        csv: average_csv(report),
+    })
+}
+
+/// Curves of `phases` laid back to back along x (iteration 1 = first of the first phase).
+fn curves(report: &TrainReport, phases: Range<usize>, title: &str, x_label: &str) -> RewardCurves {
+    let offsets: Vec<usize> = phases
+        .clone()
+        .map(|p| report.iterations[phases.start..p].iter().sum())
+        .collect();
+    let series = report
+        .methods
+        .iter()
+        .map(|m| {
+            let mut s = CurveSeries {
+                name: paper_name(m.method).to_string(),
+                x: Vec::new(),
+                mean: Vec::new(),
+                lo: Vec::new(),
+                hi: Vec::new(),
+            };
+            for (k, p) in phases.clone().enumerate() {
+                let c = &m.curves[p];
+                s.x.extend((0..c.mean.len()).map(|i| (offsets[k] + i + 1) as f64));
+                s.mean.extend(&c.mean);
+                s.lo.extend(&c.lo);
+                s.hi.extend(&c.hi);
+            }
+            s
+        })
+        .collect();
+    let opt = phases
+        .clone()
+        .enumerate()
+        .map(|(k, p)| {
+            (
+                offsets[k] as f64 + 1.0,
+                (offsets[k] + report.iterations[p]) as f64,
+                report.opt_reward[p],
+            )
+        })
+        .collect();
+    let phase_starts = if phases.len() > 1 {
+        phases
+            .clone()
+            .enumerate()
+            .map(|(k, p)| (offsets[k] as f64 + 1.0, format!("phase {p}")))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    RewardCurves {
+        title: title.into(),
+        x_label: x_label.into(),
+        series,
+        opt,
+        phase_starts,
+    }
+}
+
+/// One row per method and iteration of `phases`: the mean curve, its band and Opt.
+fn curves_csv(report: &TrainReport, phases: Range<usize>) -> Csv {
+    let mut rows = Vec::new();
+    for m in &report.methods {
+        let mut x = 0;
+        for p in phases.clone() {
+            let c = &m.curves[p];
+            for i in 0..c.mean.len() {
+                x += 1;
+                rows.push(vec![
+                    m.method.to_string(),
+                    p.to_string(),
+                    i.to_string(),
+                    x.to_string(),
+                    reward6(c.mean[i]),
+                    reward6(c.lo[i]),
+                    reward6(c.hi[i]),
+                    report.opt_reward[p].to_string(),
+                ]);
+            }
+        }
+    }
+    Csv::new(
+        &[
+            "method",
+            "phase",
+            "iteration",
+            "x",
+            "mean",
+            "lo",
+            "hi",
+            "opt_reward",
+        ],
+        rows,
+    )
+}
+
+/// A reward in [0, 1] with 6 decimals: the curves files would double in size at full
+/// precision without a visible difference; `train/train-report.json` keeps every digit.
+fn reward6(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.6}")
+    } else {
+        String::new()
+    }
+}
+
+fn average_bars(report: &TrainReport) -> GroupedBars {
+    let phases: Vec<usize> = (1..report.opt_reward.len()).collect();
+    GroupedBars {
+        title: "Average reward in each validation phase (mean over seeds, 95 % interval)".into(),
+        y_label: "average reward R".into(),
+        groups: phases.iter().map(|p| format!("phase {p}")).collect(),
+        series: report
+            .methods
+            .iter()
+            .map(|m| {
+                (
+                    paper_name(m.method).to_string(),
+                    phases
+                        .iter()
+                        .map(|&p| Bar {
+                            value: m.phases[p].average_mean,
+                            lo: m.phases[p].average_lo,
+                            hi: m.phases[p].average_hi,
+                        })
+                        .collect(),
+                )
+            })
+            .collect(),
+        reference: Some((
+            "Opt".into(),
+            phases.iter().map(|&p| report.opt_reward[p]).collect(),
+        )),
+        zoom: false,
+        values: false,
+    }
+}
+
+/// One row per validation phase and method: the average reward, its interval, Opt and the
+/// gap to Opt.
+fn average_csv(report: &TrainReport) -> Csv {
+    let mut rows = Vec::new();
+    for p in 1..report.opt_reward.len() {
+        for m in &report.methods {
+            let s = &m.phases[p];
+            rows.push(vec![
+                p.to_string(),
+                m.method.to_string(),
+                s.average_mean.to_string(),
+                s.average_lo.to_string(),
+                s.average_hi.to_string(),
+                s.opt_reward.to_string(),
+                (1.0 - s.average_mean / s.opt_reward).to_string(),
+            ]);
+        }
+    }
+    Csv::new(
+        &[
+            "phase",
+            "method",
+            "average_mean",
+            "average_lo",
+            "average_hi",
+            "opt_reward",
+            "gap_to_opt",
+        ],
+        rows,
+    )
+}

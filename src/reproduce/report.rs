@@ -1,0 +1,225 @@
+//! The texts of a reproduction: `report.md` and the summary printed on stdout, and how
+//! both print a measured number.
+
+use std::fmt;
+
+use super::figures::FIGURES;
+use super::summary::{Claim, Measured, ReproduceSummary};
+use crate::agents::{Method, TrainReport};
+use crate::table::PhaseTable;
+
+/// Formats a measured number as the report prints it: 4 significant digits, "n/a" for NaN.
+pub fn fmt_number(x: f64) -> String {
+    if !x.is_finite() {
+        return "n/a".into();
+    }
+    if x.fract() == 0.0 && x.abs() < 1e7 {
+        // Counts (seeds, iterations) and exact zeros read better without decimals.
+        return format!("{x:.0}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 8) as usize;
+    format!("{x:.digits$}")
+}
+
+/// "[lo, hi]" of a measured number, "—" when it has no interval (one seed, exact values).
+pub fn interval_text(m: &Measured) -> String {
+    if m.lo == m.hi || !(m.lo.is_finite() && m.hi.is_finite()) {
+        "—".to_string()
+    } else {
+        format!("[{}, {}]", fmt_number(m.lo), fmt_number(m.hi))
+    }
+}
+
+/// The markdown line of a measured number; the integration test looks for exactly this.
+pub fn number_line(m: &Measured) -> String {
+    format!(
+        "| {} | {} | {} | {} |",
+        m.name,
+        fmt_number(m.value),
+        interval_text(m),
+        m.unit
+    )
+}
+
+/// The overview-table line of a claim; the integration test looks for exactly this.
+pub fn claim_line(c: &Claim) -> String {
+    format!("| [{0}](#{0}) | {1} | {2} |", c.id, c.headline, c.verdict)
+}
+
+fn short_hash(h: &str) -> &str {
+    &h[..h.len().min(12)]
+}
+
+/// The summary as printed at the end of `skyhaul reproduce`.
+impl fmt::Display for ReproduceSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "scenario {} ({} placements, {} phases, hash {}), {} seeds",
+            self.scenario_name,
+            self.placements,
+            self.phases,
+            short_hash(&self.scenario_hash),
+            self.seeds
+        )?;
+        writeln!(f, "tables on {} ({})", self.backend, self.adapter)?;
+        for s in &self.stages {
+            writeln!(f, "  {:<8} {:>7.2} s", s.stage, s.seconds)?;
+        }
+        for c in &self.claims {
+            writeln!(f, "claim {:<16} {}", c.id, c.verdict)?;
+        }
+        writeln!(f, "wrote {} files:", self.files.len())?;
+        for p in &self.files {
+            writeln!(f, "  {}", p.display())?;
+        }
+        Ok(())
+    }
+}
+
+/// Lines of markdown, each ended by a newline.
+#[derive(Default)]
+struct Markdown(String);
+
+impl Markdown {
+    fn line(&mut self, t: &str) {
+        self.0.push_str(t);
+        self.0.push('\n');
+    }
+}
+
+/// `report.md`: the claims with their numbers, Opt per phase, the figures and the run.
+pub fn report_markdown(
+    s: &ReproduceSummary,
+    tables: &[PhaseTable],
+    report: &TrainReport,
+) -> String {
+    let mut o = Markdown::default();
+    o.line("# skyhaul reproduction of \"5G Network on Wings\", section V");
+    o.line("");
+    o.line(&format!(
+        "Made by `{}` at commit `{}`.",
+        s.command, s.git_commit
+    ));
+    o.line("");
+    claims_section(&mut o, &s.claims);
+    o.line("");
+    opt_section(&mut o, tables, report);
+    o.line("");
+    figures_section(&mut o);
+    o.line("");
+    run_section(&mut o, s);
+    o.0
+}
+
+fn claims_section(o: &mut Markdown, claims: &[Claim]) {
+    o.line("## Claims");
+    o.line("");
+    o.line("| claim | measured (95 % interval) | holds? |");
+    o.line("|---|---|---|");
+    for c in claims {
+        o.line(&claim_line(c));
+    }
+    for c in claims {
+        o.line("");
+        o.line(&format!("### {}", c.id));
+        o.line("");
+        o.line(&format!("**Paper:** {}", c.paper));
+        o.line("");
+        o.line(&format!("**Measured:** {}", c.method));
+        o.line("");
+        o.line(&format!("**Holds:** {}", c.verdict));
+        o.line("");
+        o.line("| quantity | value | 95 % interval | unit |");
+        o.line("|---|---|---|---|");
+        for m in &c.numbers {
+            o.line(&number_line(m));
+        }
+    }
+}
+
+fn opt_section(o: &mut Markdown, tables: &[PhaseTable], report: &TrainReport) {
+    o.line("## Opt and reference cases per phase");
+    o.line("");
+    o.line("| phase | Opt placement | Opt reward | DecRL-AE&VAS average reward | 6 macro DL drop | 7 macro DL drop | Opt DL drop |");
+    o.line("|---|---|---|---|---|---|---|");
+    let decrl = report.method(Method::DecrlAeVas);
+    for t in tables {
+        let m = &t.meta;
+        let avg = decrl
+            .map(|d| fmt_number(d.phases[m.phase].average_mean))
+            .unwrap_or_default();
+        o.line(&format!(
+            "| {} | #{} | {} | {} | {} | {} | {} |",
+            m.phase,
+            m.opt.index,
+            fmt_number(m.opt.reward),
+            avg,
+            fmt_number(m.reference.six_macro.mc.drop_dl),
+            fmt_number(m.reference.seven_macro.mc.drop_dl),
+            fmt_number(m.opt.kpi.mc.drop_dl)
+        ));
+    }
+}
+
+fn figures_section(o: &mut Markdown) {
+    o.line("## Figures");
+    o.line("");
+    for f in &FIGURES {
+        let stem = f.stem;
+        o.line(&format!(
+            "- `figures/{stem}.svg` / `.png` / `.csv` — {}",
+            f.shows
+        ));
+        o.line(&format!("  ![{stem}](figures/{stem}.png)"));
+    }
+}
+
+fn run_section(o: &mut Markdown, s: &ReproduceSummary) {
+    o.line("## This run");
+    o.line("");
+    o.line(&format!(
+        "- scenario `{}`, hash `{}`",
+        s.scenario_name, s.scenario_hash
+    ));
+    o.line(&format!(
+        "- {} placements, {} phases, iterations per phase {:?}, {} seeds per method",
+        s.placements, s.phases, s.iterations, s.seeds
+    ));
+    o.line(&format!(
+        "- tables on backend `{}` ({})",
+        s.backend, s.adapter
+    ));
+    for f in &s.fallbacks {
+        o.line(&format!("- fallback: {f}"));
+    }
+    o.line(&format!("- command: `{}`", s.command));
+    o.line(&format!("- git commit: `{}`", s.git_commit));
+    o.line("");
+    o.line("| stage | wall time [s] |");
+    o.line("|---|---|");
+    for st in &s.stages {
+        o.line(&format!("| {} | {:.2} |", st.stage, st.seconds));
+    }
+    o.line(&format!(
+        "| total | {:.2} |",
+        s.stages.iter().map(|x| x.seconds).sum::<f64>()
+    ));
+    o.line("");
+    o.line("Intervals are 95 % Student-t intervals of the mean over seeds. Every number above is also in `summary.json`; the per-phase summaries are in `train/<method>-summary.csv`.");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_print_with_four_significant_digits() {
+        assert_eq!(fmt_number(0.85631), "0.8563");
+        assert_eq!(fmt_number(123.456), "123.5");
+        assert_eq!(fmt_number(-5.0), "-5");
+        assert_eq!(fmt_number(-5.25), "-5.250");
+        assert_eq!(fmt_number(0.0), "0");
+        assert_eq!(fmt_number(f64::NAN), "n/a");
+    }
+}
