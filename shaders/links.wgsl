@@ -7,7 +7,7 @@
 @group(0) @binding(1) var<storage, read> queries: array<GpuLinkQuery>;
 @group(0) @binding(2) var<storage, read_write> results: array<GpuLinkResult>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn links(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if i >= LP.n {

@@ -1,13 +1,8 @@
 // LOS probability and average path loss of one link (SPEC.md 4). Twin of src/propagation.rs:
 // same function names and branches, in f32. The evaluator's gains are computed on the host
-// in f64 (src/gains.rs); these serve the `links` kernel, tested against the Rust twins.
-
-const SPEED_OF_LIGHT: f32 = 299792458.0;
-const LOS_DISTANCE_M: f32 = 18.0;
-const UMA_MIN_D2D_M: f32 = 10.0;
-const MIN_D3D_M: f32 = 1.0;
-const PROFILE_PAPER: u32 = 0u;
-const PROFILE_38901: u32 = 1u;
+// in f64 (src/phase/gains.rs); these serve the `links` kernel, tested against the Rust twins.
+// SPEED_OF_LIGHT, LOS_DISTANCE_M, UMA_MIN_D2D_M, MIN_D3D_M and the PROFILE_* codes are
+// generated from the Rust constants (src/backend/gpu/shaders.rs).
 
 // WGSL has log2 only.
 fn log10(x: f32) -> f32 {

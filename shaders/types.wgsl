@@ -1,13 +1,9 @@
-// Structs shared with the host. Kept in sync with src/backend/gpu_types.rs: same names, same
-// field order, same sizes (the Rust side asserts each size). WGSL has no #include: the host
-// prepends this file to every module (src/backend/gpu.rs, `shaders`).
+// Structs shared with the host: the twins of src/backend/gpu/types.rs, same names, same
+// field order (tests/integration/gpu.rs checks naga's sizes and offsets against Rust). WGSL
+// has no #include: the host prepends the generated constants (SECTORS, UAVS, MAX_MACRO,
+// MACRO_ROWS, KPIS, ...) and this file to every module (src/backend/gpu/shaders.rs).
 
-const SECTORS: u32 = 3u;
-const UAVS: u32 = 3u;
-const UAV_CELLS: u32 = 9u;
-const MAX_MACRO: u32 = 21u;
-
-// Kept in sync with src/backend/gpu_types.rs `Params` (480 bytes).
+// Uniform of the `evaluate` kernel.
 struct Params {
     n_users: u32,
     n_macro: u32,
@@ -37,15 +33,15 @@ struct Params {
     trunc_att_min: vec4<f32>,
     // cap DL, UL, -, -
     trunc_max: vec4<f32>,
-    ul_macro_users: array<vec4<f32>, 6>,
-    macro_ids: array<vec4<u32>, 6>,
+    ul_macro_users: array<vec4<f32>, MACRO_ROWS>,
+    macro_ids: array<vec4<u32>, MACRO_ROWS>,
     // Users per best macro cell c (all users), at row c/4, lane c%4.
-    n_best_macro: array<vec4<u32>, 6>,
+    n_best_macro: array<vec4<u32>, MACRO_ROWS>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuUser` (32 bytes). One row per use
-// (`undo_losers`, the rate passes), so that a use loads a user once. u32 rows holding f32 bits, so that the cell index never
-// passes through a float (an adapter could flush it as a denormal).
+// One row per use (`undo_losers`, the rate passes), so that a use loads a user once. u32
+// rows holding f32 bits, so that the cell index never passes through a float (an adapter
+// could flush it as a denormal).
 struct GpuUser {
     // rsrp_macro_mw, p_ul_macro_mw (f32 bits), best_macro, -
     on_macro: vec4<u32>,
@@ -54,7 +50,7 @@ struct GpuUser {
     rates: vec4<u32>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuCandUser` (32 bytes).
+// One (candidate, user) pair.
 struct GpuCandUser {
     // g_au of sectors 0..2 [linear], biased RSRP of the best sector [mW]
     gain_rsrp: vec4<f32>,
@@ -64,8 +60,8 @@ struct GpuCandUser {
     _pad1: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuCand` (432 bytes). The candidate's sums
-// as if it were the only UAV on air, every user it can take attached to it.
+// One candidate's sums as if it were the only UAV on air, every user it can take attached
+// to it.
 struct GpuCand {
     // UL2 power at sectors 0..2 from every user outside the sector [mW]
     ul_alone_mw: vec4<f32>,
@@ -76,16 +72,15 @@ struct GpuCand {
     _pad0: u32,
     _pad1: u32,
     // its users per best macro cell c at [c / 4][c % 4]
-    n_alone_macro: array<vec4<u32>, 6>,
+    n_alone_macro: array<vec4<u32>, MACRO_ROWS>,
     // UL1 and UL2 changes at macro cell c from its users' moves to UAV power [mW]
-    ul1_moves_mw: array<vec4<f32>, 6>,
-    ul2_moves_mw: array<vec4<f32>, 6>,
+    ul1_moves_mw: array<vec4<f32>, MACRO_ROWS>,
+    ul2_moves_mw: array<vec4<f32>, MACRO_ROWS>,
     // g_bh to macro cell c [linear]
-    g_bh: array<vec4<f32>, 6>,
+    g_bh: array<vec4<f32>, MACRO_ROWS>,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuPair` (32 bytes): candidates `from` and
-// `to` of different UAVs at from * n_cand + to.
+// Candidates `from` and `to` of different UAVs, at from * n_cand + to.
 struct GpuPair {
     // UL2 change at to's sectors 0..2 when from's users move to their UAV power [mW]
     ul_moves_mw: vec4<f32>,
@@ -95,21 +90,21 @@ struct GpuPair {
     _pad1: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuKpis` (144 bytes). Kpis in the order
-// drop_dl, drop_ul, dl_p5, ul_p5, dl_p50, ul_p50.
+// Every KPI of one placement; KPIS in the order drop_dl, drop_ul, dl_p5, ul_p5, dl_p50,
+// ul_p50 (`Kpis::NAMES`), one region per UAV.
 struct GpuKpis {
-    mc: array<f32, 6>,
-    region: array<array<f32, 6>, 3>,
-    bh_dl: array<f32, 3>,
-    bh_ul: array<f32, 3>,
-    donor: array<u32, 3>,
+    mc: array<f32, KPIS>,
+    region: array<array<f32, KPIS>, UAVS>,
+    bh_dl: array<f32, UAVS>,
+    bh_ul: array<f32, UAVS>,
+    donor: array<u32, UAVS>,
     mean_dl_all: f32,
     mean_ul_all: f32,
-    // 1 when every loop of the invocation ran to its end (see `canary` in link.wgsl).
+    // 1 when every loop of the invocation ran to its end (`canary` in link/mod.wgsl).
     complete: u32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `LinkParams` (32 bytes).
+// Uniform of the `links` kernel; `profile` is PROFILE_PAPER or PROFILE_38901.
 struct LinkParams {
     profile: u32,
     mechanical: u32,
@@ -121,8 +116,8 @@ struct LinkParams {
     max_attenuation_db: f32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuLinkQuery` (32 bytes). Scalars, not vec3,
-// because a vec3 member would be 16-byte aligned.
+// One link: transmitter sector at `from`, receiver at `to`. Scalars, not vec3, because a
+// vec3 member would be 16-byte aligned.
 struct GpuLinkQuery {
     from_x: f32,
     from_y: f32,
@@ -134,7 +129,7 @@ struct GpuLinkQuery {
     downtilt_deg: f32,
 }
 
-// Kept in sync with src/backend/gpu_types.rs `GpuLinkResult` (32 bytes).
+// `LinkLoss` of one link and the sector gain towards the receiver.
 struct GpuLinkResult {
     d2d: f32,
     d3d: f32,

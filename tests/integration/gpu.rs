@@ -4,6 +4,7 @@
 //! adapter: ..." straight to stderr (past the test harness's capture) and returns.
 
 use std::io::Write;
+use std::path::Path;
 
 use glam::DVec3;
 use skyhaul::antenna::{sector_gain_dbi, Sector};
@@ -200,38 +201,307 @@ fn assert_parity(label: &str, r: &Run) -> usize {
     flipped_rows
 }
 
-#[test]
-fn every_shader_parses_and_validates_with_naga() {
-    let mut sources: Vec<(String, String)> = shaders::FILES
-        .iter()
-        .map(|(name, parts)| (name.to_string(), parts.join("\n")))
-        .collect();
-    for private in [false, true] {
-        let name = format!("evaluate module (private rates: {private})");
-        sources.push((name, shaders::evaluate_module(private)));
-    }
-    sources.push(("links module".into(), shaders::links_module()));
-    for (name, src) in sources {
-        let module = naga::front::wgsl::parse_str(&src)
-            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::empty(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+/// `src` (a module: generated constants and files) parsed and validated by naga.
+fn naga_module(name: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    module
+}
+
+/// The files under `shaders/` on disk, relative to it.
+fn wgsl_on_disk(dir: &Path, under: &str, out: &mut Vec<String>) {
+    for e in std::fs::read_dir(dir.join(under)).expect("shaders/") {
+        let e = e.expect("shaders/ entry");
+        let rel = format!("{under}{}", e.file_name().to_string_lossy());
+        if e.file_type().expect("file type").is_dir() {
+            wgsl_on_disk(dir, &format!("{rel}/"), out);
+        } else if rel.ends_with(".wgsl") {
+            out.push(rel);
+        }
     }
 }
 
 #[test]
+fn every_shader_parses_and_validates_with_naga() {
+    let mut modules = vec![
+        ("links module".to_string(), shaders::links_module()),
+        ("types.wgsl".into(), shaders::module(&[shaders::TYPES])),
+        (
+            "propagation.wgsl".into(),
+            shaders::module(&[shaders::TYPES, shaders::PROPAGATION]),
+        ),
+        (
+            "antenna.wgsl".into(),
+            shaders::module(&[shaders::TYPES, shaders::ANTENNA]),
+        ),
+    ];
+    for private in [false, true] {
+        let name = format!("evaluate module (private rates: {private})");
+        modules.push((name, shaders::evaluate_module(private)));
+    }
+    for (name, src) in &modules {
+        naga_module(name, src);
+    }
+    // Every file on disk is compiled in, and every file compiled in is in some module.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut on_disk = Vec::new();
+    wgsl_on_disk(&dir, "", &mut on_disk);
+    let mut known: Vec<String> = shaders::files().into_iter().map(|(n, _)| n).collect();
+    on_disk.sort();
+    known.sort();
+    assert_eq!(on_disk, known, "shaders/ on disk vs shaders::files()");
+    for (name, src) in shaders::files() {
+        assert!(
+            modules.iter().any(|(_, m)| m.contains(src)),
+            "{name} is in no module"
+        );
+    }
+}
+
+#[test]
+fn generated_constants_are_the_rust_values() {
+    let src = shaders::constants();
+    let module = naga_module("constants", &src);
+    let value = |name: &str| {
+        let c = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{name} missing from\n{src}"))
+            .1;
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(l) => l,
+            ref e => panic!("{name}: {e:?} is no literal"),
+        }
+    };
+    for (name, v) in shaders::U32_CONSTANTS {
+        assert_eq!(value(name), naga::Literal::U32(v as u32), "{name}");
+    }
+    for (name, v) in shaders::F32_CONSTANTS {
+        match value(name) {
+            naga::Literal::F32(x) => assert_eq!(x.to_bits(), (v as f32).to_bits(), "{name}"),
+            l => panic!("{name}: {l:?} is no f32"),
+        }
+    }
+    let n = shaders::U32_CONSTANTS.len() + shaders::F32_CONSTANTS.len();
+    assert_eq!(module.constants.len(), n, "{src}");
+}
+
+/// A Rust struct shared with WGSL: its name, size and the offsets of the fields WGSL names
+/// alike.
+struct Twin {
+    name: &'static str,
+    size: usize,
+    fields: Vec<(&'static str, usize)>,
+}
+
+macro_rules! twin {
+    ($t:ident { $($f:ident),* }) => {
+        Twin {
+            name: stringify!($t),
+            size: size_of::<$t>(),
+            fields: vec![$((stringify!($f), std::mem::offset_of!($t, $f))),*],
+        }
+    };
+}
+
+#[test]
+fn shared_structs_have_the_rust_sizes_and_offsets() {
+    use skyhaul::backend::gpu::types::*;
+    let twins = [
+        twin!(Params {
+            n_users,
+            n_macro,
+            n_cand,
+            n_placements,
+            first,
+            scratch_stride,
+            n_mc,
+            truncated,
+            canary_len,
+            n_takeable,
+            counts,
+            offsets,
+            seg_start,
+            seg_len,
+            power,
+            tdd,
+            band,
+            trunc_att_min,
+            trunc_max,
+            ul_macro_users,
+            macro_ids,
+            n_best_macro
+        }),
+        twin!(GpuUser { on_macro, rates }),
+        twin!(GpuCandUser { gain_rsrp, winner }),
+        twin!(GpuCand {
+            ul_alone_mw,
+            n_alone,
+            donor,
+            p_bh_ul_mw,
+            n_alone_macro,
+            ul1_moves_mw,
+            ul2_moves_mw,
+            g_bh
+        }),
+        twin!(GpuPair {
+            ul_moves_mw,
+            overlap
+        }),
+        twin!(GpuKpis {
+            mc,
+            region,
+            bh_dl,
+            bh_ul,
+            donor,
+            mean_dl_all,
+            mean_ul_all,
+            complete
+        }),
+        twin!(LinkParams {
+            profile,
+            mechanical,
+            n,
+            fc_ghz,
+            max_gain_dbi,
+            beamwidth_deg,
+            max_attenuation_db
+        }),
+        // WGSL spells the positions out (`from_x`, ...): a vec3 member would be 16-aligned.
+        twin!(GpuLinkQuery {
+            azimuth_deg,
+            downtilt_deg
+        }),
+        twin!(GpuLinkResult {
+            d2d,
+            d3d,
+            p_los,
+            pl_los_db,
+            pl_nlos_db,
+            pl_db,
+            gain_dbi
+        }),
+    ];
+    let module = naga_module("types.wgsl", &shaders::module(&[shaders::TYPES]));
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layouts");
+    for t in &twins {
+        let (h, ty) = module
+            .types
+            .iter()
+            .find(|(_, ty)| ty.name.as_deref() == Some(t.name))
+            .unwrap_or_else(|| panic!("types.wgsl lacks {}", t.name));
+        assert_eq!(
+            layouter[h].size as usize, t.size,
+            "{}: WGSL size (naga) vs Rust size_of",
+            t.name
+        );
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{} is no struct", t.name)
+        };
+        for &(field, offset) in &t.fields {
+            let m = members
+                .iter()
+                .find(|m| m.name.as_deref() == Some(field))
+                .unwrap_or_else(|| panic!("{}.{field}: not in types.wgsl", t.name));
+            assert_eq!(m.offset as usize, offset, "{}.{field}: offset", t.name);
+        }
+    }
+}
+
+/// The names of the functions `src` defines (`fn name(` or `fn name<`), in order.
+fn fn_names(src: &str) -> Vec<String> {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = Vec::new();
+    for (i, _) in src.match_indices("fn ") {
+        if src[..i].chars().next_back().is_some_and(ident) {
+            continue;
+        }
+        let rest = &src[i + 3..];
+        let name: String = rest.chars().take_while(|&c| ident(c)).collect();
+        if !name.is_empty() && rest[name.len()..].starts_with(['(', '<']) {
+            out.push(name);
+        }
+    }
+    out
+}
+
+/// The Rust twin of `shaders/link/<stem>.wgsl`: `src/link/<stem>.rs`, and until src/link/
+/// is split by stem, src/link/mod.rs where that file does not exist (FALLBACK: remove it
+/// when the split is merged).
+fn rust_twin_of_stage(stem: &str) -> (String, String) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = format!("src/link/{stem}.rs");
+    match std::fs::read_to_string(root.join(&path)) {
+        Ok(src) => (path, src),
+        Err(_) => {
+            let src = std::fs::read_to_string(root.join("src/link/mod.rs")).expect("src/link");
+            ("src/link/mod.rs".into(), src)
+        }
+    }
+}
+
+/// A WGSL file of the `evaluate` kernel and its Rust twin (path, source), if it has one.
+struct Stage {
+    name: String,
+    src: &'static str,
+    twin: Option<(String, String)>,
+}
+
+#[test]
 fn shader_twins_carry_the_rust_function_names() {
-    let link = shaders::LINK;
-    // Their Rust twins live in link.rs, and the percentiles in kpi.rs.
-    let rust_link = [
-        include_str!("../../src/link/mod.rs"),
-        include_str!("../../src/kpi.rs"),
-    ]
-    .concat();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let kpi_rs = std::fs::read_to_string(root.join("src/kpi.rs")).expect("src/kpi.rs");
+    // Every Rust fn of the link stages and of kpi.rs: a WGSL function of one of these names
+    // is a twin, and must sit in the file of its twin's stem.
+    let mut rust_fns: Vec<String> = fn_names(&kpi_rs);
+    for e in std::fs::read_dir(root.join("src/link")).expect("src/link") {
+        let src = std::fs::read_to_string(e.expect("src/link entry").path()).expect("src/link");
+        rust_fns.extend(fn_names(&src));
+    }
+    let mut stages: Vec<Stage> = shaders::files()
+        .into_iter()
+        .filter_map(|(name, src)| {
+            let stem = name
+                .strip_prefix("link/")?
+                .strip_suffix(".wgsl")?
+                .to_string();
+            // The storage variants of the rates (rates_private, rates_scratch) have no twin.
+            let twin = shaders::LINK_STAGES
+                .iter()
+                .any(|(s, _)| *s == stem)
+                .then(|| rust_twin_of_stage(&stem));
+            Some(Stage { name, src, twin })
+        })
+        .collect();
+    stages.push(Stage {
+        name: "kpi.wgsl".into(),
+        src: shaders::KPI,
+        twin: Some(("src/kpi.rs".into(), kpi_rs)),
+    });
+    assert_eq!(stages.len(), shaders::LINK_STAGES.len() + 3);
+    let mut wgsl_fns = Vec::new();
+    for Stage { name, src, twin } in &stages {
+        for f in fn_names(src) {
+            if rust_fns.contains(&f) {
+                let (path, rust) = twin.as_ref().unwrap_or_else(|| {
+                    panic!("shaders/{name}: {f} has a Rust twin, but the file has no stem in src/link/")
+                });
+                assert!(
+                    fn_names(rust).contains(&f),
+                    "shaders/{name}: {f}'s Rust twin is not in {path}"
+                );
+            }
+            wgsl_fns.push(f);
+        }
+    }
     for f in [
         "spectral_efficiency",
         "associate",
@@ -245,10 +515,13 @@ fn shader_twins_carry_the_rust_function_names() {
         "percentile",
         "evaluate",
     ] {
-        assert!(link.contains(&format!("fn {f}(")), "link.wgsl lacks {f}");
         assert!(
-            rust_link.contains(&format!("fn {f}(")),
-            "src/link.rs and kpi.rs lack {f}"
+            wgsl_fns.iter().any(|w| w == f),
+            "shaders/link/ and kpi.wgsl lack {f}"
+        );
+        assert!(
+            rust_fns.iter().any(|r| r == f),
+            "src/link/ and src/kpi.rs lack {f}"
         );
     }
     for f in [

@@ -1,15 +1,23 @@
-//! `#[repr(C)]` Pod structs shared with the shaders.
-//!
-//! Kept in sync with shaders/types.wgsl: same names, same field order, same sizes (each
-//! struct has a size assertion here and a matching note there). Only 4-byte scalars and
-//! `[_; 4]` rows appear, so the Rust layout equals WGSL's storage layout without hidden
-//! padding; the uniform structs use 16-byte rows because WGSL uniform arrays need a 16-byte
-//! stride.
+//! `#[repr(C)]` Pod structs shared with the shaders: the twins of shaders/types.wgsl, same
+//! names, same field order. Only 4-byte scalars and `[_; 4]` rows appear, so the Rust layout
+//! equals WGSL's storage layout without hidden padding (`Pod` refuses padding); the uniform
+//! structs use 16-byte rows because WGSL uniform arrays need a 16-byte stride. A naga test
+//! (tests/integration/gpu.rs) checks each WGSL struct's size and fields' offsets against
+//! its twin's.
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::kpi::Kpis;
+use crate::layout::UAVS;
+use crate::phase::gains::MACRO_ROW;
+
+/// vec4 rows of the per-macro-cell arrays (`MACRO_ROW` lanes, MAX_MACRO of them used).
+pub const MACRO_ROWS: usize = MACRO_ROW / 4;
+const _: () = assert!(4 * MACRO_ROWS == MACRO_ROW);
+/// KPIs of one group, in `Kpis::NAMES` order.
+pub const KPIS: usize = Kpis::NAMES.len();
+
 /// Uniform of the `evaluate` kernel: one dispatch's chunk and the phase constants.
-/// Kept in sync with shaders/types.wgsl `Params`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct Params {
@@ -27,7 +35,7 @@ pub struct Params {
     /// Rate model: 0 Shannon, 1 truncated.
     pub truncated: u32,
     /// Trip count of the kernel's last loop, which proves that the adapter cut no loop short
-    /// (`canary` in link.wgsl); 2.
+    /// (`canary` in shaders/link/mod.wgsl); 2.
     pub canary_len: u32,
     /// The MC users and the others some candidate can take (the users after them are never
     /// on a UAV).
@@ -52,20 +60,18 @@ pub struct Params {
     /// Truncated Shannon: cap DL, UL, 0, 0.
     pub trunc_max: [f32; 4],
     /// ul_macro_users_mw[c] at row c/4, lane c%4.
-    pub ul_macro_users: [[f32; 4]; 6],
+    pub ul_macro_users: [[f32; 4]; MACRO_ROWS],
     /// Global id of macro cell c at row c/4, lane c%4.
-    pub macro_ids: [[u32; 4]; 6],
+    pub macro_ids: [[u32; 4]; MACRO_ROWS],
     /// Users per best macro cell c (all users), at row c/4, lane c%4.
-    pub n_best_macro: [[u32; 4]; 6],
+    pub n_best_macro: [[u32; 4]; MACRO_ROWS],
 }
-const _: () = assert!(size_of::<Params>() == 480);
 
 /// Per-user, placement-independent data, in the order the kernel visits the users (see
 /// `PhaseInputs`): one 16-byte row per use (`on_macro` for the users the kernel takes back
 /// out of a candidate's sums, `rates` for the rate passes), so that a use loads a user once.
-/// The rows are
-/// u32 with the f32 values as bits, so that the cell index never passes through a float (an
-/// adapter could flush it as a denormal). Kept in sync with shaders/types.wgsl `GpuUser`.
+/// The rows are u32 with the f32 values as bits, so that the cell index never passes through
+/// a float (an adapter could flush it as a denormal).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuUser {
@@ -75,12 +81,10 @@ pub struct GpuUser {
     /// macro power (p_ul_macro_mw · g_mu) [mW] (f32 bits), best_macro.
     pub rates: [u32; 4],
 }
-const _: () = assert!(size_of::<GpuUser>() == 32);
 
 /// One (candidate, user) pair. The three sector gains and the biased RSRP share a 16-byte
 /// row, so that one load serves the association and both interference sums; the UL power
-/// and best sector are read only for the UAV that wins. Kept in sync with
-/// shaders/types.wgsl `GpuCandUser`.
+/// and best sector are read only for the UAV that wins.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCandUser {
@@ -91,13 +95,11 @@ pub struct GpuCandUser {
     pub winner: [u32; 2],
     pub _pad: [u32; 2],
 }
-const _: () = assert!(size_of::<GpuCandUser>() == 32);
 
 /// One UAV candidate, and its sums as if it were the only UAV on air: every user it would
 /// take (biased RSRP above the macro's, in the f32 the kernel compares) attached to it. The
 /// kernel starts a placement from its three candidates' sums and corrects them for the users
-/// two or three of them can take (`GpuPair`). Summed in f64. Kept in sync with
-/// shaders/types.wgsl `GpuCand`.
+/// two or three of them can take (`GpuPair`). Summed in f64.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuCand {
@@ -110,18 +112,16 @@ pub struct GpuCand {
     pub p_bh_ul_mw: f32,
     pub _pad: [u32; 2],
     /// Its users per best macro cell c, at row c/4, lane c%4.
-    pub n_alone_macro: [[u32; 4]; 6],
+    pub n_alone_macro: [[u32; 4]; MACRO_ROWS],
     /// UL1 and UL2 at macro cell c (row c/4, lane c%4): what its users change by moving from
     /// macro to UAV power (`link::ul_interference`) [mW].
-    pub ul1_moves_mw: [[f32; 4]; 6],
-    pub ul2_moves_mw: [[f32; 4]; 6],
+    pub ul1_moves_mw: [[f32; 4]; MACRO_ROWS],
+    pub ul2_moves_mw: [[f32; 4]; MACRO_ROWS],
     /// g_bh to macro cell c, at row c/4, lane c%4 [linear].
-    pub g_bh: [[f32; 4]; 6],
+    pub g_bh: [[f32; 4]; MACRO_ROWS],
 }
-const _: () = assert!(size_of::<GpuCand>() == 432);
 
-/// Two candidates of different UAVs, at `from` · n_cand + `to`. Kept in sync with
-/// shaders/types.wgsl `GpuPair`.
+/// Two candidates of different UAVs, at `from` · n_cand + `to`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuPair {
@@ -133,30 +133,28 @@ pub struct GpuPair {
     pub overlap: [u32; 2],
     pub _pad: [u32; 2],
 }
-const _: () = assert!(size_of::<GpuPair>() == 32);
 
 /// Every column of `PlacementKpis` of one placement, in f32 (Kpis in `Kpis::NAMES` order).
-/// Kept in sync with shaders/types.wgsl `GpuKpis`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuKpis {
-    pub mc: [f32; 6],
-    pub region: [[f32; 6]; 3],
-    pub bh_dl: [f32; 3],
-    pub bh_ul: [f32; 3],
-    pub donor: [u32; 3],
+    pub mc: [f32; KPIS],
+    /// One MC region per UAV.
+    pub region: [[f32; KPIS]; UAVS],
+    pub bh_dl: [f32; UAVS],
+    pub bh_ul: [f32; UAVS],
+    pub donor: [u32; UAVS],
     pub mean_dl_all: f32,
     pub mean_ul_all: f32,
     /// 1 when every loop of the invocation ran to its end.
     pub complete: u32,
 }
-const _: () = assert!(size_of::<GpuKpis>() == 144);
 
-/// Uniform of the `links` kernel. Kept in sync with shaders/types.wgsl `LinkParams`.
+/// Uniform of the `links` kernel.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct LinkParams {
-    /// 0 `paper`, 1 `38901`.
+    /// `shaders::PROFILE_PAPER` or `shaders::PROFILE_38901`.
     pub profile: u32,
     /// Mechanical tilt (profile `38901` option).
     pub mechanical: u32,
@@ -167,10 +165,8 @@ pub struct LinkParams {
     pub beamwidth_deg: f32,
     pub max_attenuation_db: f32,
 }
-const _: () = assert!(size_of::<LinkParams>() == 32);
 
 /// One link: transmitter sector at `from`, receiver at `to`.
-/// Kept in sync with shaders/types.wgsl `GpuLinkQuery`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuLinkQuery {
@@ -179,10 +175,8 @@ pub struct GpuLinkQuery {
     pub to: [f32; 3],
     pub downtilt_deg: f32,
 }
-const _: () = assert!(size_of::<GpuLinkQuery>() == 32);
 
 /// `LinkLoss` of one link and the sector gain towards the receiver.
-/// Kept in sync with shaders/types.wgsl `GpuLinkResult`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuLinkResult {
@@ -195,4 +189,3 @@ pub struct GpuLinkResult {
     pub gain_dbi: f32,
     pub _pad: f32,
 }
-const _: () = assert!(size_of::<GpuLinkResult>() == 32);

@@ -1,7 +1,7 @@
 // Where the kernel keeps the served MC users' rates (`rate_at`, `set_rate`, `rates_base`,
 // `ul_offset`) when a phase has more MC users than `rates_private.wgsl` holds: each
 // invocation's stretch of a storage buffer, `scratch_stride` f32 from the dispatch's first.
-// src/backend/gpu.rs joins one of the two files before link.wgsl.
+// The host joins this file or rates_private.wgsl into the module (`shaders::evaluate_module`).
 
 // Per invocation: served MC users' DL rates region after region without gaps, then (from
 // n_mc on) their UL rates.

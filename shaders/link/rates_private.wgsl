@@ -1,16 +1,13 @@
 // Where the kernel keeps the served MC users' rates (`rate_at`, `set_rate`, `rates_base`,
 // `ul_offset`) when a phase has at most PRIVATE_MC MC users (`paper` has 109): private
 // memory. On Mesa's llvmpipe a storage access is a loop over the SIMD lanes with a bounds
-// check each, and the percentiles' selection touches every value several times; private
-// memory made the paper table 13-20 % faster there. src/backend/gpu.rs joins one of the two
-// files before link.wgsl, and picks this one by the phase's MC users.
-
-// Kept in sync with src/backend/gpu.rs `PRIVATE_MC`.
-const PRIVATE_MC: u32 = 128u;
+// check each, and the percentiles' selection touches every value several times, so private
+// memory is faster there. The host joins this file or rates_scratch.wgsl into the module
+// (`shaders::evaluate_module`), by the phase's MC users.
 
 // Served MC users' DL rates region after region without gaps, then (from PRIVATE_MC on)
 // their UL rates.
-var<private> rates_mc: array<f32, 256>;
+var<private> rates_mc: array<f32, 2u * PRIVATE_MC>;
 
 fn rate_at(i: u32) -> f32 {
     return rates_mc[i];

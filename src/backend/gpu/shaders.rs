@@ -1,0 +1,174 @@
+//! The WGSL sources and their assembly into modules.
+//!
+//! WGSL has no `#include`: each module is its files joined, after a block of `const`
+//! declarations generated from the Rust constants ([`constants`]), so that the shaders'
+//! array sizes, loop bounds and codes are the host's by construction. The `evaluate` kernel
+//! is `shaders/link/` (the stages, with the stems of `src/link/`) and `shaders/kpi.wgsl`; the
+//! `links` kernel is `shaders/links.wgsl` over the propagation and antenna twins.
+
+use std::fmt::Write;
+
+use super::types::{KPIS, MACRO_ROWS};
+use crate::kpi::DROPPED;
+use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::propagation::{LOS_DISTANCE_M, MIN_D3D_M, SPEED_OF_LIGHT, UMA_MIN_D2D_M};
+
+pub const TYPES: &str = include_str!("../../../shaders/types.wgsl");
+pub const PROPAGATION: &str = include_str!("../../../shaders/propagation.wgsl");
+pub const ANTENNA: &str = include_str!("../../../shaders/antenna.wgsl");
+pub const LINKS: &str = include_str!("../../../shaders/links.wgsl");
+pub const KPI: &str = include_str!("../../../shaders/kpi.wgsl");
+pub const RATES_SCRATCH: &str = include_str!("../../../shaders/link/rates_scratch.wgsl");
+pub const RATES_PRIVATE: &str = include_str!("../../../shaders/link/rates_private.wgsl");
+
+/// The stages of the `evaluate` kernel by stem, as `shaders/link/<stem>.wgsl` and
+/// `src/link/<stem>.rs` name them, in the order they are joined.
+pub const LINK_STAGES: [(&str, &str); 6] = [
+    ("mod", include_str!("../../../shaders/link/mod.wgsl")),
+    (
+        "associate",
+        include_str!("../../../shaders/link/associate.wgsl"),
+    ),
+    ("cells", include_str!("../../../shaders/link/cells.wgsl")),
+    ("ul", include_str!("../../../shaders/link/ul.wgsl")),
+    ("sinr", include_str!("../../../shaders/link/sinr.wgsl")),
+    ("rates", include_str!("../../../shaders/link/rates.wgsl")),
+];
+
+/// Every file under `shaders/`, by its path there, with its source.
+pub fn files() -> Vec<(String, &'static str)> {
+    let top = [
+        ("types.wgsl", TYPES),
+        ("propagation.wgsl", PROPAGATION),
+        ("antenna.wgsl", ANTENNA),
+        ("links.wgsl", LINKS),
+        ("kpi.wgsl", KPI),
+        ("link/rates_scratch.wgsl", RATES_SCRATCH),
+        ("link/rates_private.wgsl", RATES_PRIVATE),
+    ];
+    let stages = LINK_STAGES.map(|(stem, src)| (format!("link/{stem}.wgsl"), src));
+    top.into_iter()
+        .map(|(name, src)| (name.to_string(), src))
+        .chain(stages)
+        .collect()
+}
+
+/// Workgroup size of both kernels (`@workgroup_size(WORKGROUP_SIZE)`).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Most MC users whose rates the `evaluate` kernel keeps in private memory
+/// (`rates_private.wgsl`); phases with more use the scratch buffer (`rates_scratch.wgsl`).
+pub const PRIVATE_MC: usize = 128;
+
+/// `LinkParams::profile` of the `paper` and `38901` propagation profiles.
+pub const PROFILE_PAPER: u32 = 0;
+pub const PROFILE_38901: u32 = 1;
+
+/// The u32 constants every module starts with: (WGSL name, value).
+pub const U32_CONSTANTS: [(&str, usize); 10] = [
+    ("SECTORS", SECTORS),
+    ("UAVS", UAVS),
+    ("UAV_CELLS", UAV_CELLS),
+    ("MAX_MACRO", MAX_MACRO),
+    // vec4 rows of a user's gains to the macro cells (`PhaseGains::g_um`, MACRO_ROW wide)
+    // and of the per-macro-cell rows of `Params` and `GpuCand`.
+    ("MACRO_ROWS", MACRO_ROWS),
+    ("KPIS", KPIS),
+    ("PRIVATE_MC", PRIVATE_MC),
+    ("WORKGROUP_SIZE", WORKGROUP_SIZE as usize),
+    ("PROFILE_PAPER", PROFILE_PAPER as usize),
+    ("PROFILE_38901", PROFILE_38901 as usize),
+];
+
+/// The f32 constants every module starts with: (WGSL name, value), rounded once to f32.
+pub const F32_CONSTANTS: [(&str, f64); 5] = [
+    // Rate of a dropped user (rates are never negative).
+    ("DROPPED", DROPPED),
+    ("SPEED_OF_LIGHT", SPEED_OF_LIGHT),
+    ("LOS_DISTANCE_M", LOS_DISTANCE_M),
+    ("UMA_MIN_D2D_M", UMA_MIN_D2D_M),
+    ("MIN_D3D_M", MIN_D3D_M),
+];
+
+/// The `const` block prepended to every module: `const NAME: u32 = 21u;` for each of
+/// [`U32_CONSTANTS`] and `const NAME: f32 = -1.0f;` for each of [`F32_CONSTANTS`]. The f32
+/// literals are Rust's shortest text that reads back as the same f32, with the `f` suffix
+/// so that WGSL reads them as f32 directly (no second rounding through its abstract float).
+pub fn constants() -> String {
+    let mut s =
+        String::from("// Generated from the Rust constants (src/backend/gpu/shaders.rs).\n");
+    for (name, v) in U32_CONSTANTS {
+        let v = u32::try_from(v).expect("a WGSL u32 constant");
+        let _ = writeln!(s, "const {name}: u32 = {v}u;");
+    }
+    for (name, v) in F32_CONSTANTS {
+        let _ = writeln!(s, "const {name}: f32 = {:?}f;", v as f32);
+    }
+    s
+}
+
+/// Whether a phase with `n_mc` MC users runs the private-memory module.
+pub fn private_rates(n_mc: usize) -> bool {
+    n_mc <= PRIVATE_MC
+}
+
+/// The module of the `evaluate` kernel, with the MC users' rates in private memory or in
+/// the scratch buffer.
+pub fn evaluate_module(private_rates: bool) -> String {
+    let rates = if private_rates {
+        RATES_PRIVATE
+    } else {
+        RATES_SCRATCH
+    };
+    let mut parts = vec![TYPES, rates];
+    parts.extend(LINK_STAGES.map(|(_, src)| src));
+    parts.push(KPI);
+    module(&parts)
+}
+
+/// The module of the `links` kernel.
+pub fn links_module() -> String {
+    module(&[TYPES, PROPAGATION, ANTENNA, LINKS])
+}
+
+/// The generated constants and then `parts`, joined.
+pub fn module(parts: &[&str]) -> String {
+    let mut s = constants();
+    for p in parts {
+        s.push('\n');
+        s.push_str(p);
+    }
+    s
+}
+
+/// How a kernel reads one of its buffers; binding i of a kernel is the i-th of its list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Binding {
+    /// `var<uniform>`
+    Uniform,
+    /// `var<storage, read>`
+    Read,
+    /// `var<storage, read_write>`
+    ReadWrite,
+}
+
+/// The bindings of the `evaluate` kernel, binding i the i-th (`shaders/link/mod.wgsl`;
+/// 7 is the scratch of `rates_scratch.wgsl`, which the private-memory module leaves unused).
+pub const EVALUATE_BINDINGS: [Binding; 9] = [
+    Binding::Uniform,   // P
+    Binding::Read,      // users
+    Binding::Read,      // g_um
+    Binding::Read,      // cand_users
+    Binding::Read,      // cands
+    Binding::Read,      // pairs
+    Binding::ReadWrite, // out
+    Binding::ReadWrite, // scratch
+    Binding::Read,      // overlap
+];
+
+/// The bindings of the `links` kernel (`shaders/links.wgsl`).
+pub const LINKS_BINDINGS: [Binding; 3] = [
+    Binding::Uniform,   // LP
+    Binding::Read,      // queries
+    Binding::ReadWrite, // results
+];
