@@ -1,8 +1,9 @@
-//! The one integration-test binary: real CLI runs in temp dirs, hand-computed golden cases,
-//! CPU/GPU parity, shader validation, bad inputs.
+//! The one integration-test binary: real CLI runs in temp dirs, the README's examples as
+//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad inputs.
 
 mod cli;
 mod golden;
 mod gpu;
 mod properties;
+mod readme;
 mod reproduce;
