@@ -7,6 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 use crate::backend::{self, BackendChoice};
+use crate::io::{check_output_dir, check_output_file, Staging};
 
 /// `println!` that stops quietly when stdout is closed (`skyhaul … | head`) instead of
 /// panicking on the broken pipe.
@@ -121,9 +122,13 @@ pub struct BenchArgs {
     pub runs: usize,
 }
 
-/// Parses the command line and runs it.
+/// Parses the command line and runs it. Sets `XDG_RUNTIME_DIR` when unset (before any
+/// thread starts; see `gpu::private_runtime_dir`) and installs the interrupt handler
+/// (`interrupt`).
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
+    crate::backend::gpu::private_runtime_dir();
+    crate::interrupt::install().context("cannot install the SIGINT/SIGTERM handler")?;
     match cli.command {
         Command::Scenario(c) => scenario_cmd(c),
         Command::Links(a) => links_cmd(a),
@@ -173,6 +178,7 @@ fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
 }
 
 fn links_cmd(a: LinksArgs) -> Result<()> {
+    check_output_file(&a.out, "--out")?;
     let mut s = load_scenario(&a.scenario)?;
     s.propagation.profile = match a.profile.as_str() {
         "paper" => crate::scenario::Profile::Paper,
@@ -184,8 +190,28 @@ fn links_cmd(a: LinksArgs) -> Result<()> {
     Ok(())
 }
 
+/// The `--backend` choice; with `auto` or `gpu`, the GPU's environment knobs are checked
+/// too, since `auto` would otherwise fall back to the CPU without a word.
 fn parse_backend(s: &str) -> Result<BackendChoice> {
-    Ok(s.parse::<BackendChoice>()?)
+    let choice = s.parse::<BackendChoice>()?;
+    if choice != BackendChoice::Cpu {
+        crate::backend::gpu::check_env()?;
+    }
+    Ok(choice)
+}
+
+/// The table files of `phases`, relative to the output folder.
+fn table_files(phases: &[usize]) -> Vec<PathBuf> {
+    let none = std::path::Path::new("");
+    phases
+        .iter()
+        .flat_map(|&p| {
+            [
+                crate::table::csv_path(none, p),
+                crate::table::json_path(none, p),
+            ]
+        })
+        .collect()
 }
 
 fn table_cmd(a: TableArgs) -> Result<()> {
@@ -199,11 +225,19 @@ fn table_cmd(a: TableArgs) -> Result<()> {
     for &p in &phases {
         check_phase(&s, p)?;
     }
+    check_output_dir(&a.out, "--out", &table_files(&phases))?;
+    let staging = Staging::new(&a.out, "--out")?;
     let backend = backend::select(choice)?;
     let tables = build_tables(&s, &phases, backend.as_ref(), choice == BackendChoice::Auto)?;
+    crate::interrupt::check()?;
     for t in &tables {
-        t.write(&a.out)?;
+        t.write(staging.path())?;
     }
+    let staged: Vec<PathBuf> = table_files(&phases)
+        .iter()
+        .map(|f| staging.path().join(f))
+        .collect();
+    staging.commit(&staged)?;
     for t in &tables {
         let m = &t.meta;
         let o = &m.opt;
@@ -237,6 +271,7 @@ fn fmt_pos(p: [f64; 3]) -> String {
 }
 
 fn info_cmd() -> Result<()> {
+    crate::backend::gpu::check_env()?;
     let adapters = crate::backend::gpu::adapters_report();
     if adapters.is_empty() {
         say!("no GPU adapter found (install a Vulkan or GL driver; see scripts/setup.sh)");
@@ -265,6 +300,9 @@ fn bench_cmd(a: BenchArgs) -> Result<()> {
         "gpu" => vec![BackendChoice::Gpu],
         b => bail!("unknown --backend {b:?}: expected gpu, cpu or all"),
     };
+    if a.backend != "cpu" {
+        crate::backend::gpu::check_env()?;
+    }
     let p = crate::placement::Placements::new(&s);
     let users = crate::mobility::phase_users(&s, a.phase);
     let g = crate::phase::Phase::new(&s, a.phase, &users, false, Some(&p));
@@ -342,13 +380,16 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
     use crate::agents::train::{train, write_training, Method};
     let s = load_scenario(&a.scenario)?;
     let methods = Method::parse_list(&a.method)?;
+    check_output_dir(&a.out, "--out", &crate::reproduce::training_files(&methods))?;
     let hash = s.model_hash();
     let tables = (0..s.phases.count)
         .map(|p| PhaseTable::read(&a.tables, p, Some(&hash)))
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
+    let staging = Staging::new(&a.out, "--out")?;
     let training = train(&s, &tables, &methods, a.seeds)?;
-    write_training(&a.out, &training)?;
+    let staged = write_training(staging.path(), &training)?;
+    staging.commit(&staged)?;
     let report = &training.report;
     say!(
         "trained {} method(s) × {} seeds in {:.2} s",

@@ -33,6 +33,26 @@ pub enum Error {
     /// Bad options to a command (seeds, methods, iterations…).
     #[error("{0}")]
     Invalid(String),
+    /// An output path skyhaul will not write: it is not a regular file (or a folder where a
+    /// folder is wanted), or its folder cannot be one. `what` names the option or "output".
+    #[error("{what} {}: {problem}", path.display())]
+    Output {
+        what: String,
+        path: PathBuf,
+        problem: String,
+    },
+    /// An environment variable holds a value skyhaul does not accept.
+    #[error("environment variable {var}={value:?}: {expected}")]
+    Env {
+        var: &'static str,
+        value: String,
+        expected: String,
+    },
+    /// SIGINT, SIGTERM or SIGHUP arrived (`interrupt`); nothing was renamed into place.
+    #[error(
+        "interrupted by {signal}: stopped; temporary files removed, the outputs left as they were"
+    )]
+    Interrupted { signal: String },
 }
 
 /// Library result.
@@ -52,6 +72,15 @@ impl Error {
         Error::InFile {
             path: path.to_path_buf(),
             inner: Box::new(self),
+        }
+    }
+
+    /// Whether this is `Interrupted`, also inside `InFile`.
+    pub fn is_interrupted(&self) -> bool {
+        match self {
+            Error::Interrupted { .. } => true,
+            Error::InFile { inner, .. } => inner.is_interrupted(),
+            _ => false,
         }
     }
 

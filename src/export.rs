@@ -1,21 +1,35 @@
 //! CSV exports: a phase's users, cells and candidates (`skyhaul scenario export`) and the
 //! link calculator (`skyhaul links`) researchers use to calibrate against other simulators.
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use crate::antenna::{sector_gain_dbi, Sector};
 use crate::error::{Error, Result};
-use crate::io::write_csv as csv_file;
+use crate::io::{check_output_dir, open_input, write_atomic_with, write_csv as csv_file, Staging};
 use crate::layout::macro_cells;
 use crate::mobility::phase_users;
 use crate::placement::Placements;
 use crate::propagation::link_loss;
 use crate::scenario::Scenario;
 
-/// Writes users.csv, cells.csv and candidates.csv of `phase` into `dir`; returns the paths.
+/// The files `export` writes into its folder.
+pub const EXPORT_FILES: [&str; 3] = ["users.csv", "cells.csv", "candidates.csv"];
+
+/// Writes users.csv, cells.csv and candidates.csv of `phase` into `dir`, all three or none
+/// (through a staging folder); returns the paths.
 pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
+    let files: Vec<PathBuf> = EXPORT_FILES.iter().map(PathBuf::from).collect();
+    check_output_dir(dir, "--dir", &files)?;
+    let staging = Staging::new(dir, "--dir")?;
+    let staged = write_export(s, phase, staging.path())?;
+    staging.commit(&staged)
+}
+
+/// `export` into `dir` itself.
+fn write_export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
     let users = phase_users(s, phase);
     let rows = users
         .iter()
@@ -31,7 +45,7 @@ pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
             ]
         })
         .collect();
-    let up = dir.join("users.csv");
+    let up = dir.join(EXPORT_FILES[0]);
     csv_file(&up, &["id", "x", "y", "z", "mc", "region", "team"], rows)?;
     // All 21 macro cells; the failed centre site's are marked so the map can show them.
     let rows = macro_cells(s, true)
@@ -51,7 +65,7 @@ pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
             ]
         })
         .collect();
-    let cp = dir.join("cells.csv");
+    let cp = dir.join(EXPORT_FILES[1]);
     csv_file(
         &cp,
         &[
@@ -79,74 +93,173 @@ pub fn export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> {
             ]
         })
         .collect();
-    let kp = dir.join("candidates.csv");
+    let kp = dir.join(EXPORT_FILES[2]);
     csv_file(&kp, &["uav", "x", "y", "z"], rows)?;
     Ok(vec![up, cp, kp])
 }
 
+/// The input columns of `links`, in the order they are read.
 const LINK_INPUT: [&str; 6] = ["bs_x", "bs_y", "bs_h", "ut_x", "ut_y", "ut_h"];
+/// The optional sector columns, given together.
+const LINK_SECTOR: [&str; 2] = ["az_deg", "downtilt_deg"];
+/// The output columns after the input's.
+const LINK_OUTPUT: [&str; 6] = ["d2d", "d3d", "p_los", "pl_los_db", "pl_nlos_db", "pl_db"];
+
+/// Largest |x| and |y| a `links` row may give [m]: 1 000 km, far beyond any cell yet small
+/// enough that every distance and path loss is a finite f64.
+pub const LINK_MAX_COORD_M: f64 = 1e6;
+/// Largest antenna height a `links` row may give [m] (heights are above 0).
+pub const LINK_MAX_HEIGHT_M: f64 = 1e4;
+/// Longest line of a `links` input [bytes]: a row of eight numbers is far shorter; a file
+/// without line breaks is refused at this length instead of being buffered whole.
+pub const LINK_MAX_LINE: usize = 64 * 1024;
+/// Sector azimuth range [deg].
+pub const LINK_AZIMUTH_DEG: (f64, f64) = (-360.0, 360.0);
+/// Sector downtilt range [deg].
+pub const LINK_DOWNTILT_DEG: (f64, f64) = (-90.0, 90.0);
+
+/// Column positions of a `links` input.
+struct LinkColumns {
+    /// Of `LINK_INPUT`, in its order.
+    ends: [usize; 6],
+    /// Of `LINK_SECTOR`, when given.
+    sector: Option<[usize; 2]>,
+}
+
+/// Checks a `links` header: every column known, none twice, the six end columns present,
+/// the sector columns both or neither.
+fn link_columns(hdr: &[String]) -> std::result::Result<LinkColumns, String> {
+    let known = || {
+        format!(
+            "the columns are {} and, optionally and together, {}",
+            LINK_INPUT.join(","),
+            LINK_SECTOR.join(",")
+        )
+    };
+    for (i, h) in hdr.iter().enumerate() {
+        if !LINK_INPUT.contains(&h.as_str()) && !LINK_SECTOR.contains(&h.as_str()) {
+            return Err(format!("unknown column `{h}`: {}", known()));
+        }
+        if hdr[..i].contains(h) {
+            return Err(format!("column `{h}` appears twice"));
+        }
+    }
+    let col = |name: &str| hdr.iter().position(|h| h == name);
+    let mut ends = [0; 6];
+    for (e, name) in ends.iter_mut().zip(LINK_INPUT) {
+        *e = col(name).ok_or_else(|| format!("missing column `{name}`: {}", known()))?;
+    }
+    let sector = match (col(LINK_SECTOR[0]), col(LINK_SECTOR[1])) {
+        (Some(a), Some(t)) => Some([a, t]),
+        (None, None) => None,
+        _ => return Err("az_deg and downtilt_deg go together".into()),
+    };
+    Ok(LinkColumns { ends, sector })
+}
+
+/// The valid range of input column `name`: (low, high, whether low itself is excluded).
+fn link_range(name: &str) -> (f64, f64, bool) {
+    match name {
+        "bs_h" | "ut_h" => (0.0, LINK_MAX_HEIGHT_M, true),
+        "az_deg" => (LINK_AZIMUTH_DEG.0, LINK_AZIMUTH_DEG.1, false),
+        "downtilt_deg" => (LINK_DOWNTILT_DEG.0, LINK_DOWNTILT_DEG.1, false),
+        _ => (-LINK_MAX_COORD_M, LINK_MAX_COORD_M, false),
+    }
+}
+
+/// The number in cell `c` of `rec`, refused unless finite and within its column's range.
+fn link_value(rec: &csv::StringRecord, c: usize, name: &str) -> std::result::Result<f64, String> {
+    let v = rec.get(c).unwrap_or("").trim();
+    let (lo, hi, open) = link_range(name);
+    let range = format!("{}{lo}, {hi}]", if open { "(" } else { "[" });
+    let unit = if name.ends_with("_deg") { "deg" } else { "m" };
+    match v.parse::<f64>() {
+        Ok(x) if x.is_finite() && (x > lo || (!open && x == lo)) && x <= hi => Ok(x),
+        Ok(x) if !x.is_finite() => Err(format!(
+            "`{name}` = {v} is not finite: valid {range} {unit}"
+        )),
+        Ok(_) => Err(format!(
+            "`{name}` = {v} is out of range: valid {range} {unit}"
+        )),
+        Err(_) => Err(format!(
+            "`{name}` is not a number: {v:?} (valid {range} {unit})"
+        )),
+    }
+}
 
 /// Evaluates every link of `input` (columns bs_x,bs_y,bs_h,ut_x,ut_y,ut_h and optionally
-/// az_deg,downtilt_deg) with the scenario's profile, carrier and antenna; writes `out` with
-/// d2d,d3d,p_los,pl_los_db,pl_nlos_db,pl_db (and gain_dbi with a sector). Returns the count.
+/// az_deg,downtilt_deg; see `link_range` for each one's valid range) with the scenario's
+/// profile, carrier and antenna; writes `out` with the input columns then
+/// d2d,d3d,p_los,pl_los_db,pl_nlos_db,pl_db (and gain_dbi with a sector). Rows stream from
+/// the input to the output one at a time (memory does not grow with the row count); a bad
+/// row anywhere leaves `out` as it was. Returns the count.
 pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
     let bad = |m: String| Error::Links(m).in_file(input);
-    let mut rd = csv::Reader::from_path(input).map_err(|e| bad(e.to_string()))?;
+    let mut rd = csv::Reader::from_reader(open_input(input, "--input", LINK_MAX_LINE)?);
+    if let (Ok(a), Ok(b)) = (std::fs::canonicalize(input), std::fs::canonicalize(out)) {
+        if a == b {
+            return Err(Error::Invalid(format!(
+                "--out {} is the --input file; write the links elsewhere",
+                out.display()
+            )));
+        }
+    }
     let hdr: Vec<String> = rd
         .headers()
         .map_err(|e| bad(e.to_string()))?
         .iter()
         .map(|h| h.trim().to_string())
         .collect();
-    let col = |name: &str| hdr.iter().position(|h| h == name);
-    let mut idx = Vec::new();
-    for name in LINK_INPUT {
-        idx.push(col(name).ok_or_else(|| bad(format!("missing column `{name}`")))?);
-    }
-    let sector = match (col("az_deg"), col("downtilt_deg")) {
-        (Some(a), Some(t)) => Some((a, t)),
-        (None, None) => None,
-        _ => return Err(bad("az_deg and downtilt_deg go together".into())),
-    };
-    let mech = s.mechanical_tilt();
-    let mut rows = Vec::new();
-    for (i, rec) in rd.records().enumerate() {
-        let rec = rec.map_err(|e| bad(e.to_string()))?;
-        let num = |c: usize, name: &str| -> Result<f64> {
-            let v = rec.get(c).unwrap_or("").trim();
-            v.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| bad(format!("row {}: `{name}` is not a number: {v:?}", i + 1)))
-        };
-        let v: Vec<f64> = idx
-            .iter()
-            .zip(LINK_INPUT)
-            .map(|(c, n)| num(*c, n))
-            .collect::<Result<_>>()?;
-        let (bs, ut) = (DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5]));
-        let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, bs, ut);
-        let mut row: Vec<String> = rec.iter().map(str::to_string).collect();
-        row.extend(
-            [l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db]
-                .iter()
-                .map(|x| x.to_string()),
-        );
-        if let Some((a, t)) = sector {
-            let sec = Sector {
-                azimuth_deg: num(a, "az_deg")?,
-                downtilt_deg: num(t, "downtilt_deg")?,
-            };
-            row.push(sector_gain_dbi(&s.antenna, sec, bs, ut, mech).to_string());
-        }
-        rows.push(row);
-    }
+    let cols = link_columns(&hdr).map_err(bad)?;
     let mut header: Vec<&str> = hdr.iter().map(String::as_str).collect();
-    header.extend(["d2d", "d3d", "p_los", "pl_los_db", "pl_nlos_db", "pl_db"]);
-    if sector.is_some() {
+    header.extend(LINK_OUTPUT);
+    if cols.sector.is_some() {
         header.push("gain_dbi");
     }
-    let n = rows.len();
-    csv_file(out, &header, rows)?;
-    Ok(n)
+    let mech = s.mechanical_tilt();
+    write_atomic_with(out, |w| {
+        let wr = |e: csv::Error| Error::io(format!("writing {}", out.display()), e.into());
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(&header).map_err(wr)?;
+        let mut rec = csv::StringRecord::new();
+        let mut row: Vec<f64> = Vec::with_capacity(LINK_OUTPUT.len() + 1);
+        let mut cell = String::new();
+        let mut n = 0;
+        while rd.read_record(&mut rec).map_err(|e| bad(e.to_string()))? {
+            let line = rec.position().map_or(n + 2, |p| p.line() as usize);
+            let at = |m: String| bad(format!("row {} (line {line}): {m}", n + 1));
+            let mut v = [0.0; 6];
+            for ((x, &c), name) in v.iter_mut().zip(&cols.ends).zip(LINK_INPUT) {
+                *x = link_value(&rec, c, name).map_err(at)?;
+            }
+            let (bs, ut) = (DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5]));
+            let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, bs, ut);
+            row.clear();
+            row.extend([l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db]);
+            if let Some([a, t]) = cols.sector {
+                let sec = Sector {
+                    azimuth_deg: link_value(&rec, a, LINK_SECTOR[0]).map_err(at)?,
+                    downtilt_deg: link_value(&rec, t, LINK_SECTOR[1]).map_err(at)?,
+                };
+                row.push(sector_gain_dbi(&s.antenna, sec, bs, ut, mech));
+            }
+            if let Some(i) = row.iter().position(|x| !x.is_finite()) {
+                let name = header.get(hdr.len() + i).unwrap_or(&"gain_dbi");
+                return Err(at(format!("`{name}` would not be finite ({})", row[i])));
+            }
+            for cell in &rec {
+                c.write_field(cell).map_err(wr)?;
+            }
+            for x in &row {
+                cell.clear();
+                write!(cell, "{x}").expect("formatting into a String");
+                c.write_field(&cell).map_err(wr)?;
+            }
+            c.write_record(None::<&[u8]>).map_err(wr)?;
+            n += 1;
+        }
+        c.flush()
+            .map_err(|e| Error::io(format!("writing {}", out.display()), e))?;
+        Ok(n)
+    })
 }

@@ -63,8 +63,9 @@ pub mod plots;
 pub mod reproduce;
 pub mod stats;
 
-// Around it all: files, progress, the command line.
+// Around it all: files, interrupts, progress, the command line.
 pub mod cli;
+pub mod interrupt;
 pub mod io;
 pub mod progress;
 

@@ -244,6 +244,9 @@ pub fn run(env: &Env, scenario: &Scenario, method: Method, seed: usize) -> Vec<C
         runner.start_phase(&mut env, phase, n);
         let mut best: Option<Observation> = None;
         for iteration in 0..n {
+            if crate::interrupt::requested() {
+                return rows;
+            }
             let record = runner.iterate(&mut env);
             let better = |b: &Observation| team_reward(&record.obs.m) > team_reward(&b.m);
             if best.as_ref().is_none_or(better) {
@@ -291,6 +294,7 @@ pub fn train(
             (*m, SeedRun { seed: *s, rows }, t.elapsed().as_secs_f64())
         })
         .collect();
+    crate::interrupt::check()?;
     let iterations: Vec<usize> = (0..tables.len())
         .map(|p| phase_iterations(scenario, p))
         .collect();

@@ -50,6 +50,9 @@ impl Evaluator for CpuEvaluator {
         out.par_chunks_mut(CHUNK).enumerate().for_each_init(
             || Sweep::new(ph),
             |sweep, (ci, chunk)| {
+                if crate::interrupt::requested() {
+                    return;
+                }
                 for (j, row) in chunk.iter_mut().enumerate() {
                     *row = sweep.evaluate(&global_candidates(p, ci * CHUNK + j));
                 }
@@ -58,6 +61,7 @@ impl Evaluator for CpuEvaluator {
                 progress(d);
             },
         );
+        crate::interrupt::check()?;
         Ok(out)
     }
 }

@@ -6,7 +6,8 @@
 //! (`figures`, a table of figure jobs over a shared `context::Context`), claims (`claims`),
 //! report (`report`, over the types of `summary`).
 //!
-//! Layout of the output folder (every file written atomically):
+//! Layout of the output folder (every file written atomically, all moved in together at the
+//! end of the run; see `reproduce`):
 //! - `tables/phase{P}.csv|json` — the phase tables (large; not committed);
 //! - `train/` — what `agents::write_training` writes: `<method>-curves.csv` (per seed and
 //!   iteration, large), `<method>-summary.csv`, `train-report.json`;
@@ -34,7 +35,7 @@ pub use summary::{Claim, Measured, ReproduceSummary, StageTime, Verdict};
 use crate::agents::{train, write_training, Method, Training};
 use crate::backend::{select, BackendChoice, Evaluator};
 use crate::error::{Error, Result};
-use crate::io::{write_atomic, write_csv};
+use crate::io::{check_output_dir, write_atomic, write_csv, Staging};
 use crate::oracle::build_tables;
 use crate::scenario::Scenario;
 use crate::table::PhaseTable;
@@ -84,7 +85,11 @@ impl ReproduceOptions {
     }
 }
 
-/// Runs the whole reproduction (tables, training, figures, claims, report) into `opts.out`.
+/// Runs the whole reproduction (tables, training, figures, claims, report) into `opts.out`,
+/// all or nothing: every output is checked before the work, the files are built in a
+/// staging folder next to `opts.out` (`io::Staging`) and moved in only once all are made,
+/// `summary.json` and `report.md` last. A failed or interrupted run leaves `opts.out` as it
+/// was; files in it that a run does not write (a hand-written README) are never touched.
 pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     let scenario = Scenario::resolve(&opts.scenario)?;
     if opts.seeds == 0 {
@@ -95,27 +100,37 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
             "reproduce needs decrl-ae-vas among the methods".into(),
         ));
     }
+    if opts.backend != BackendChoice::Cpu {
+        crate::backend::gpu::check_env()?;
+    }
+    check_output_dir(&opts.out, "--out", &promised_files(&scenario, opts))?;
     // Asked before anything is written: a rerun over a committed reference run rewrites
     // tracked files, which would otherwise read as uncommitted changes of the code.
     let commit = git_commit();
+    let staging = Staging::new(&opts.out, "--out")?;
+    let root = staging.path();
     let mut files = Vec::new();
     let mut stages = Vec::new();
 
     let t = Instant::now();
-    let tables = tables_stage(&scenario, opts, &mut files)?;
+    let tables = tables_stage(&scenario, opts, root, &mut files)?;
     stages.push(stage_time("tables", t));
 
     let t = Instant::now();
-    let training = train_stage(&scenario, &tables, opts, &mut files)?;
+    let training = train_stage(&scenario, &tables, opts, root, &mut files)?;
     stages.push(stage_time("train", t));
 
     let t = Instant::now();
     let ctx = Context::new(&scenario, &tables, &training)?;
-    files.extend(figures::write_figures(&ctx, &opts.out.join("figures"))?);
+    files.extend(figures::write_figures(&ctx, &root.join("figures"))?);
     stages.push(stage_time("figures", t));
 
     let t = Instant::now();
     let claims = claims::claims(&ctx);
+    let summary_path = root.join("summary.json");
+    let report_path = root.join("report.md");
+    files.push(summary_path.clone());
+    files.push(report_path.clone());
     let mut summary = ReproduceSummary {
         command: opts.command(),
         git_commit: commit,
@@ -130,12 +145,9 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         fallbacks: fallbacks(&tables),
         stages,
         claims,
-        files,
+        // Where the files will be once moved in.
+        files: files.iter().map(|f| staging.final_path(f)).collect(),
     };
-    let summary_path = opts.out.join("summary.json");
-    let report_path = opts.out.join("report.md");
-    summary.files.push(summary_path.clone());
-    summary.files.push(report_path.clone());
     // The report stage is timed up to the moment it is written; the time it takes to write
     // two small files is not in it.
     summary.stages.push(stage_time("report", t));
@@ -145,7 +157,50 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     })?;
     let text = report::report_markdown(&summary, &tables, &training.report);
     write_atomic(&report_path, |w| w.write_all(text.as_bytes()))?;
+    staging.commit(&files)?;
     Ok(summary)
+}
+
+/// Every file `reproduce` writes, relative to its output folder (checked before the work).
+pub fn promised_files(s: &Scenario, opts: &ReproduceOptions) -> Vec<PathBuf> {
+    let tables = Path::new("tables");
+    let mut files: Vec<PathBuf> = (0..s.phases.count)
+        .flat_map(|p| {
+            [
+                crate::table::csv_path(tables, p),
+                crate::table::json_path(tables, p),
+            ]
+        })
+        .collect();
+    files.extend(
+        training_files(&opts.methods)
+            .iter()
+            .map(|f| Path::new("train").join(f)),
+    );
+    files.push("final-placements.csv".into());
+    for job in &FIGURES {
+        for ext in ["svg", "png", "csv"] {
+            files.push(Path::new("figures").join(format!("{}.{ext}", job.stem)));
+        }
+    }
+    files.push("summary.json".into());
+    files.push("report.md".into());
+    files
+}
+
+/// The files `agents::write_training` writes for `methods`, relative to its folder.
+pub fn training_files(methods: &[Method]) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = methods
+        .iter()
+        .flat_map(|m| {
+            [
+                PathBuf::from(format!("{}-curves.csv", m.name())),
+                PathBuf::from(format!("{}-summary.csv", m.name())),
+            ]
+        })
+        .collect();
+    files.push("train-report.json".into());
+    files
 }
 
 fn stage_time(stage: &str, started: Instant) -> StageTime {
@@ -159,13 +214,15 @@ fn stage_time(stage: &str, started: Instant) -> StageTime {
 fn tables_stage(
     s: &Scenario,
     opts: &ReproduceOptions,
+    root: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<Vec<PhaseTable>> {
     let backend: Box<dyn Evaluator> = select(opts.backend)?;
-    let dir = opts.out.join("tables");
+    let dir = root.join("tables");
     let phases: Vec<usize> = (0..s.phases.count).collect();
     let auto = opts.backend == BackendChoice::Auto;
     let tables = build_tables(s, &phases, backend.as_ref(), auto)?;
+    crate::interrupt::check()?;
     for t in &tables {
         t.write(&dir)?;
         files.push(crate::table::csv_path(&dir, t.meta.phase));
@@ -179,6 +236,7 @@ fn train_stage(
     s: &Scenario,
     tables: &[PhaseTable],
     opts: &ReproduceOptions,
+    root: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<Training> {
     // `train` reports no progress; a ticking spinner at least shows the stage is alive.
@@ -186,8 +244,9 @@ fn train_stage(
     pb.enable_steady_tick(std::time::Duration::from_millis(200));
     let training = train(s, tables, &opts.methods, opts.seeds)?;
     pb.finish_and_clear();
-    files.extend(write_training(&opts.out.join("train"), &training)?);
-    let path = opts.out.join("final-placements.csv");
+    crate::interrupt::check()?;
+    files.extend(write_training(&root.join("train"), &training)?);
+    let path = root.join("final-placements.csv");
     write_final_placements(&path, &training)?;
     files.push(path);
     Ok(training)

@@ -1,9 +1,10 @@
 //! The one integration-test binary: real CLI runs in temp dirs, the README's examples as
-//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad inputs.
+//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad and hostile inputs.
 
 mod cli;
 mod golden;
 mod gpu;
+mod hostile;
 mod properties;
 mod readme;
 mod reproduce;

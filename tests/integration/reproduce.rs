@@ -12,7 +12,7 @@ use skyhaul::reproduce::{fmt_number, number_line, Measured, FIGURES};
 use skyhaul::table::PhaseTable;
 
 /// 8 × 8 × 12 = 768 placements, 120 users, 3 phases, 80 + 40 + 40 iterations.
-const REDUCED: &str = r#"
+pub const REDUCED: &str = r#"
 name = "reduced"
 [users]
 count = 120

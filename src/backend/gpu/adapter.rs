@@ -7,6 +7,7 @@ use std::sync::OnceLock;
 
 use crate::backend::cpu::CpuEvaluator;
 use crate::backend::Evaluator;
+use crate::error::{Error, Result};
 
 /// Environment variable restricting the wgpu backends: `vulkan`, `gl`, `vulkan|gl`, `all`.
 pub const BACKENDS_ENV: &str = "SKYHAUL_WGPU_BACKENDS";
@@ -86,21 +87,84 @@ pub(super) struct Probe {
     pub(super) adapters: Vec<(wgpu::Adapter, AdapterReport)>,
 }
 
+/// What `BACKENDS_ENV` accepts, for its error message.
+const BACKENDS_ACCEPTED: &str =
+    "expected vulkan (or vk), gl (or gles, opengl), all, or several joined by | or ,";
+
+/// The value of environment variable `var`; None when unset or empty (`VAR= skyhaul …`
+/// means unset), an error when it is not UTF-8.
+pub(super) fn env_value(var: &'static str, expected: &str) -> Result<Option<String>> {
+    match std::env::var(var) {
+        Ok(v) if v.trim().is_empty() => Ok(None),
+        Ok(v) => Ok(Some(v)),
+        Err(std::env::VarError::NotPresent) => Ok(None),
+        Err(std::env::VarError::NotUnicode(v)) => Err(Error::Env {
+            var,
+            value: v.to_string_lossy().into_owned(),
+            expected: expected.to_string(),
+        }),
+    }
+}
+
+/// The backends `BACKENDS_ENV` names, None when unset; an unknown name is an error that
+/// names the variable and what it accepts.
+pub(super) fn backends_setting() -> Result<Option<wgpu::Backends>> {
+    let Some(v) = env_value(BACKENDS_ENV, BACKENDS_ACCEPTED)? else {
+        return Ok(None);
+    };
+    let mut backends = wgpu::Backends::empty();
+    for b in v.split(['|', ',']) {
+        backends |= match b.trim().to_ascii_lowercase().as_str() {
+            "vulkan" | "vk" => wgpu::Backends::VULKAN,
+            "gl" | "gles" | "opengl" => wgpu::Backends::GL,
+            "all" => wgpu::Backends::all(),
+            other => {
+                return Err(Error::Env {
+                    var: BACKENDS_ENV,
+                    value: v.clone(),
+                    expected: format!("unknown backend {other:?}; {BACKENDS_ACCEPTED}"),
+                })
+            }
+        };
+    }
+    Ok(Some(backends))
+}
+
 /// The backends to probe, in turn: the env var's choice, or Vulkan and then GL only if
 /// Vulkan has no adapter (a second driver stack costs start-up time and adds nothing when
-/// Vulkan already answered).
+/// Vulkan already answered). A bad value probes nothing; `GpuEvaluator::new` and the
+/// commands refuse it first (`check_env`).
 fn backends_from_env() -> Vec<wgpu::Backends> {
-    match std::env::var(BACKENDS_ENV) {
-        Ok(v) => vec![v
-            .split(['|', ','])
-            .map(|b| match b.trim().to_ascii_lowercase().as_str() {
-                "vulkan" | "vk" => wgpu::Backends::VULKAN,
-                "gl" | "gles" | "opengl" => wgpu::Backends::GL,
-                "all" => wgpu::Backends::all(),
-                _ => wgpu::Backends::empty(),
-            })
-            .fold(wgpu::Backends::empty(), |a, b| a | b)],
-        Err(_) => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
+    match backends_setting() {
+        Ok(Some(b)) => vec![b],
+        Ok(None) => vec![wgpu::Backends::VULKAN, wgpu::Backends::GL],
+        Err(_) => vec![wgpu::Backends::empty()],
+    }
+}
+
+/// Sets `XDG_RUNTIME_DIR` to a private folder when it is unset or empty: Mesa's drivers
+/// print "error: XDG_RUNTIME_DIR is invalid or not set in the environment." on every adapter
+/// probe without it (headless machines, batch jobs, containers). The folder is
+/// `skyhaul-runtime-<uid>` in the temporary folder, made with mode 0700 and kept for later
+/// runs (one per user, as Qt does with `runtime-<user>`), so that no run, not even a killed
+/// one, leaves a folder of its own behind. It is used only if it is a real folder (not a
+/// symlink) of this user that no one else may enter; otherwise the variable stays unset.
+/// Call before any other thread starts: changing the environment races with threads reading
+/// it.
+pub fn private_runtime_dir() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    const VAR: &str = "XDG_RUNTIME_DIR";
+    if std::env::var_os(VAR).is_some_and(|v| !v.is_empty()) {
+        return;
+    }
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    let dir = std::env::temp_dir().join(format!("skyhaul-runtime-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    let private = std::fs::symlink_metadata(&dir)
+        .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0);
+    if private {
+        std::env::set_var(VAR, &dir);
     }
 }
 
@@ -200,7 +264,7 @@ pub(super) fn no_adapter() -> String {
 
 /// Whether the best adapter may run `--backend gpu`, or with `hardware_only` `auto`, which
 /// refuses software adapters.
-pub(super) fn usable(hardware_only: bool) -> Result<(), String> {
+pub(super) fn usable(hardware_only: bool) -> std::result::Result<(), String> {
     match probe().adapters.first() {
         None => Err(no_adapter()),
         Some((_, r)) if hardware_only && !r.hardware => Err(format!(

@@ -25,11 +25,41 @@ mod links;
 pub mod shaders;
 pub mod types;
 
-pub use adapter::{adapters_report, auto_would_use, AdapterReport, BACKENDS_ENV};
+pub use adapter::{
+    adapters_report, auto_would_use, private_runtime_dir, AdapterReport, BACKENDS_ENV,
+};
 pub use links::{LinkQuery, LinkResult};
 
 /// Environment variable capping placements per dispatch (tests of the chunking).
 pub const MAX_PLACEMENTS_ENV: &str = "SKYHAUL_GPU_MAX_PLACEMENTS";
+
+/// What `MAX_PLACEMENTS_ENV` accepts, for its error message.
+const MAX_PLACEMENTS_ACCEPTED: &str =
+    "expected a whole number of placements per dispatch, at least 1";
+
+/// Refuses a GPU environment knob (`BACKENDS_ENV`, `MAX_PLACEMENTS_ENV`) that holds a
+/// value it does not accept, naming the variable and the accepted values. `GpuEvaluator::new`
+/// calls it; so do the commands before `auto` could quietly fall back to the CPU.
+pub fn check_env() -> Result<()> {
+    adapter::backends_setting()?;
+    max_placements_setting()?;
+    Ok(())
+}
+
+/// The cap `MAX_PLACEMENTS_ENV` sets, None when unset.
+fn max_placements_setting() -> Result<Option<usize>> {
+    let Some(v) = adapter::env_value(MAX_PLACEMENTS_ENV, MAX_PLACEMENTS_ACCEPTED)? else {
+        return Ok(None);
+    };
+    match v.trim().parse::<usize>() {
+        Ok(n) if n > 0 => Ok(Some(n)),
+        _ => Err(Error::Env {
+            var: MAX_PLACEMENTS_ENV,
+            value: v,
+            expected: MAX_PLACEMENTS_ACCEPTED.into(),
+        }),
+    }
+}
 
 /// The wgpu evaluator.
 #[derive(Debug, Clone)]
@@ -42,12 +72,10 @@ impl GpuEvaluator {
     /// A GPU evaluator on the best adapter wgpu finds; with `hardware_only` (`auto`), refuses
     /// software adapters, which are slower than the rayon path for this work.
     pub fn new(hardware_only: bool) -> Result<Self> {
+        let max_per_dispatch = max_placements_setting()?;
+        adapter::backends_setting()?;
         adapter::usable(hardware_only).map_err(Error::Gpu)?;
         context().map_err(Error::Gpu)?;
-        let max_per_dispatch = std::env::var(MAX_PLACEMENTS_ENV)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .filter(|n| *n > 0);
         Ok(GpuEvaluator { max_per_dispatch })
     }
 
@@ -111,6 +139,7 @@ impl GpuEvaluator {
         let mut rows = Vec::with_capacity(total);
         let mut first = 0;
         while first < total {
+            crate::interrupt::check()?;
             let n = chunk.min(total - first);
             let mut params = inputs.params;
             params.first = first as u32;

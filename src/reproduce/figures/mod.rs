@@ -69,6 +69,7 @@ pub fn write_figures(ctx: &Context<'_>, dir: &Path) -> Result<Vec<PathBuf>> {
     let pb = crate::progress::bar(FIGURES.len() as u64, "figures");
     let mut files = Vec::new();
     for job in &FIGURES {
+        crate::interrupt::check()?;
         let out = (job.make)(ctx)?;
         let csv = dir.join(format!("{}.csv", job.stem));
         out.csv.write(&csv)?;
