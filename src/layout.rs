@@ -122,15 +122,24 @@ pub fn clear_of_sites(s: &Scenario, p: DVec2) -> bool {
         .all(|q| p.distance(*q) >= s.users.min_site_distance_m)
 }
 
-/// One uniform draw over the layout, clear of the sites (rejection sampling).
+/// Most draws of `uniform_user_point`: the bound on its work whatever the numbers. With
+/// `users.min_site_distance_m` below ISD/2 (validated) at least 5 % of the draws land
+/// (the layout is 59 % of the square drawn from, and at least 9 % of each cell is clear of
+/// its site), so this cap is never reached but for a scenario built in code with nonsense.
+pub const MAX_USER_DRAWS: usize = 1_000_000;
+
+/// One uniform draw over the layout, clear of the sites (rejection sampling); the last draw
+/// after `MAX_USER_DRAWS` misses.
 pub fn uniform_user_point(s: &Scenario, rng: &mut impl Rng) -> DVec2 {
     let half = s.layout.isd_m * 1.6;
-    loop {
-        let p = DVec2::new(rng.random_range(-half..half), rng.random_range(-half..half));
+    let mut p = DVec2::ZERO;
+    for _ in 0..MAX_USER_DRAWS {
+        p = DVec2::new(rng.random_range(-half..half), rng.random_range(-half..half));
         if in_layout(s, p) && clear_of_sites(s, p) {
             return p;
         }
     }
+    p
 }
 
 /// A uniform point in a disc of `radius` around `centre` [m].

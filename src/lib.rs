@@ -46,6 +46,7 @@ pub mod propagation;
 pub mod simd;
 
 // Per phase, then per placement.
+pub mod degenerate;
 pub mod kpi;
 pub mod link;
 pub mod phase;

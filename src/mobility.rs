@@ -7,7 +7,7 @@ use rand::Rng;
 
 use crate::layout::{clear_of_sites, mc_region, uniform_in_disc, uniform_user_point, UAVS};
 use crate::rng::stream;
-use crate::scenario::Scenario;
+use crate::scenario::schema::Scenario;
 
 /// One user in one phase.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,19 +62,27 @@ pub fn phase_users(s: &Scenario, phase: usize) -> Vec<User> {
     users
 }
 
-/// Radius of the disc the team centres roam, so that members stay in the MC area [m].
-fn roam_radius(s: &Scenario) -> f64 {
-    s.mc_area.radius_m - s.teams.member_radius_m
-}
+/// Most waypoint legs `team_centre` walks: the bound on its work whatever the numbers. A
+/// validated scenario walks at most `keys::MAX_WALK_RADII` roaming radii, about 1 100 legs
+/// of 0.905 radii on average, so it never comes near; a scenario built in code past that
+/// stops at the waypoint it reached.
+pub const MAX_WAYPOINT_LEGS: usize = 100_000;
 
 /// A team centre at the time of `phase` [m]: a random waypoint walk at the team speed.
 pub fn team_centre(s: &Scenario, team: usize, phase: usize) -> DVec2 {
+    walk(s, team, phase).0
+}
+
+/// The walk of `team_centre`: where it ends and how many waypoints it reached.
+fn walk(s: &Scenario, team: usize, phase: usize) -> (DVec2, usize) {
     let mut rng = stream(s.seed, "team-waypoints", &[team as u64]);
-    let r = roam_radius(s);
+    let r = s.roam_radius_m();
     let mut pos = uniform_in_disc(&mut rng, DVec2::ZERO, r);
     let mut target = uniform_in_disc(&mut rng, DVec2::ZERO, r);
-    let mut left = s.teams.speed_kmh / 3.6 * s.phases.interval_s * phase as f64;
-    while left > 0.0 {
+    let mut left = s.walk_distance_m(phase);
+    let mut legs = 0;
+    // `left > 0.0` is false for NaN too: a walk of unknown length goes nowhere.
+    while legs < MAX_WAYPOINT_LEGS && left > 0.0 {
         let d = pos.distance(target);
         if d > left {
             pos += (target - pos) * (left / d);
@@ -83,8 +91,9 @@ pub fn team_centre(s: &Scenario, team: usize, phase: usize) -> DVec2 {
         left -= d;
         pos = target;
         target = uniform_in_disc(&mut rng, DVec2::ZERO, r);
+        legs += 1;
     }
-    pos
+    (pos, legs)
 }
 
 /// A member around its team centre, redrawn until it keeps the minimum site distance; after
@@ -131,5 +140,49 @@ impl McGroups {
             g.start[r as usize] = g.users.len();
         }
         g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::keys::MAX_WALK_RADII;
+
+    #[test]
+    fn the_longest_valid_walk_takes_the_expected_legs_far_below_the_cap() {
+        // A leg joins two uniform points of a disc of radius r: mean 128·r/(45π) = 0.9054·r.
+        let mut s = Scenario::default();
+        let r = s.roam_radius_m();
+        s.phases.count = 11;
+        s.phases.interval_s = 0.999 * MAX_WALK_RADII * r / (s.teams.speed_kmh / 3.6 * 10.0);
+        assert!(s.validate().is_ok(), "{:?}", s.validate());
+        let want = MAX_WALK_RADII / (128.0 / (45.0 * std::f64::consts::PI));
+        for team in 0..s.teams.count {
+            let (pos, legs) = walk(&s, team, 10);
+            assert!(pos.length() <= r + 1e-9);
+            let ratio = legs as f64 / want;
+            assert!(
+                (0.9..1.1).contains(&ratio),
+                "{legs} legs, expected about {want:.0}"
+            );
+            assert!(legs < MAX_WAYPOINT_LEGS / 50);
+        }
+    }
+
+    #[test]
+    fn an_endless_walk_stops_at_the_cap_and_a_nan_walk_goes_nowhere() {
+        // Unvalidated numbers, as library code could build them: the walk is bounded.
+        let mut s = Scenario::default();
+        s.teams.speed_kmh = 1e12;
+        s.phases.interval_s = 1e15;
+        let (pos, legs) = walk(&s, 0, 1);
+        assert_eq!(legs, MAX_WAYPOINT_LEGS);
+        assert!(pos.length() <= s.roam_radius_m() + 1e-9);
+        s.teams.speed_kmh = f64::INFINITY;
+        assert_eq!(walk(&s, 0, 1).1, MAX_WAYPOINT_LEGS);
+        s.teams.speed_kmh = f64::NAN;
+        let (start, legs) = walk(&s, 0, 1);
+        assert_eq!(legs, 0);
+        assert_eq!(start, walk(&s, 0, 0).0);
     }
 }

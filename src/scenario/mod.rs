@@ -3,11 +3,15 @@
 //!
 //! A scenario file may be partial: every missing key takes the `paper` value, so a user can
 //! start from `skyhaul scenario show` and keep only what they change. Unknown keys are errors.
-//! Units are in each field's name (`_m`, `_db`, `_dbm`, `_deg`, `_hz`, `_s`, `_kmh`).
+//! Units are in each field's name (`_m`, `_db`, `_dbm`, `_deg`, `_hz`, `_s`, `_kmh`); every
+//! key's unit, range and meaning is in `keys` (docs/SCENARIO.md), and `scenario show` prints
+//! them as comments.
 
 use std::path::Path;
 
 pub mod agents;
+pub mod agents_ranges;
+pub mod keys;
 pub mod schema;
 mod validate;
 
@@ -18,7 +22,16 @@ pub use agents::AgentSettings;
 pub use schema::*;
 
 /// Heights above this are outside the UMa model (TR 36.777 UMa-AV would be needed) [m].
-pub const MAX_UAV_HEIGHT_M: f64 = 22.5;
+pub const MAX_UAV_HEIGHT_M: f64 = keys::UMA_MAX_UT_HEIGHT_M;
+
+/// Every key a scenario file has: the model's, then `[agents]`.
+pub fn all_keys() -> Vec<keys::Key> {
+    keys::MODEL_KEYS
+        .iter()
+        .chain(agents_ranges::AGENT_KEYS)
+        .copied()
+        .collect()
+}
 
 impl Scenario {
     /// The built-in `paper` scenario: SPEC.md's defaults.
@@ -41,17 +54,44 @@ impl Scenario {
         Scenario::from_toml(&text).map_err(|e| e.in_file(path))
     }
 
-    /// Parses and validates a TOML document.
+    /// Parses and validates a TOML document. A value of the wrong type or shape is an error
+    /// naming the key by its dotted path, with its valid values.
     pub fn from_toml(text: &str) -> Result<Self> {
         let s: Scenario =
-            toml::from_str(text).map_err(|e| Error::Scenario(e.to_string().trim().to_string()))?;
+            serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.inner().to_string();
+                let inner = inner.trim();
+                if path == "." {
+                    return Error::Scenario(inner.to_string());
+                }
+                // `a.b[2]` is an item of the list `a.b`.
+                let key = path.split('[').next().unwrap_or(&path);
+                let problem = match keys::key(&all_keys(), key) {
+                    Some(k) => format!("{inner}; valid: {}", k.valid(None)),
+                    None => inner.to_string(),
+                };
+                Error::Field {
+                    field: path,
+                    problem,
+                }
+            })?;
         s.validate()?;
         Ok(s)
     }
 
-    /// The resolved scenario as TOML.
+    /// The resolved scenario as TOML, each key followed by a comment with its unit, valid
+    /// values and why (`keys`); it parses back to the same scenario.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).expect("a scenario always serialises")
+        let text = toml::to_string(self).expect("a scenario always serialises");
+        let root = toml::Value::try_from(self).expect("a scenario always serialises");
+        keys::annotate(&text, &all_keys(), &root)
+    }
+
+    /// The reference part of docs/SCENARIO.md, from the key tables and the `paper` defaults.
+    pub fn reference_markdown() -> String {
+        let defaults = toml::Value::try_from(Scenario::paper()).expect("paper serialises");
+        keys::reference_markdown(&all_keys(), &defaults)
     }
 
     /// SHA-256 of the model part of the scenario (everything but `agents`), hex.
@@ -79,11 +119,106 @@ impl Scenario {
     pub fn team_users(&self) -> usize {
         self.teams.count * self.teams.size
     }
+
+    /// Radius of the disc the team centres roam, so that members stay in the MC area [m].
+    pub fn roam_radius_m(&self) -> f64 {
+        self.mc_area.radius_m - self.teams.member_radius_m
+    }
+
+    /// Distance a team centre has walked by the time of `phase` (SPEC.md 2) [m].
+    pub fn walk_distance_m(&self, phase: usize) -> f64 {
+        self.teams.speed_kmh / 3.6 * self.phases.interval_s * phase as f64
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Dotted paths of every leaf (a value that is no table) of a TOML document.
+    fn leaves(v: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let p = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(v, &p, out);
+                }
+            }
+            _ => out.push(prefix.to_string()),
+        }
+    }
+
+    #[test]
+    fn every_key_has_a_range_and_every_range_a_key() {
+        let mut have = Vec::new();
+        leaves(
+            &toml::Value::try_from(Scenario::paper()).unwrap(),
+            "",
+            &mut have,
+        );
+        let mut listed: Vec<String> = all_keys().iter().map(|k| k.path.to_string()).collect();
+        let n = listed.len();
+        have.sort();
+        listed.sort();
+        listed.dedup();
+        assert_eq!(listed.len(), n, "a key is listed twice");
+        assert_eq!(have, listed);
+    }
+
+    #[test]
+    fn docs_scenario_md_holds_the_generated_reference() {
+        // UPDATE_SCENARIO_DOC=1 rewrites the generated part of the file instead of comparing.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/SCENARIO.md");
+        let (begin, end) = (
+            "<!-- generated from src/scenario/keys.rs: begin -->\n",
+            "<!-- generated from src/scenario/keys.rs: end -->",
+        );
+        let doc = std::fs::read_to_string(path).unwrap();
+        let (head, rest) = doc.split_once(begin).expect("begin marker");
+        let (_, tail) = rest.split_once(end).expect("end marker");
+        let want = format!("{head}{begin}{}{end}{tail}", Scenario::reference_markdown());
+        if std::env::var_os("UPDATE_SCENARIO_DOC").is_some() {
+            std::fs::write(path, &want).unwrap();
+            return;
+        }
+        assert!(
+            doc == want,
+            "docs/SCENARIO.md is not what src/scenario/keys.rs makes: rerun this test with \
+             UPDATE_SCENARIO_DOC=1"
+        );
+    }
+
+    #[test]
+    fn show_comments_every_key_and_still_round_trips() {
+        let mut p = Scenario::paper();
+        // Names that look like key lines, hold comment signs and quotes, and span lines.
+        for name in [
+            "a = b # c\nseed = 7\n\"\"\"",
+            "x = 1 '''\ny = 2",
+            "p = q # r",
+        ] {
+            p.name = name.into();
+            assert_eq!(Scenario::from_toml(&p.to_toml()).unwrap(), p);
+        }
+        let text = Scenario::paper().to_toml();
+        assert_eq!(Scenario::from_toml(&text).unwrap(), Scenario::paper());
+        let commented = text.lines().filter(|l| l.contains(" = ")).count();
+        assert!(commented >= all_keys().len(), "{text}");
+        for k in all_keys() {
+            let leaf = k.path.rsplit('.').next().unwrap();
+            assert!(
+                text.lines()
+                    .any(|l| l.starts_with(&format!("{leaf} = ")) && l.contains("  # ")),
+                "no comment for {}",
+                k.path
+            );
+        }
+        assert!(text.contains("carrier_ghz = 3.5  # [0.5, 100] GHz (TR 38.901 validity)"));
+    }
 
     #[test]
     fn paper_round_trips_through_toml() {

@@ -1,10 +1,20 @@
 //! The scenario's schema: every section of SPEC.md as a struct, and its `Default`, which is
 //! the built-in `paper` scenario (exactly SPEC.md's defaults). Pure data: loading, hashing
-//! and validation live in `scenario` (mod.rs) and `scenario::validate`.
+//! and validation live in `scenario` (mod.rs) and `scenario::validate`; every key's unit and
+//! valid range in `scenario::keys` (docs/SCENARIO.md).
 
-use serde::{Deserialize, Serialize};
+use serde::{de::Error as _, Deserialize, Deserializer, Serialize};
 
 use super::agents::AgentSettings;
+
+/// A fixed-length list as a file gives it: exactly `N` values, else an error naming the
+/// expected length (serde's own arrays would drop extra items without a word).
+fn exactly<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| D::Error::invalid_length(n, &format!("exactly {N} values").as_str()))
+}
 
 /// A whole scenario (SPEC.md sections 1-10).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +50,7 @@ pub struct Layout {
     /// Inter-site distance [m].
     pub isd_m: f64,
     /// Boresight azimuths of the three sectors of every site (macro and UAV) [deg].
+    #[serde(deserialize_with = "exactly")]
     pub sector_azimuths_deg: [f64; 3],
     /// Carrier frequency [GHz].
     pub carrier_ghz: f64,
@@ -262,10 +273,13 @@ pub struct Link {
     pub drop_threshold_db: f64,
     pub rate: RateModel,
     /// Truncated Shannon: attenuation α (DL, UL) [-].
+    #[serde(deserialize_with = "exactly")]
     pub truncated_attenuation: [f64; 2],
     /// Truncated Shannon: SINR below which the rate is 0 (DL, UL) [dB].
+    #[serde(deserialize_with = "exactly")]
     pub truncated_sinr_min_db: [f64; 2],
     /// Truncated Shannon: maximum efficiency (DL, UL) [bit/s/Hz].
+    #[serde(deserialize_with = "exactly")]
     pub truncated_max_bps_hz: [f64; 2],
 }
 

@@ -1,198 +1,131 @@
-//! Validation of a scenario: every field checked against its range, errors naming the field
-//! (`Error::Field`).
+//! Validation of a scenario: every key against its range in `keys::MODEL_KEYS` and
+//! `agents_ranges::AGENT_KEYS`, then the rules between keys (`keys::RULES`). Errors name the
+//! field and give the valid range or the rule (`Error::Field`).
 
+use glam::DVec2;
+use toml::Value;
+
+use super::agents_ranges::check_agent_ranges;
+use super::keys::{check_all, fmt_num, rule, MAX_WALK_RADII, MODEL_KEYS};
 use super::schema::{Profile, Scenario};
-use super::MAX_UAV_HEIGHT_M;
 use crate::error::{Error, Result};
+use crate::layout::{ground_points, in_layout};
 
 impl Scenario {
-    /// Checks every field; the error names the field and the problem.
+    /// Checks every field and every rule between fields; the error names the field, the
+    /// problem and the valid range.
     pub fn validate(&self) -> Result<()> {
-        let l = &self.layout;
-        positive("layout.isd_m", l.isd_m)?;
-        positive("layout.carrier_ghz", l.carrier_ghz)?;
-        positive("layout.bandwidth_hz", l.bandwidth_hz)?;
-        finite("layout.noise_psd_dbm_hz", l.noise_psd_dbm_hz)?;
-        non_negative("layout.noise_figure_db", l.noise_figure_db)?;
-        for (i, a) in l.sector_azimuths_deg.iter().enumerate() {
-            finite(&format!("layout.sector_azimuths_deg[{i}]"), *a)?;
-        }
-        positive("macro_bs.height_m", self.macro_bs.height_m)?;
-        finite("macro_bs.power_dbm", self.macro_bs.power_dbm)?;
-        in_range(
-            "macro_bs.downtilt_deg",
-            self.macro_bs.downtilt_deg,
-            -90.0,
-            90.0,
-        )?;
-        finite("uav.power_dbm", self.uav.power_dbm)?;
-        in_range("uav.downtilt_deg", self.uav.downtilt_deg, -90.0, 90.0)?;
-        finite(
-            "uav.backhaul_max_power_dbm",
-            self.uav.backhaul_max_power_dbm,
-        )?;
-        finite(
-            "uav.range_expansion_bias_db",
-            self.uav.range_expansion_bias_db,
-        )?;
-        finite("antenna.max_gain_dbi", self.antenna.max_gain_dbi)?;
-        positive("antenna.beamwidth_deg", self.antenna.beamwidth_deg)?;
-        non_negative(
-            "antenna.max_attenuation_db",
-            self.antenna.max_attenuation_db,
-        )?;
-        self.validate_users()?;
+        let root = Value::try_from(self).map_err(|e| field("seed", &e.to_string()))?;
+        check_all(MODEL_KEYS, &root)?;
+        self.validate_teams()?;
         self.validate_candidates()?;
-        self.validate_propagation()?;
-        self.validate_link()?;
+        self.validate_options()?;
+        self.validate_sums()?;
+        check_agent_ranges(&self.agents)?;
         self.agents.validate()?;
         Ok(())
     }
 
-    fn validate_users(&self) -> Result<()> {
-        let u = &self.users;
-        if u.count == 0 {
-            return Err(field("users.count", "must be at least 1"));
+    /// Team sizes against the user count, the member disc against the MC disc, and the
+    /// length of the team walks (which bounds the work of `mobility::team_centre`).
+    fn validate_teams(&self) -> Result<()> {
+        let t = &self.teams;
+        match t.count.checked_mul(t.size) {
+            Some(n) if n <= self.users.count => {}
+            _ => {
+                let got = format!(
+                    "teams.count × teams.size = {} × {} exceeds users.count = {}",
+                    t.count, t.size, self.users.count
+                );
+                return Err(broken("teams.count", &got));
+            }
         }
-        positive("users.height_m", u.height_m)?;
-        finite("users.max_power_dbm", u.max_power_dbm)?;
-        non_negative("users.min_site_distance_m", u.min_site_distance_m)?;
-        if u.min_site_distance_m >= self.layout.isd_m / 2.0 {
-            return Err(field(
-                "users.min_site_distance_m",
-                "must be below half the ISD",
-            ));
+        if t.count == 0 {
+            return Ok(());
         }
-        positive("mc_area.radius_m", self.mc_area.radius_m)?;
-        if self.team_users() > u.count {
-            return Err(field(
-                "teams.count",
-                &format!(
-                    "teams.count × teams.size = {} exceeds users.count = {}",
-                    self.team_users(),
-                    u.count
-                ),
-            ));
+        if t.member_radius_m >= self.mc_area.radius_m {
+            let got = format!(
+                "{} m is not below mc_area.radius_m = {} m",
+                fmt_num(t.member_radius_m),
+                fmt_num(self.mc_area.radius_m)
+            );
+            return Err(broken("teams.member_radius_m", &got));
         }
-        non_negative("teams.speed_kmh", self.teams.speed_kmh)?;
-        non_negative("teams.member_radius_m", self.teams.member_radius_m)?;
-        if self.teams.count > 0 && self.teams.member_radius_m >= self.mc_area.radius_m {
-            return Err(field(
-                "teams.member_radius_m",
-                "must be below mc_area.radius_m",
-            ));
+        let last = self.phases.count - 1;
+        let radii = self.walk_distance_m(last) / self.roam_radius_m();
+        if radii.is_nan() || radii > MAX_WALK_RADII {
+            let got = format!(
+                "by phase {last} a team centre walks {} m, {} roaming radii of {} m",
+                fmt_num(self.walk_distance_m(last)),
+                fmt_num(radii),
+                fmt_num(self.roam_radius_m())
+            );
+            return Err(broken("teams.speed_kmh", &got));
         }
-        if self.phases.count == 0 {
-            return Err(field("phases.count", "must be at least 1"));
-        }
-        non_negative("phases.interval_s", self.phases.interval_s)?;
         Ok(())
     }
 
     fn validate_candidates(&self) -> Result<()> {
         let c = &self.candidates;
+        for z in &c.z_m {
+            if *z <= self.users.height_m || *z >= self.macro_bs.height_m {
+                let got = format!(
+                    "{} m is not between users.height_m = {} m and macro_bs.height_m = {} m",
+                    fmt_num(*z),
+                    fmt_num(self.users.height_m),
+                    fmt_num(self.macro_bs.height_m)
+                );
+                return Err(broken("candidates.z_m", &got));
+            }
+        }
         for m in 0..3 {
             let g = c.grid(m);
-            axis(&format!("candidates.uav{}.x_m", m + 1), &g.x_m)?;
-            axis(&format!("candidates.uav{}.y_m", m + 1), &g.y_m)?;
-        }
-        axis("candidates.z_m", &c.z_m)?;
-        for z in &c.z_m {
-            if *z <= self.users.height_m {
-                return Err(field(
-                    "candidates.z_m",
-                    "every height must exceed users.height_m",
-                ));
-            }
-            if *z > MAX_UAV_HEIGHT_M {
-                return Err(field(
-                    "candidates.z_m",
-                    &format!(
-                        "height {z} m is above {MAX_UAV_HEIGHT_M} m, outside the UMa model \
-                         (TR 36.777 UMa-AV is not implemented)"
-                    ),
-                ));
+            for x in &g.x_m {
+                for y in &g.y_m {
+                    if !in_layout(self, DVec2::new(*x, *y)) {
+                        let got = format!(
+                            "point ({}, {}) m lies outside the layout",
+                            fmt_num(*x),
+                            fmt_num(*y)
+                        );
+                        let e = broken("candidates.uavN", &got);
+                        return Err(renamed(e, &format!("candidates.uav{}", m + 1)));
+                    }
+                }
             }
         }
-        non_negative("candidates.min_site_separation_m", c.min_site_separation_m)?;
         for m in 0..3 {
-            if crate::layout::ground_points(self, m).is_empty() {
-                return Err(field(
-                    "candidates.min_site_separation_m",
-                    &format!("the separation rule leaves UAV{} no candidate", m + 1),
-                ));
+            if ground_points(self, m).is_empty() {
+                let got = format!("it leaves UAV{} no candidate", m + 1);
+                return Err(broken("candidates.min_site_separation_m", &got));
             }
         }
         Ok(())
     }
 
-    fn validate_propagation(&self) -> Result<()> {
-        let p = &self.propagation;
-        non_negative("propagation.sigma_los_db", p.sigma_los_db)?;
-        non_negative("propagation.sigma_nlos_db", p.sigma_nlos_db)?;
-        if p.shadow_fading && p.profile != Profile::Tr38901 {
-            return Err(field(
-                "propagation.shadow_fading",
-                "shadow fading is part of profile \"38901\" only",
-            ));
+    /// Options that exist for profile `38901` only.
+    fn validate_options(&self) -> Result<()> {
+        let tr = self.propagation.profile == Profile::Tr38901;
+        if self.propagation.shadow_fading && !tr {
+            return Err(broken("propagation.shadow_fading", "it is on"));
         }
-        if self.antenna.mechanical_tilt && p.profile != Profile::Tr38901 {
-            return Err(field(
-                "antenna.mechanical_tilt",
-                "mechanical tilt is an option of profile \"38901\" only",
-            ));
+        if self.antenna.mechanical_tilt && !tr {
+            return Err(broken("antenna.mechanical_tilt", "it is on"));
         }
         Ok(())
     }
 
-    fn validate_link(&self) -> Result<()> {
+    /// The TDD fractions and the reward weights each sum to 1.
+    fn validate_sums(&self) -> Result<()> {
         let t = &self.tdd;
-        for (name, v) in [
-            ("tdd.dl1", t.dl1),
-            ("tdd.dl2", t.dl2),
-            ("tdd.ul1", t.ul1),
-            ("tdd.ul2", t.ul2),
-        ] {
-            in_range(name, v, 0.0, 1.0)?;
-        }
         let sum = t.dl1 + t.dl2 + t.ul1 + t.ul2;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field(
-                "tdd",
-                &format!("the four time fractions sum to {sum:.6}, not 1"),
-            ));
-        }
-        finite("power_control.p0_dbm", self.power_control.p0_dbm)?;
-        in_range("power_control.alpha", self.power_control.alpha, 0.0, 1.0)?;
-        finite("link.drop_threshold_db", self.link.drop_threshold_db)?;
-        for i in 0..2 {
-            positive(
-                &format!("link.truncated_attenuation[{i}]"),
-                self.link.truncated_attenuation[i],
-            )?;
-            finite(
-                &format!("link.truncated_sinr_min_db[{i}]"),
-                self.link.truncated_sinr_min_db[i],
-            )?;
-            positive(
-                &format!("link.truncated_max_bps_hz[{i}]"),
-                self.link.truncated_max_bps_hz[i],
-            )?;
+            return Err(broken("tdd", &format!("the four sum to {sum:.6}")));
         }
         let w = &self.reward;
-        for (name, v) in [
-            ("reward.drop", w.drop),
-            ("reward.p5", w.p5),
-            ("reward.p50", w.p50),
-        ] {
-            in_range(name, v, 0.0, 1.0)?;
-        }
         let sum = w.drop + w.p5 + w.p50;
         if (sum - 1.0).abs() > 1e-9 {
-            return Err(field(
-                "reward",
-                &format!("the weights sum to {sum:.6}, not 1"),
-            ));
+            return Err(broken("reward", &format!("the three sum to {sum:.6}")));
         }
         Ok(())
     }
@@ -205,50 +138,15 @@ fn field(name: &str, problem: &str) -> Error {
     }
 }
 
-fn finite(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be a finite number, got {v}")))
-    }
+/// A broken rule between keys: what was found, then the rule (`keys::RULES`).
+fn broken(name: &str, got: &str) -> Error {
+    field(name, &format!("{got}; the rule: {}", rule(name)))
 }
 
-fn positive(name: &str, v: f64) -> Result<()> {
-    finite(name, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be > 0, got {v}")))
+/// The error with another field name (one rule for the three UAV grids).
+fn renamed(e: Error, name: &str) -> Error {
+    match e {
+        Error::Field { problem, .. } => field(name, &problem),
+        e => e,
     }
-}
-
-fn non_negative(name: &str, v: f64) -> Result<()> {
-    finite(name, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be >= 0, got {v}")))
-    }
-}
-
-fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
-    finite(name, v)?;
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(field(name, &format!("must be in [{lo}, {hi}], got {v}")))
-    }
-}
-
-fn axis(name: &str, values: &[f64]) -> Result<()> {
-    if values.is_empty() {
-        return Err(field(name, "must list at least one value"));
-    }
-    for v in values {
-        finite(name, *v)?;
-    }
-    if values.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(field(name, "values must be strictly ascending"));
-    }
-    Ok(())
 }

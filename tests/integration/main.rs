@@ -1,9 +1,11 @@
 //! The one integration-test binary: real CLI runs in temp dirs, the README's examples as
-//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad inputs.
+//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad inputs and
+//! out-of-range scenario values.
 
 mod cli;
 mod golden;
 mod gpu;
 mod properties;
+mod ranges;
 mod readme;
 mod reproduce;

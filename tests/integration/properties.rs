@@ -1,9 +1,13 @@
 //! Property tests: no NaN or inf in any table cell for random scenarios, degenerate ones
-//! included; same seed → same users.
+//! included; same seed → same users; every key of a scenario pushed out of its range (or
+//! given a list of the wrong length, or a value of the wrong type) is an error naming that
+//! key, never a panic, and no text at all makes the parser panic.
 
 use proptest::prelude::*;
 use skyhaul::backend::cpu::CpuEvaluator;
 use skyhaul::oracle::build_phase;
+use skyhaul::scenario::all_keys;
+use skyhaul::scenario::keys::{Bound, Key, Kind, Range};
 use skyhaul::table::{PhaseTable, TableRow};
 use skyhaul::Scenario;
 
@@ -144,4 +148,172 @@ fn same_seed_same_users_other_seed_other_users() {
     assert_ne!(ua[0].pos, ub[0].pos);
     assert_eq!(ua.len(), 500);
     assert_eq!(ua.iter().filter(|u| u.team.is_some()).count(), 60);
+}
+
+/// A TOML number: Rust's shortest round-trip form is TOML's float syntax, but for the
+/// non-finite ones.
+fn toml_float(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// The number of an end on the `paper` scenario (the other keys keep their paper values).
+fn end(b: &Bound) -> f64 {
+    let paper = toml::Value::try_from(Scenario::paper()).unwrap();
+    b.end.value(&paper).unwrap()
+}
+
+/// A number outside `r`, `pick` choosing the side (the other one when `r` has no end
+/// there) and `step` (> 0) how far; None when `r` has no end at all. An open end is itself
+/// outside for half the picks; integers step by whole numbers.
+fn outside(r: &Range, pick: u8, step: f64, integer: bool) -> Option<f64> {
+    let sides = [
+        r.lo.map(|b| (end(&b), b.closed, true)),
+        r.hi.map(|b| (end(&b), b.closed, false)),
+    ];
+    let side = usize::from(pick % 2);
+    let (v, closed, below) = sides[side].or(sides[1 - side])?;
+    let d = if integer {
+        1.0 + step.floor()
+    } else if !closed && pick % 4 < 2 {
+        0.0
+    } else {
+        step * v.abs().max(1.0)
+    };
+    Some(if below { v - d } else { v + d })
+}
+
+/// An invalid value for key `k`: out of its range, a list of the wrong length or order, or
+/// a value of the wrong type; `how` picks which, `step` how far out.
+fn invalid_value(k: &Key, how: u8, step: f64) -> String {
+    let wrong_type = ["\"text\"", "true", "[1.0, 2.0]", "{ a = 1 }", "1979-05-27"];
+    let typed = |x: f64, int: bool| {
+        if int {
+            format!("{}", x as i64)
+        } else {
+            toml_float(x)
+        }
+    };
+    let number = |r: &Range, int: bool| -> String {
+        match how % 8 {
+            6 => wrong_type[(step as usize) % wrong_type.len()].to_string(),
+            7 if !int => ["nan", "inf", "-inf"][(step as usize) % 3].to_string(),
+            7 => "1.5".to_string(),
+            _ => outside(r, how, step, int)
+                .map(|x| typed(x, int))
+                .unwrap_or_else(|| wrong_type[0].to_string()),
+        }
+    };
+    match k.kind {
+        Kind::Real(r) => number(&r, false),
+        Kind::Int(r) => number(&r, true),
+        Kind::Fixed(n, r) => {
+            let inside = inside_value(&r);
+            match how % 4 {
+                0 => {
+                    // Any length but n.
+                    let len = (n + 1 + step as usize) % (2 * n + 4);
+                    let len = if len == n { n + 1 } else { len };
+                    format!("[{}]", vec![toml_float(inside); len].join(", "))
+                }
+                1 => {
+                    let mut v = vec![toml_float(inside); n];
+                    v[(step as usize) % n] = number(&r, false);
+                    format!("[{}]", v.join(", "))
+                }
+                _ => wrong_type[(step as usize) % 2].to_string(),
+            }
+        }
+        Kind::Ascending(r) | Kind::Ints(r) => {
+            let int = matches!(k.kind, Kind::Ints(_));
+            let inside = typed(inside_value(&r), int);
+            match how % 4 {
+                0 => "[]".to_string(),
+                1 if !int => format!("[{inside}, {inside}]"),
+                1 | 2 if outside(&r, how, step, int).is_some() => {
+                    format!("[{inside}, {}]", number(&r, int))
+                }
+                _ => wrong_type[(step as usize) % 2].to_string(),
+            }
+        }
+        Kind::Bool => ["1", "\"yes\"", "[true]"][(step as usize) % 3].to_string(),
+        Kind::Choice(_) => ["\"other\"", "3", "[\"paper\"]"][(step as usize) % 3].to_string(),
+        Kind::Text => ["3", "true", "[\"a\"]"][(step as usize) % 3].to_string(),
+    }
+}
+
+/// A value inside `r` (its paper-side middle, or next to its one end).
+fn inside_value(r: &Range) -> f64 {
+    match (r.lo.map(|b| end(&b)), r.hi.map(|b| end(&b))) {
+        (Some(a), Some(b)) => (a + b) / 2.0,
+        (Some(a), None) => a + 1.0,
+        (None, Some(b)) => b - 1.0,
+        (None, None) => 0.0,
+    }
+}
+
+/// `value` under `path` as a TOML document: `[section]` then `key = value`.
+fn document(path: &str, value: &str) -> String {
+    match path.rsplit_once('.') {
+        Some((table, key)) => format!("[{table}]\n{key} = {value}\n"),
+        None => format!("{path} = {value}\n"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #[test]
+    fn every_key_out_of_its_range_is_an_error_naming_it(
+        key in 0..all_keys().len(),
+        how in any::<u8>(),
+        step in prop_oneof![1e-9f64..1e-3, 1e-3f64..10.0, 10.0f64..1e12],
+    ) {
+        let k = all_keys()[key];
+        let toml = document(k.path, &invalid_value(&k, how, step));
+        match Scenario::from_toml(&toml) {
+            Ok(_) => panic!("accepted: {toml}"),
+            Err(e) => {
+                let e = e.to_string();
+                prop_assert!(e.contains(k.path), "{toml}: error does not name {}: {e}", k.path);
+            }
+        }
+    }
+
+    #[test]
+    fn no_text_makes_the_parser_panic(text in "\\PC{0,200}") {
+        let _ = Scenario::from_toml(&text);
+    }
+
+    #[test]
+    fn no_edit_of_the_shown_paper_makes_the_parser_panic(
+        at in 0usize..10_000,
+        cut in 0usize..40,
+        insert in "[=\\[\\]\"#.,0-9a-z_ \n-]{0,8}",
+    ) {
+        let shown = Scenario::paper().to_toml();
+        let at = at % shown.len();
+        let end = (at + cut).min(shown.len());
+        if shown.is_char_boundary(at) && shown.is_char_boundary(end) {
+            let text = format!("{}{insert}{}", &shown[..at], &shown[end..]);
+            let _ = Scenario::from_toml(&text);
+        }
+    }
+}
+
+#[test]
+fn every_key_has_an_invalid_value_the_generator_can_make() {
+    // The property above covers every key only if every key has values to refuse: each
+    // kind of key, pushed out in each way, is refused here once.
+    for k in all_keys() {
+        for how in 0..8u8 {
+            let toml = document(k.path, &invalid_value(&k, how, 2.5));
+            let e = Scenario::from_toml(&toml).expect_err(&toml).to_string();
+            assert!(e.contains(k.path), "{toml}: {e}");
+        }
+    }
 }
