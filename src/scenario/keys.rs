@@ -253,7 +253,7 @@ impl Range {
                 if hi.closed { "≤" } else { "<" },
                 hi.end.text(root)
             ),
-            (None, None) => "any finite number".to_string(),
+            (None, None) => "finite".to_string(),
         }
     }
 }
