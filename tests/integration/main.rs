@@ -1,10 +1,12 @@
 //! The one integration-test binary: real CLI runs in temp dirs, the README's examples as
-//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad and hostile inputs.
+//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad and hostile
+//! inputs, out-of-range scenario values.
 
 mod cli;
 mod golden;
 mod gpu;
 mod hostile;
 mod properties;
+mod ranges;
 mod readme;
 mod reproduce;
