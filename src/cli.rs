@@ -17,17 +17,30 @@ macro_rules! say {
         let _ = writeln!(std::io::stdout(), $($t)*);
     }};
 }
-use crate::oracle::{build_tables, check_phase};
+use crate::memory::{self, Limit};
+use crate::oracle::check_phase;
+use crate::oracle::stream::{shard_phase, stream_tables, StreamOptions, CHUNK_ROWS};
 use crate::scenario::Scenario;
-use crate::table::PhaseTable;
+use crate::table::shard::parse_shard;
+use crate::table::{Format, Output, PhaseTable, TableJson};
 
 /// UAV base-station placement over a disaster area: exhaustive IAB network evaluation and
 /// learning agents ("5G Network on Wings").
 #[derive(Debug, Parser)]
 #[command(name = "skyhaul", version, about)]
 pub struct Cli {
+    /// Refuse, before any work, a command estimated to hold more memory than this: bytes, or
+    /// a size such as 512M, 8G (powers of 1024). Default: half of the machine's memory.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory_limit)]
+    pub memory_limit: Option<String>,
     #[command(subcommand)]
     pub command: Command,
+}
+
+fn parse_memory_limit(s: &str) -> std::result::Result<String, String> {
+    crate::memory::parse_bytes(s)
+        .map(|_| s.to_string())
+        .map_err(|e| e.to_string())
 }
 
 #[derive(Debug, Subcommand)]
@@ -37,8 +50,10 @@ pub enum Command {
     Scenario(ScenarioCmd),
     /// Path loss, LOS probability and antenna gain of arbitrary links (CSV in, CSV out).
     Links(LinksArgs),
-    /// Evaluate every placement of one or all phases and write the tables.
+    /// Evaluate every placement of one or all phases and write the tables (or shards).
     Table(TableArgs),
+    /// Combine the shards of `table --shard` into the tables a single run writes.
+    Merge(MergeArgs),
     /// List the GPU adapters wgpu finds and which backend `auto` would use.
     Info,
     /// Time the table of a phase per backend and print placements per second.
@@ -106,6 +121,32 @@ pub struct TableArgs {
     /// auto, gpu or cpu.
     #[arg(long, default_value = "auto")]
     pub backend: String,
+    /// csv, parquet, or auto: CSV up to 2 000 000 rows, Parquet above.
+    #[arg(long, default_value = "auto")]
+    pub format: String,
+    /// Write only the K best rows by reward, with histograms of every column in the JSON.
+    #[arg(long, value_name = "K")]
+    pub top: Option<usize>,
+    /// Evaluate slice i of N (0 ≤ i < N) of the placements and write it as a shard for
+    /// `skyhaul merge`.
+    #[arg(long, value_name = "i/N", conflicts_with_all = ["top", "format"])]
+    pub shard: Option<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard JSONs (`phase{P}-shard{i}-of-{N}.json`) or folders holding them.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// csv, parquet, or auto: CSV up to 2 000 000 rows, Parquet above.
+    #[arg(long, default_value = "auto")]
+    pub format: String,
+    /// Write only the K best rows by reward, with histograms of every column in the JSON.
+    #[arg(long, value_name = "K")]
+    pub top: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -129,14 +170,16 @@ pub fn run() -> Result<()> {
     let cli = Cli::parse();
     crate::backend::gpu::private_runtime_dir();
     crate::interrupt::install().context("cannot install the SIGINT/SIGTERM handler")?;
+    let limit = memory::limit(cli.memory_limit.as_deref())?;
     match cli.command {
-        Command::Scenario(c) => scenario_cmd(c),
+        Command::Scenario(c) => scenario_cmd(c, &limit),
         Command::Links(a) => links_cmd(a),
-        Command::Table(a) => table_cmd(a),
+        Command::Table(a) => table_cmd(a, &limit),
+        Command::Merge(a) => merge_cmd(a, &limit),
         Command::Info => info_cmd(),
-        Command::Bench(a) => bench_cmd(a),
-        Command::Train(a) => train_cmd(a),
-        Command::Reproduce(a) => reproduce_cmd(a),
+        Command::Bench(a) => bench_cmd(a, &limit),
+        Command::Train(a) => train_cmd(a, &limit),
+        Command::Reproduce(a) => reproduce_cmd(a, &limit),
     }
 }
 
@@ -145,7 +188,7 @@ pub fn load_scenario(spec: &str) -> Result<Scenario> {
     Scenario::resolve(spec).with_context(|| format!("cannot use scenario {spec:?}"))
 }
 
-fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
+fn scenario_cmd(c: ScenarioCmd, limit: &Limit) -> Result<()> {
     match c {
         ScenarioCmd::Show { scenario } => {
             say!("{}", load_scenario(&scenario)?.to_toml().trim_end());
@@ -168,6 +211,7 @@ fn scenario_cmd(c: ScenarioCmd) -> Result<()> {
         } => {
             let s = load_scenario(&scenario)?;
             check_phase(&s, phase)?;
+            memory::export(&s).check(limit)?;
             let files = crate::export::export(&s, phase, &dir)?;
             for f in files {
                 say!("wrote {}", f.display());
@@ -201,20 +245,49 @@ fn parse_backend(s: &str) -> Result<BackendChoice> {
 }
 
 /// The table files of `phases`, relative to the output folder.
-fn table_files(phases: &[usize]) -> Vec<PathBuf> {
+/// The files `table` writes for `phases` in `output`, relative to `--out`.
+fn table_files(phases: &[usize], output: Output) -> Vec<PathBuf> {
     let none = std::path::Path::new("");
     phases
         .iter()
         .flat_map(|&p| {
             [
-                crate::table::csv_path(none, p),
+                PathBuf::from(crate::table::data_name(p, output)),
                 crate::table::json_path(none, p),
             ]
         })
         .collect()
 }
 
-fn table_cmd(a: TableArgs) -> Result<()> {
+/// The files `table --shard i/N` writes for `phases`, relative to `--out`.
+fn shard_files(phases: &[usize], (i, n): (usize, usize)) -> Vec<PathBuf> {
+    phases
+        .iter()
+        .flat_map(|&p| {
+            let name = crate::table::shard::shard_name(p, i, n);
+            [format!("{name}.kpis"), format!("{name}.json")].map(PathBuf::from)
+        })
+        .collect()
+}
+
+fn parse_format(f: &str) -> Result<Option<Format>> {
+    match f {
+        "auto" => Ok(None),
+        "csv" => Ok(Some(Format::Csv)),
+        "parquet" => Ok(Some(Format::Parquet)),
+        f => bail!("unknown --format {f:?}: expected csv, parquet or auto"),
+    }
+}
+
+/// The data file `--format` and `--top` ask for, for a table of `rows` rows.
+fn output_of(format: &str, top: Option<usize>, rows: usize) -> Result<Output> {
+    if top == Some(0) {
+        bail!("--top must be at least 1");
+    }
+    Ok(Output::choose(parse_format(format)?, top, rows))
+}
+
+fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     let choice = parse_backend(&a.backend)?;
     let phases: Vec<usize> = match (a.phase, a.all_phases) {
@@ -225,43 +298,143 @@ fn table_cmd(a: TableArgs) -> Result<()> {
     for &p in &phases {
         check_phase(&s, p)?;
     }
-    check_output_dir(&a.out, "--out", &table_files(&phases))?;
-    let staging = Staging::new(&a.out, "--out")?;
-    let backend = backend::select(choice)?;
-    let tables = build_tables(&s, &phases, backend.as_ref(), choice == BackendChoice::Auto)?;
-    crate::interrupt::check()?;
-    for t in &tables {
-        t.write(staging.path())?;
+    let chunk = CHUNK_ROWS;
+    if let Some(spec) = &a.shard {
+        let shard = parse_shard(spec)?;
+        memory::table(&s, Output::Full(Format::Csv), chunk, false).check(limit)?;
+        check_output_dir(&a.out, "--out", &shard_files(&phases, shard))?;
+        return shard_cmd(&s, &phases, shard, choice, &a.out);
     }
-    let staged: Vec<PathBuf> = table_files(&phases)
-        .iter()
-        .map(|f| staging.path().join(f))
-        .collect();
+    let n = crate::placement::Placements::new(&s).len();
+    let output = output_of(&a.format, a.top, n)?;
+    memory::table(&s, output, chunk, false).check(limit)?;
+    let files = table_files(&phases, output);
+    check_output_dir(&a.out, "--out", &files)?;
+    let staging = Staging::new(&a.out, "--out")?;
+    let opts = StreamOptions {
+        output,
+        keep_bytes: memory::keep_budget(&s, output, chunk, limit),
+        chunk,
+    };
+    let backend = backend::select(choice)?;
+    let auto = choice == BackendChoice::Auto;
+    let mut written = Vec::new();
+    stream_tables(
+        &s,
+        &phases,
+        backend.as_ref(),
+        auto,
+        &opts,
+        staging.path(),
+        &mut |m| written.push(m.clone()),
+    )?;
+    let staged: Vec<PathBuf> = files.iter().map(|f| staging.path().join(f)).collect();
     staging.commit(&staged)?;
-    for t in &tables {
-        let m = &t.meta;
-        let o = &m.opt;
-        say!(
-            "phase {}: {} placements in {:.3} s on {} ({}); Opt #{} reward {:.4} at ({}), ({}), ({})",
-            m.phase,
-            m.placements,
-            m.eval_seconds,
-            m.backend,
-            m.adapter,
-            o.index,
-            o.reward,
-            fmt_pos(o.pos[0]),
-            fmt_pos(o.pos[1]),
-            fmt_pos(o.pos[2])
-        );
-        if let Some(f) = &m.fallback {
-            say!("  note: {f}");
-        }
-        say!(
-            "  wrote {} and {}",
-            crate::table::csv_path(&a.out, m.phase).display(),
-            crate::table::json_path(&a.out, m.phase).display()
-        );
+    for m in &written {
+        print_table(m, &a.out);
+    }
+    Ok(())
+}
+
+/// The lines `table` and `merge` print for a table written into `dir`.
+fn print_table(t: &TableJson, dir: &std::path::Path) {
+    let m = &t.meta;
+    let o = &m.opt;
+    let pos: Vec<String> = o.pos.iter().map(|p| format!("({})", fmt_pos(*p))).collect();
+    say!(
+        "phase {}: {} placements in {:.3} s on {} ({}); Opt #{} reward {:.4} at {}",
+        m.phase,
+        m.placements,
+        m.eval_seconds,
+        m.backend,
+        m.adapter,
+        o.index,
+        o.reward,
+        pos.join(", ")
+    );
+    if let Some(f) = &m.fallback {
+        say!("  note: {f}");
+    }
+    let data = t
+        .file
+        .data
+        .as_ref()
+        .map_or(String::new(), |d| d.file.clone());
+    say!(
+        "  wrote {} and {}",
+        dir.join(data).display(),
+        crate::table::json_path(dir, m.phase).display()
+    );
+}
+
+fn shard_cmd(
+    s: &Scenario,
+    phases: &[usize],
+    shard: (usize, usize),
+    choice: BackendChoice,
+    out: &std::path::Path,
+) -> Result<()> {
+    let backend = backend::select(choice)?;
+    let auto = choice == BackendChoice::Auto;
+    let n = crate::placement::Placements::new(s).len();
+    let slice = crate::table::shard::slice(shard.0, shard.1, n);
+    let pb = crate::progress::bar((slice.len() * phases.len()) as u64, "shard");
+    for (i, &p) in phases.iter().enumerate() {
+        let base = (i * slice.len()) as u64;
+        let progress = |d: usize| pb.set_position(base + d as u64);
+        let m = shard_phase(
+            s,
+            p,
+            shard,
+            backend.as_ref(),
+            auto,
+            CHUNK_ROWS,
+            out,
+            &progress,
+        )?;
+        pb.suspend(|| {
+            say!(
+                "phase {} shard {}/{}: placements {}..{} of {} in {:.3} s on {} ({})",
+                m.phase,
+                m.shard,
+                m.shards,
+                m.start,
+                m.end,
+                m.placements,
+                m.eval_seconds,
+                m.backend,
+                m.adapter
+            );
+            if let Some(f) = &m.fallback {
+                say!("  note: {f}");
+            }
+            let name = crate::table::shard::shard_name(m.phase, m.shard, m.shards);
+            say!(
+                "  wrote {} and {}",
+                out.join(&m.file).display(),
+                out.join(format!("{name}.json")).display()
+            );
+        });
+    }
+    pb.finish_and_clear();
+    Ok(())
+}
+
+fn merge_cmd(a: MergeArgs, limit: &Limit) -> Result<()> {
+    let format = a.format.clone();
+    output_of(&format, a.top, 1)?;
+    let out_of = |rows: usize| output_of(&format, a.top, rows).expect("checked above");
+    if let Some(k) = a.top {
+        let part = memory::table_output(Output::Top(k, Format::Csv));
+        let e = memory::Estimate {
+            command: "merge".into(),
+            parts: vec![part],
+        };
+        e.check(limit)?;
+    }
+    let metas = crate::table::shard::merge(&a.shards, &a.out, out_of)?;
+    for m in &metas {
+        print_table(m, &a.out);
     }
     Ok(())
 }
@@ -288,9 +461,10 @@ fn info_cmd() -> Result<()> {
     Ok(())
 }
 
-fn bench_cmd(a: BenchArgs) -> Result<()> {
+fn bench_cmd(a: BenchArgs, limit: &Limit) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     check_phase(&s, a.phase)?;
+    memory::bench(&s).check(limit)?;
     if a.runs == 0 {
         bail!("--runs must be at least 1");
     }
@@ -376,10 +550,11 @@ pub struct ReproduceArgs {
     pub out: PathBuf,
 }
 
-fn train_cmd(a: TrainArgs) -> Result<()> {
+fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
     use crate::agents::train::{train, write_training, Method};
     let s = load_scenario(&a.scenario)?;
     let methods = Method::parse_list(&a.method)?;
+    memory::train(&s, methods.len(), a.seeds).check(limit)?;
     check_output_dir(&a.out, "--out", &crate::reproduce::training_files(&methods))?;
     let hash = s.model_hash();
     let tables = (0..s.phases.count)
@@ -421,7 +596,10 @@ fn train_cmd(a: TrainArgs) -> Result<()> {
     Ok(())
 }
 
-fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
+fn reproduce_cmd(a: ReproduceArgs, limit: &Limit) -> Result<()> {
+    let s = load_scenario(&a.scenario)?;
+    let methods = crate::agents::train::Method::all().len();
+    memory::reproduce(&s, methods, a.seeds).check(limit)?;
     let opts = crate::reproduce::ReproduceOptions {
         scenario: a.scenario,
         seeds: a.seeds,

@@ -68,6 +68,7 @@ pub mod stats;
 pub mod cli;
 pub mod interrupt;
 pub mod io;
+pub mod memory;
 pub mod progress;
 
 pub use error::{Error, Result};

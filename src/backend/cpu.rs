@@ -1,8 +1,12 @@
-//! The CPU backend: rayon over placements, each through `link::evaluate` in f64.
+//! The CPU backend: rayon over chunks of consecutive placements, each chunk through a
+//! `link::Sweep` in f64.
 
 use rayon::prelude::*;
 
-use super::Evaluator;
+use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::{Evaluator, PhaseEvaluator};
 use crate::error::Result;
 use crate::kpi::PlacementKpis;
 use crate::layout::UAVS;
@@ -38,26 +42,44 @@ impl Evaluator for CpuEvaluator {
         )
     }
 
-    fn evaluate_all(
-        &self,
-        ph: &Phase,
-        p: &Placements,
+    fn prepare<'a>(
+        &'a self,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
+        Ok(Box::new(CpuPhase { ph, p }))
+    }
+}
+
+/// A phase on the CPU: nothing to prepare, the gains are read where they are.
+struct CpuPhase<'a> {
+    ph: &'a Phase,
+    p: &'a Placements,
+}
+
+impl PhaseEvaluator for CpuPhase<'_> {
+    /// Chunks of `CHUNK` consecutive placements, one rayon task each, each through a `Sweep`
+    /// in index order.
+    fn evaluate_range(
+        &mut self,
+        range: Range<usize>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
-        let n = p.len();
-        let done = std::sync::atomic::AtomicUsize::new(0);
-        let mut out = vec![PlacementKpis::default(); n];
+        let (ph, p) = (self.ph, self.p);
+        super::check_range(&range, p)?;
+        let done = AtomicUsize::new(0);
+        let mut out = vec![PlacementKpis::default(); range.len()];
         out.par_chunks_mut(CHUNK).enumerate().for_each_init(
             || Sweep::new(ph),
             |sweep, (ci, chunk)| {
                 if crate::interrupt::requested() {
                     return;
                 }
+                let first = range.start + ci * CHUNK;
                 for (j, row) in chunk.iter_mut().enumerate() {
-                    *row = sweep.evaluate(&global_candidates(p, ci * CHUNK + j));
+                    *row = sweep.evaluate(&global_candidates(p, first + j));
                 }
-                let d =
-                    done.fetch_add(chunk.len(), std::sync::atomic::Ordering::Relaxed) + chunk.len();
+                let d = done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
                 progress(d);
             },
         );

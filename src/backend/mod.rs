@@ -4,6 +4,7 @@
 pub mod cpu;
 pub mod gpu;
 
+use std::ops::Range;
 use std::str::FromStr;
 
 use crate::error::{Error, Result};
@@ -11,12 +12,20 @@ use crate::kpi::PlacementKpis;
 use crate::phase::Phase;
 use crate::placement::Placements;
 
-/// Evaluates all placements of a phase.
+/// Evaluates the placements of a phase.
 pub trait Evaluator: Send + Sync {
     /// "cpu" or "gpu".
     fn name(&self) -> &'static str;
     /// What ran it: adapter name and kind, or the CPU thread count.
     fn adapter(&self) -> String;
+    /// Phase `ph` made ready for its placements `p`: what is done once per phase (the GPU's
+    /// upload of the phase's inputs) is done here, so that a table made range by range pays it
+    /// once.
+    fn prepare<'a>(
+        &'a self,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Box<dyn PhaseEvaluator + 'a>>;
     /// KPIs of every placement, in index order. `progress(done)` is called now and then with
     /// the number of placements finished.
     fn evaluate_all(
@@ -24,7 +33,34 @@ pub trait Evaluator: Send + Sync {
         ph: &Phase,
         p: &Placements,
         progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        self.prepare(ph, p)?.evaluate_range(0..p.len(), progress)
+    }
+}
+
+/// A phase prepared by `Evaluator::prepare`.
+pub trait PhaseEvaluator {
+    /// KPIs of placements `range` (indices of `Placements`), in index order; the numbers are
+    /// those `evaluate_all` gives for the same indices, whatever the range. `progress(done)`
+    /// counts the placements of the range finished.
+    fn evaluate_range(
+        &mut self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>>;
+}
+
+/// Fails unless `range` lies within the placements `p`.
+fn check_range(range: &Range<usize>, p: &Placements) -> Result<()> {
+    if range.start > range.end || range.end > p.len() {
+        return Err(Error::Invalid(format!(
+            "placements {}..{} requested of a phase with {}",
+            range.start,
+            range.end,
+            p.len()
+        )));
+    }
+    Ok(())
 }
 
 /// The `--backend` option.

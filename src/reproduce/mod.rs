@@ -224,7 +224,7 @@ fn tables_stage(
     let tables = build_tables(s, &phases, backend.as_ref(), auto)?;
     crate::interrupt::check()?;
     for t in &tables {
-        t.write(&dir)?;
+        t.write(&dir, &s.reward)?;
         files.push(crate::table::csv_path(&dir, t.meta.phase));
         files.push(crate::table::json_path(&dir, t.meta.phase));
     }

@@ -585,7 +585,9 @@ fn reward_normalises_each_column_and_applies_the_weights() {
 }
 
 /// A GPU backend that fails mid-run, as a lost device would.
-struct LostDevice;
+pub struct LostDevice;
+
+struct LostPhase;
 
 impl skyhaul::backend::Evaluator for LostDevice {
     fn name(&self) -> &'static str {
@@ -594,10 +596,19 @@ impl skyhaul::backend::Evaluator for LostDevice {
     fn adapter(&self) -> String {
         "test adapter".into()
     }
-    fn evaluate_all(
-        &self,
-        _ph: &Phase,
-        _p: &Placements,
+    fn prepare<'a>(
+        &'a self,
+        _ph: &'a Phase,
+        _p: &'a Placements,
+    ) -> skyhaul::Result<Box<dyn skyhaul::backend::PhaseEvaluator + 'a>> {
+        Ok(Box::new(LostPhase))
+    }
+}
+
+impl skyhaul::backend::PhaseEvaluator for LostPhase {
+    fn evaluate_range(
+        &mut self,
+        _range: std::ops::Range<usize>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> skyhaul::Result<Vec<PlacementKpis>> {
         progress(1);

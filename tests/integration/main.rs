@@ -10,3 +10,4 @@ mod properties;
 mod ranges;
 mod readme;
 mod reproduce;
+mod tables;

@@ -1,14 +1,16 @@
 //! The GPU backend: the `evaluate` kernel (`shaders/link/`, `shaders/kpi.wgsl`) through
 //! wgpu, one invocation per placement, in f32.
 //!
-//! One device context per process, built on first use (`device`). Each `evaluate_all`
-//! uploads the phase's inputs once (`inputs`: f32 casts of `PhaseGains` and the candidates'
-//! sums) and dispatches the placements in chunks that fit the adapter's limits: its
-//! workgroups per dimension and the storage-binding size, which bounds the per-invocation
-//! scratch the percentiles select in. Every wgpu error of a run comes back as `Error::Gpu`,
-//! so that `oracle::build_phase` can finish on the CPU under `auto`.
+//! One device context per process, built on first use (`device`). `prepare` uploads a
+//! phase's inputs once (`inputs`: f32 casts of `PhaseGains` and the candidates' sums); each
+//! `evaluate_range` then dispatches its placements from `Params::first` on, in chunks that
+//! fit the adapter's limits: its workgroups per dimension and the storage-binding size, which
+//! bounds the per-invocation scratch the percentiles select in. Every wgpu error of a run comes
+//! back as `Error::Gpu`, so that the oracle can finish a table on the CPU under `auto`.
 
-use super::Evaluator;
+use std::ops::Range;
+
+use super::{Evaluator, PhaseEvaluator};
 use crate::error::{Error, Result};
 use crate::kpi::{Kpis, PlacementKpis};
 use crate::phase::Phase;
@@ -16,7 +18,7 @@ use crate::placement::Placements;
 use crate::scenario::Scenario;
 use device::{context, guarded, Context};
 use inputs::PhaseInputs;
-use types::{GpuKpis, KPIS};
+use types::{GpuKpis, Params, KPIS};
 
 mod adapter;
 mod device;
@@ -111,70 +113,126 @@ impl GpuEvaluator {
         }
         n
     }
+}
 
-    /// The dispatch loop: the phase's inputs uploaded once, then one dispatch per chunk of
-    /// placements, each read back and checked for loops cut short.
-    fn evaluate_inner(
+/// A phase on the GPU: its inputs uploaded once, the output, scratch and staging buffers
+/// sized for one dispatch, reused by every range.
+struct GpuPhase<'a> {
+    ctx: &'static Context,
+    ph: &'a Phase,
+    p: &'a Placements,
+    params: Params,
+    private_rates: bool,
+    /// Placements per dispatch.
+    chunk: usize,
+    /// In the order of `shaders::EVALUATE_BINDINGS`, the uniform (made per dispatch) left out.
+    inputs: [wgpu::Buffer; 5],
+    overlap: wgpu::Buffer,
+    out: wgpu::Buffer,
+    scratch: wgpu::Buffer,
+    staging: wgpu::Buffer,
+}
+
+impl<'a> GpuPhase<'a> {
+    /// Uploads phase `ph`'s inputs (`inputs::PhaseInputs`) and makes the per-dispatch buffers.
+    fn new(
+        ev: &GpuEvaluator,
+        ctx: &'static Context,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Self> {
+        let inputs = PhaseInputs::new(ph, p)?;
+        let chunk = ev.chunk_len(ctx, inputs.scratch_stride).min(p.len()).max(1);
+        let out_bytes = (chunk * size_of::<GpuKpis>()) as u64;
+        let scratch_bytes = (chunk * inputs.scratch_stride * 4).max(4) as u64;
+        Ok(GpuPhase {
+            ctx,
+            ph,
+            p,
+            params: inputs.params,
+            private_rates: inputs.private_rates,
+            chunk,
+            inputs: [
+                ctx.storage("users", bytemuck::cast_slice(&inputs.users))?,
+                ctx.storage("g_um", bytemuck::cast_slice(&inputs.g_um))?,
+                ctx.storage("cand_users", bytemuck::cast_slice(&inputs.cand_users))?,
+                ctx.storage("cands", bytemuck::cast_slice(&inputs.cands))?,
+                ctx.storage("pairs", bytemuck::cast_slice(&inputs.pairs))?,
+            ],
+            overlap: ctx.storage("overlap", bytemuck::cast_slice(&inputs.overlap))?,
+            out: ctx.output("kpis", out_bytes, true),
+            scratch: ctx.output("scratch", scratch_bytes, false),
+            staging: ctx.staging("kpis staging", out_bytes),
+        })
+    }
+
+    /// The dispatch loop over `range`: one dispatch per chunk of placements from `first`,
+    /// each read back and checked for loops cut short.
+    fn dispatch_range(
         &self,
-        ctx: &Context,
-        ph: &Phase,
-        p: &Placements,
+        range: Range<usize>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
-        let inputs = PhaseInputs::new(ph, p)?;
-        let total = p.len();
-        let chunk = self.chunk_len(ctx, inputs.scratch_stride).min(total);
-        let users = ctx.storage("users", bytemuck::cast_slice(&inputs.users))?;
-        let g_um = ctx.storage("g_um", bytemuck::cast_slice(&inputs.g_um))?;
-        let cand_users = ctx.storage("cand_users", bytemuck::cast_slice(&inputs.cand_users))?;
-        let cands = ctx.storage("cands", bytemuck::cast_slice(&inputs.cands))?;
-        let pairs = ctx.storage("pairs", bytemuck::cast_slice(&inputs.pairs))?;
-        let overlap = ctx.storage("overlap", bytemuck::cast_slice(&inputs.overlap))?;
-        let out_bytes = (chunk * size_of::<GpuKpis>()) as u64;
-        let out = ctx.output("kpis", out_bytes, true);
-        let scratch_bytes = (chunk * inputs.scratch_stride * 4).max(4) as u64;
-        let scratch = ctx.output("scratch", scratch_bytes, false);
-        let staging = ctx.staging("kpis staging", out_bytes);
-        let pipeline = &ctx.eval_pipelines[inputs.private_rates as usize];
-        let mut rows = Vec::with_capacity(total);
-        let mut first = 0;
-        while first < total {
+        let ctx = self.ctx;
+        let pipeline = &ctx.eval_pipelines[self.private_rates as usize];
+        let mut rows = Vec::with_capacity(range.len());
+        let mut first = range.start;
+        while first < range.end {
             crate::interrupt::check()?;
-            let n = chunk.min(total - first);
-            let mut params = inputs.params;
+            let n = self.chunk.min(range.end - first);
+            let mut params = self.params;
             params.first = first as u32;
             params.n_placements = n as u32;
             let ubuf = ctx.uniform("params", bytemuck::bytes_of(&params));
+            let [users, g_um, cand_users, cands, pairs] = &self.inputs;
             // In the order of `shaders::EVALUATE_BINDINGS`.
             let buffers = [
                 &ubuf,
-                &users,
-                &g_um,
-                &cand_users,
-                &cands,
-                &pairs,
-                &out,
-                &scratch,
-                &overlap,
+                users,
+                g_um,
+                cand_users,
+                cands,
+                pairs,
+                &self.out,
+                &self.scratch,
+                &self.overlap,
             ];
             let bind = ctx.eval_bindings.bind(&ctx.device, &buffers);
             let bytes = (n * size_of::<GpuKpis>()) as u64;
-            ctx.dispatch("evaluate", pipeline, &bind, n, (&out, &staging, bytes));
-            let got: Vec<GpuKpis> = ctx.read_back(&staging, n)?;
+            ctx.dispatch(
+                "evaluate",
+                pipeline,
+                &bind,
+                n,
+                (&self.out, &self.staging, bytes),
+            );
+            let got: Vec<GpuKpis> = ctx.read_back(&self.staging, n)?;
             if let Some(j) = got.iter().position(|k| k.complete != 1) {
                 return Err(Error::Gpu(format!(
                     "{}: the adapter cut placement {}'s loops short (llvmpipe/lavapipe allow 65 535 loop \
                      iterations per invocation); {} users are too many for this adapter",
                     ctx.report.label(),
                     first + j,
-                    ph.gains.n_users
+                    self.ph.gains.n_users
                 )));
             }
             rows.extend(got.iter().map(to_kpis));
             first += n;
-            progress(first);
+            progress(first - range.start);
         }
         Ok(rows)
+    }
+}
+
+impl PhaseEvaluator for GpuPhase<'_> {
+    fn evaluate_range(
+        &mut self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        super::check_range(&range, self.p)?;
+        self.ctx.health()?;
+        guarded(self.ctx, || self.dispatch_range(range, progress))
     }
 }
 
@@ -202,14 +260,14 @@ impl Evaluator for GpuEvaluator {
             .unwrap_or_else(|e| format!("unavailable: {e}"))
     }
 
-    fn evaluate_all(
-        &self,
-        ph: &Phase,
-        p: &Placements,
-        progress: &(dyn Fn(usize) + Sync),
-    ) -> Result<Vec<PlacementKpis>> {
+    fn prepare<'a>(
+        &'a self,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
-        guarded(ctx, || self.evaluate_inner(ctx, ph, p, progress))
+        let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;
+        Ok(Box::new(phase))
     }
 }

@@ -1,91 +1,10 @@
-//! The table of one phase: one row of KPIs and rewards per placement (SPEC.md 8), written as
-//! `phase{P}.csv` plus `phase{P}.json` (Opt, reference cases, normalisation bounds, scenario
-//! hash, backend, timing). Both are written through `io::write_atomic`, so a reader never
-//! sees half a table.
+//! The columns of a table (SPEC.md 8) as functions of the number of UAVs: their names in
+//! file order, the CSV text of a row, and the CSV reader that finds each field by name.
 
-use std::path::{Path, PathBuf};
-
-use serde::{Deserialize, Serialize};
-
-use crate::error::{Error, Result};
-use crate::io::write_atomic;
 use crate::kpi::{Kpis, PlacementKpis};
 use crate::layout::UAVS;
-use crate::reward::Normalisation;
 
-/// One placement's row.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TableRow {
-    /// Placement index (SPEC.md 3).
-    pub index: usize,
-    /// UAV positions (x, y, z) [m].
-    pub pos: [[f64; 3]; UAVS],
-    pub kpi: PlacementKpis,
-    /// Global reward R (eq. 9) [-].
-    pub reward: f64,
-    /// Local metrics M1..M3 of regions R1..R3 [-].
-    pub m: [f64; UAVS],
-}
-
-/// KPIs of a case without UAVs (SPEC.md 9).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReferenceKpis {
-    pub mc: Kpis,
-    pub region: [Kpis; UAVS],
-    /// [Mbps]
-    pub mean_dl_all: f64,
-    pub mean_ul_all: f64,
-}
-
-/// The reference cases of a phase.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct References {
-    /// All seven macro sites on.
-    pub seven_macro: ReferenceKpis,
-    /// Centre site off, no UAV.
-    pub six_macro: ReferenceKpis,
-}
-
-/// What `phase{P}.json` holds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TableMeta {
-    pub skyhaul_version: String,
-    pub scenario_name: String,
-    /// `Scenario::model_hash` of the scenario that made the table.
-    pub scenario_hash: String,
-    pub phase: usize,
-    pub placements: usize,
-    /// The exhaustive-search optimum: the row of highest global reward.
-    pub opt: TableRow,
-    pub reference: References,
-    pub normalisation: Normalisation,
-    /// "cpu" or "gpu".
-    pub backend: String,
-    /// Adapter name for the GPU backend, "rayon (N threads, SIMD level)" for the CPU.
-    pub adapter: String,
-    /// Wall time of the evaluation of all placements [s].
-    pub eval_seconds: f64,
-    /// Set when a GPU run fell back to the CPU mid-run, with the reason.
-    pub fallback: Option<String>,
-}
-
-/// A phase's table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PhaseTable {
-    pub meta: TableMeta,
-    /// Rows in index order.
-    pub rows: Vec<TableRow>,
-}
-
-/// CSV path of phase `p` in `dir`.
-pub fn csv_path(dir: &Path, p: usize) -> PathBuf {
-    dir.join(format!("phase{p}.csv"))
-}
-
-/// JSON path of phase `p` in `dir`.
-pub fn json_path(dir: &Path, p: usize) -> PathBuf {
-    dir.join(format!("phase{p}.json"))
-}
+use super::TableRow;
 
 /// Column name of coordinate `a` (0 = x, 1 = y, 2 = z) of UAV `m` (0-based).
 fn pos_column(m: usize, a: usize) -> String {
@@ -109,21 +28,58 @@ fn uav_column(kind: &str, m: usize) -> String {
     }
 }
 
-/// The CSV header, in the order `PhaseTable::write` writes the columns.
-pub fn header() -> Vec<String> {
+/// The columns of a table of `uavs` UAVs, in file order: index, positions, the KPI columns
+/// with the donors among them (`kpi_columns` without the donors, in the same order), reward,
+/// local metrics.
+pub fn header_for(uavs: usize) -> Vec<String> {
     let mut h = vec!["index".to_string()];
-    h.extend((0..UAVS).flat_map(|m| (0..3).map(move |a| pos_column(m, a))));
+    h.extend((0..uavs).flat_map(|m| (0..3).map(move |a| pos_column(m, a))));
     h.extend((0..6).map(|k| kpi_column(None, k)));
-    h.extend((0..UAVS).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
+    h.extend((0..uavs).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
     for kind in ["bh_dl", "bh_ul", "donor"] {
-        h.extend((0..UAVS).map(|m| uav_column(kind, m)));
+        h.extend((0..uavs).map(|m| uav_column(kind, m)));
     }
     h.extend(["mean_dl_all", "mean_ul_all", "reward"].map(String::from));
-    h.extend((0..UAVS).map(|m| uav_column("m", m)));
+    h.extend((0..uavs).map(|m| uav_column("m", m)));
     h
 }
 
-fn record(r: &TableRow) -> Vec<String> {
+/// The columns of today's tables (`layout::UAVS` UAVs).
+pub fn header() -> Vec<String> {
+    header_for(UAVS)
+}
+
+/// The f64 KPI columns of a table of `uavs` UAVs (every KPI but the donors), in file order:
+/// the order of `kpis::values` and of the column bounds.
+pub fn kpi_columns(uavs: usize) -> Vec<String> {
+    let mut h: Vec<String> = (0..6).map(|k| kpi_column(None, k)).collect();
+    h.extend((0..uavs).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
+    for kind in ["bh_dl", "bh_ul"] {
+        h.extend((0..uavs).map(|m| uav_column(kind, m)));
+    }
+    h.extend(["mean_dl_all", "mean_ul_all"].map(String::from));
+    h
+}
+
+/// The donor columns.
+pub fn donor_columns(uavs: usize) -> Vec<String> {
+    (0..uavs).map(|m| uav_column("donor", m)).collect()
+}
+
+/// The local-metric columns.
+pub fn m_columns(uavs: usize) -> Vec<String> {
+    (0..uavs).map(|m| uav_column("m", m)).collect()
+}
+
+/// The position columns, UAV by UAV, x, y, z.
+pub fn pos_columns(uavs: usize) -> Vec<String> {
+    (0..uavs)
+        .flat_map(|m| (0..3).map(move |a| pos_column(m, a)))
+        .collect()
+}
+
+/// The CSV fields of a row, in `header()` order.
+pub fn record(r: &TableRow) -> Vec<String> {
     // `{}` on f64 prints the shortest string that parses back to the same value.
     let mut v = vec![r.index.to_string()];
     v.extend(r.pos.iter().flatten().map(|x| x.to_string()));
@@ -146,7 +102,7 @@ fn record(r: &TableRow) -> Vec<String> {
 /// Where each field of a row sits in a table CSV, found by name in its header once, so that
 /// a file with its columns in another order reads the same.
 #[derive(Debug, Clone)]
-struct Columns {
+pub(super) struct Columns {
     index: usize,
     pos: [[usize; 3]; UAVS],
     mc: [usize; 6],
@@ -163,7 +119,7 @@ struct Columns {
 impl Columns {
     /// Positions of every column of `header()` in `hdr`; an error names a missing or
     /// repeated column. Columns beyond `header()` are ignored.
-    fn from_header(hdr: &csv::StringRecord) -> std::result::Result<Self, String> {
+    pub(super) fn from_header(hdr: &csv::StringRecord) -> std::result::Result<Self, String> {
         let mut at = std::collections::HashMap::new();
         for (i, name) in hdr.iter().enumerate() {
             if at.insert(name, i).is_some() {
@@ -209,7 +165,7 @@ impl Columns {
     }
 
     /// One row of the table.
-    fn parse(
+    pub(super) fn parse(
         &self,
         hdr: &csv::StringRecord,
         rec: &csv::StringRecord,
@@ -270,8 +226,8 @@ impl Columns {
     }
 }
 
-/// Every row of a table CSV, in file order.
-fn read_rows<R: std::io::Read>(
+/// Every row of a table CSV, in file order (indices checked by the caller).
+pub(super) fn read_rows<R: std::io::Read>(
     rd: &mut csv::Reader<R>,
 ) -> std::result::Result<Vec<TableRow>, String> {
     let hdr = rd.headers().map_err(|e| e.to_string())?.clone();
@@ -282,67 +238,9 @@ fn read_rows<R: std::io::Read>(
         let row = cols
             .parse(&hdr, &rec)
             .map_err(|e| format!("row {}: {e}", i + 1))?;
-        if row.index != i {
-            return Err(format!("row {} has index {}", i + 1, row.index));
-        }
         rows.push(row);
     }
     Ok(rows)
-}
-
-impl PhaseTable {
-    /// Writes `phase{P}.csv` and `phase{P}.json` into `dir`, each atomically.
-    pub fn write(&self, dir: &Path) -> Result<()> {
-        let p = self.meta.phase;
-        write_atomic(&csv_path(dir, p), |w| {
-            let mut c = csv::Writer::from_writer(w);
-            c.write_record(header())?;
-            for r in &self.rows {
-                c.write_record(record(r))?;
-            }
-            c.flush()
-        })?;
-        write_atomic(&json_path(dir, p), |w| {
-            serde_json::to_writer_pretty(&mut *w, &self.meta)?;
-            writeln!(w)
-        })
-    }
-
-    /// Reads phase `p` from `dir`. With `expected_hash`, refuses a table made from another
-    /// scenario.
-    pub fn read(dir: &Path, p: usize, expected_hash: Option<&str>) -> Result<Self> {
-        let jp = json_path(dir, p);
-        let text = std::fs::read_to_string(&jp)
-            .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
-        let meta: TableMeta =
-            serde_json::from_str(&text).map_err(|e| Error::table(&jp, e.to_string()))?;
-        if let Some(h) = expected_hash {
-            if meta.scenario_hash != h {
-                return Err(Error::table(
-                    &jp,
-                    format!(
-                        "made from a different scenario (hash {} here, {} expected); rebuild it with `skyhaul table`",
-                        short(&meta.scenario_hash),
-                        short(h)
-                    ),
-                ));
-            }
-        }
-        let cp = csv_path(dir, p);
-        let mut rd = csv::Reader::from_path(&cp).map_err(|e| Error::table(&cp, e.to_string()))?;
-        let rows = read_rows(&mut rd).map_err(|e| Error::table(&cp, e))?;
-        if rows.len() != meta.placements {
-            return Err(Error::table(
-                &cp,
-                format!("{} rows, {} expected", rows.len(), meta.placements),
-            ));
-        }
-        Ok(PhaseTable { meta, rows })
-    }
-}
-
-fn short(h: &str) -> &str {
-    &h[..h.len().min(12)]
 }
 
 #[cfg(test)]

@@ -1,6 +1,11 @@
 //! The exhaustive oracle (SPEC.md 8-9): users of a phase → gains → every placement through a
-//! backend → rewards → the phase table with its Opt row and the reference cases. The one
-//! table loop (`build_tables`) serves `skyhaul table` and `skyhaul reproduce` alike.
+//! backend → rewards → the phase table with its Opt row and the reference cases.
+//!
+//! Two ways to a table, with the same rows: `build_tables` holds every row in memory (what
+//! `reproduce` and the learners use), `stream` makes it range by range in bounded memory and
+//! writes it as it goes (what `skyhaul table` uses, also for shards).
+
+pub mod stream;
 
 use std::time::Instant;
 
@@ -14,6 +19,49 @@ use crate::placement::Placements;
 use crate::reward::{rewards, Normalisation};
 use crate::scenario::Scenario;
 use crate::table::{PhaseTable, ReferenceKpis, References, TableMeta, TableRow};
+
+/// How a phase was evaluated: backend, adapter, any fallback, time [s].
+#[derive(Debug, Clone)]
+pub struct Evaluated {
+    pub backend: String,
+    pub adapter: String,
+    pub fallback: Option<String>,
+    pub eval_seconds: f64,
+}
+
+/// The JSON of phase `phase`'s table, before its data file is written.
+pub fn table_meta(
+    s: &Scenario,
+    phase: usize,
+    placements: usize,
+    opt: TableRow,
+    reference: References,
+    normalisation: Normalisation,
+    ev: Evaluated,
+) -> TableMeta {
+    TableMeta {
+        skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario_name: s.name.clone(),
+        scenario_hash: s.model_hash(),
+        phase,
+        placements,
+        opt,
+        reference,
+        normalisation,
+        backend: ev.backend,
+        adapter: ev.adapter,
+        eval_seconds: ev.eval_seconds,
+        fallback: ev.fallback,
+    }
+}
+
+/// Both reference cases of a phase.
+pub fn references(s: &Scenario, phase: usize, users: &[User]) -> References {
+    References {
+        seven_macro: reference_case(s, phase, users, true),
+        six_macro: reference_case(s, phase, users, false),
+    }
+}
 
 /// Fails unless `phase` exists in the scenario.
 pub fn check_phase(s: &Scenario, phase: usize) -> Result<()> {
@@ -111,23 +159,14 @@ pub fn build_phase(
     let eval_seconds = t0.elapsed().as_secs_f64();
     let (rows, normalisation) = rows_from_kpis(s, &placements, &kpis);
     let opt = rows[argmax_reward(&rows)].clone();
-    let meta = TableMeta {
-        skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
-        scenario_name: s.name.clone(),
-        scenario_hash: s.model_hash(),
-        phase,
-        placements: rows.len(),
-        opt,
-        reference: References {
-            seven_macro: reference_case(s, phase, &users, true),
-            six_macro: reference_case(s, phase, &users, false),
-        },
-        normalisation,
+    let ev = Evaluated {
         backend: name.to_string(),
         adapter,
-        eval_seconds,
         fallback,
+        eval_seconds,
     };
+    let reference = references(s, phase, &users);
+    let meta = table_meta(s, phase, rows.len(), opt, reference, normalisation, ev);
     Ok(PhaseTable { meta, rows })
 }
 

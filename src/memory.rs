@@ -1,0 +1,529 @@
+//! Bounded memory: what a command will hold, estimated from the scenario and its options
+//! before any work, and refused with the estimate and the field responsible when it exceeds
+//! the limit (`--memory-limit`, default `DEFAULT_FRACTION` of the machine's memory).
+//!
+//! An estimate counts the large allocations whose sizes the inputs fix — the phase's users
+//! and gains, the candidates' pair sums, KPI rows, tables, training curves, networks — from
+//! the sizes of the types that hold them; smaller and data-dependent ones (the lists of users
+//! a candidate can take, their pairwise overlaps, buffers of a few MB) are left out, so an
+//! estimate is a lower bound of the peak. Units: bytes.
+
+use crate::error::{Error, Result};
+use crate::kpi::PlacementKpis;
+use crate::layout::{MAX_MACRO, SECTORS, UAVS};
+use crate::mobility::User;
+use crate::phase::gains::{MACRO_ROW, UAV_ROW};
+use crate::placement::Placements;
+use crate::scenario::Scenario;
+use crate::table::sink::Output;
+use crate::table::TableRow;
+
+/// The default limit as a fraction of the machine's memory (`MemTotal` of /proc/meminfo):
+/// half, leaving the rest to the system, page cache and other jobs.
+pub const DEFAULT_FRACTION: f64 = 0.5;
+
+/// The default limit where /proc/meminfo cannot be read: 8 GiB.
+pub const FALLBACK_LIMIT: u64 = 8 << 30;
+
+/// One large allocation of an estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    /// The input that sets its size: a scenario field, `[candidates]`, an option.
+    pub field: String,
+    /// What it is, with the arithmetic.
+    pub what: String,
+    pub bytes: u64,
+}
+
+/// What a command will hold at its peak.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    pub command: String,
+    pub parts: Vec<Part>,
+}
+
+/// The memory limit and where it comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    pub bytes: u64,
+    pub source: String,
+}
+
+/// u128 products, saturated to u64.
+fn sat(x: u128) -> u64 {
+    x.min(u64::MAX as u128) as u64
+}
+
+fn part(field: &str, what: String, bytes: u128) -> Part {
+    Part {
+        field: field.into(),
+        what,
+        bytes: sat(bytes),
+    }
+}
+
+/// `b` bytes in binary units, three significant digits: "1.50 GiB".
+pub fn human(b: u64) -> String {
+    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{v:.3} {}", UNITS[u])
+            .replace(".000 ", " ")
+            .to_string()
+    }
+}
+
+/// Parses a size: bytes, or a number with K, M, G or T (powers of 1024; "8G", "1.5G",
+/// "512MiB", "100000000").
+pub fn parse_bytes(s: &str) -> Result<u64> {
+    let bad = || {
+        Error::Invalid(format!(
+            "--memory-limit {s:?}: expected bytes or a size like 512M, 8G, 1.5T (K, M, G, T are powers of 1024)"
+        ))
+    };
+    let t = s.trim();
+    let lower = t.to_ascii_lowercase();
+    let body = lower
+        .strip_suffix("ib")
+        .or_else(|| lower.strip_suffix('b'))
+        .unwrap_or(&lower);
+    let (num, mul) = match body.chars().last() {
+        Some('k') => (&body[..body.len() - 1], 1u64 << 10),
+        Some('m') => (&body[..body.len() - 1], 1 << 20),
+        Some('g') => (&body[..body.len() - 1], 1 << 30),
+        Some('t') => (&body[..body.len() - 1], 1 << 40),
+        _ => (body, 1),
+    };
+    let v: f64 = num.trim().parse().map_err(|_| bad())?;
+    let bytes = v * mul as f64;
+    if !(bytes.is_finite() && bytes >= 1.0 && bytes < u64::MAX as f64) {
+        return Err(bad());
+    }
+    Ok(bytes as u64)
+}
+
+/// `MemTotal` of a /proc/meminfo text [bytes].
+pub fn mem_total(meminfo: &str) -> Option<u64> {
+    let line = meminfo.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The limit: `--memory-limit` when given, else `DEFAULT_FRACTION` of `MemTotal`, else
+/// `FALLBACK_LIMIT`.
+pub fn limit(flag: Option<&str>) -> Result<Limit> {
+    if let Some(f) = flag {
+        return Ok(Limit {
+            bytes: parse_bytes(f)?,
+            source: format!("--memory-limit {f}"),
+        });
+    }
+    let total = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .as_deref()
+        .and_then(mem_total);
+    Ok(match total {
+        Some(t) => Limit {
+            bytes: (t as f64 * DEFAULT_FRACTION) as u64,
+            source: format!(
+                "the default, half of this machine's {} (MemTotal)",
+                human(t)
+            ),
+        },
+        None => Limit {
+            bytes: FALLBACK_LIMIT,
+            source: "the default where /proc/meminfo cannot be read".into(),
+        },
+    })
+}
+
+impl Estimate {
+    pub fn total(&self) -> u64 {
+        sat(self.parts.iter().map(|p| p.bytes as u128).sum())
+    }
+
+    /// Fails when the estimate exceeds `limit`, naming the largest part's field and its
+    /// arithmetic, the total and the limit.
+    pub fn check(&self, limit: &Limit) -> Result<()> {
+        let total = self.total();
+        if total <= limit.bytes {
+            return Ok(());
+        }
+        let big = self
+            .parts
+            .iter()
+            .max_by_key(|p| p.bytes)
+            .expect("an estimate over the limit has parts");
+        Err(Error::Invalid(format!(
+            "{}: {} would hold about {}, more than the memory limit of {} ({}); the largest part, set by `{}`: {} = {}. Reduce it, or raise the limit with --memory-limit",
+            big.field,
+            self.command,
+            human(total),
+            human(limit.bytes),
+            limit.source,
+            big.field,
+            big.what,
+            human(big.bytes)
+        )))
+    }
+}
+
+/// Candidates of all UAVs together, without building them when the grids are huge: an upper
+/// bound (every grid point × every height) when the product exceeds `EXACT_UP_TO`.
+pub fn candidates(s: &Scenario) -> u128 {
+    let c = &s.candidates;
+    let bound: u128 = (0..UAVS)
+        .map(|m| c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128)
+        .sum();
+    if bound <= EXACT_UP_TO {
+        Placements::new(s).counts().iter().map(|&n| n as u128).sum()
+    } else {
+        bound
+    }
+}
+
+/// Largest candidate count `candidates` enumerates exactly.
+const EXACT_UP_TO: u128 = 1 << 22;
+
+/// Placements (product of the candidate counts), as `candidates` counts them.
+pub fn placements(s: &Scenario) -> u128 {
+    let c = &s.candidates;
+    let bound: u128 = (0..UAVS)
+        .map(|m| c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128)
+        .sum();
+    if bound <= EXACT_UP_TO {
+        Placements::new(s).len() as u128
+    } else {
+        (0..UAVS)
+            .map(|m| {
+                c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128
+            })
+            .product()
+    }
+}
+
+/// Bytes per user of `PhaseGains` and `User`: the user itself, eight per-user rows of 4-8
+/// bytes (region, best macro, RSRP, gains, SINR, powers), the `MACRO_ROW`-wide row of macro
+/// gains `g_um` and its transpose `g_mu`.
+pub const PER_USER: u128 =
+    size_of::<User>() as u128 + 4 + 4 + 6 * 8 + 8 * (MACRO_ROW + MAX_MACRO) as u128;
+
+/// Bytes per (user, candidate) of `PhaseGains`: the sector gains `g_au` and their by-user copy
+/// `g_ua` (`UAV_ROW` wide), the best sector's gain, the best sector (u32), UL power and RSRP.
+pub const PER_USER_CANDIDATE: u128 = 8 * SECTORS as u128 + 8 * UAV_ROW as u128 + 8 + 4 + 8 + 8;
+
+/// Bytes per pair of candidates of `CandidateSums`: UL moves per sector (f64), the overlap
+/// index (two u32), and the candidates' rows of UL moves held again while they are gathered.
+pub const PER_PAIR: u128 = 8 * SECTORS as u128 + 8 + 8 * SECTORS as u128;
+
+/// What a phase holds before its first placement: users and gains, the candidates' pair
+/// sums, and per thread the evaluation scratch (about 40 f64 rows over the users).
+pub fn phase(s: &Scenario) -> Vec<Part> {
+    let u = s.users.count as u128;
+    let k = candidates(s);
+    let threads = rayon::current_num_threads() as u128;
+    vec![
+        part(
+            "users.count",
+            format!("{u} users × {PER_USER} B (users, their macro gains and rows) + {threads} threads × {u} users × 320 B of scratch"),
+            u * PER_USER + threads * u * 320,
+        ),
+        part(
+            "users.count",
+            format!("the gains of {u} users × {k} candidates × {PER_USER_CANDIDATE} B"),
+            u * k * PER_USER_CANDIDATE,
+        ),
+        part(
+            "[candidates]",
+            format!("the candidates' pair sums, {k}² pairs × {PER_PAIR} B"),
+            k * k * PER_PAIR,
+        ),
+    ]
+}
+
+/// Bytes of one `PlacementKpis`.
+pub const KPI_ROW: u128 = size_of::<PlacementKpis>() as u128;
+/// Bytes of one `TableRow` in memory.
+pub const TABLE_ROW: u128 = size_of::<TableRow>() as u128;
+
+/// Pass-1 bytes of `table` for `n` placements: one chunk of KPI rows, or all of them when
+/// they are kept in memory (`keep`).
+pub fn table_rows(n: u128, chunk: usize, keep: bool) -> Part {
+    if keep {
+        part(
+            "[candidates]",
+            format!("{n} placements' KPI rows × {KPI_ROW} B, kept in memory for pass 2"),
+            n * KPI_ROW,
+        )
+    } else {
+        let c = n.min(chunk as u128);
+        part(
+            "[candidates]",
+            format!("a chunk of {c} KPI rows × {KPI_ROW} B (the rest spilled to disk)"),
+            c * KPI_ROW,
+        )
+    }
+}
+
+/// The output of pass 2: the K best rows for `--top K`, else a Parquet row group or a CSV
+/// row at a time.
+pub fn table_output(out: Output) -> Part {
+    match out {
+        Output::Top(k, _) => part(
+            "--top",
+            format!("the {k} best rows × {TABLE_ROW} B"),
+            k as u128 * (TABLE_ROW + 16),
+        ),
+        Output::Full(_) => part(
+            "--format",
+            "a Parquet row group of 65536 rows × 49 columns × 8 B, twice (columns, encoded)".into(),
+            2 * 65536 * 49 * 8,
+        ),
+    }
+}
+
+/// `skyhaul table`: a phase at a time — its gains, pass 1's rows, pass 2's output.
+pub fn table(s: &Scenario, out: Output, chunk: usize, keep: bool) -> Estimate {
+    let mut parts = phase(s);
+    parts.push(table_rows(placements(s), chunk, keep));
+    parts.push(table_output(out));
+    Estimate {
+        command: "table".into(),
+        parts,
+    }
+}
+
+/// The budget pass 1 may keep KPI rows in: the limit less the rest of `table`'s estimate.
+pub fn keep_budget(s: &Scenario, out: Output, chunk: usize, limit: &Limit) -> u64 {
+    let rest = table(s, out, chunk, false).total();
+    limit.bytes.saturating_sub(rest)
+}
+
+/// Tables of `phases` phases held in memory (`reproduce`, `train`): every row of each, and
+/// the KPIs of a phase while its rows are made.
+pub fn tables_in_memory(s: &Scenario, phases: usize) -> Part {
+    let n = placements(s);
+    part(
+        "[candidates]",
+        format!("{phases} tables of {n} placements × {TABLE_ROW} B held in memory, and one phase's KPIs × {KPI_ROW} B"),
+        phases as u128 * n * TABLE_ROW + n * KPI_ROW,
+    )
+}
+
+/// Parameters of a fully connected network of layer widths `sizes` (weights and biases).
+pub fn network_params(sizes: &[usize]) -> u128 {
+    sizes
+        .windows(2)
+        .map(|w| (w[0] as u128 + 1) * w[1] as u128)
+        .sum()
+}
+
+/// Moves per UAV (`agents::env::MOVES`).
+const MOVES: usize = 27;
+
+/// Training: every curve row of every seed and method (`agents::curves::CurveRow`, held until
+/// written), and per running job its networks — at most `UAVS` DQNs of at most 3·UAVS inputs
+/// and UAVS·27 outputs (CRL's), each online, target, gradient and Adam's two moments — and
+/// their replay buffers.
+pub fn training(s: &Scenario, methods: usize, seeds: usize, phases: usize) -> Vec<Part> {
+    let a = &s.agents;
+    let iterations = a.train_iterations as u128
+        + (phases as u128).saturating_sub(1) * a.validation_iterations as u128;
+    let row = size_of::<crate::agents::curves::CurveRow>() as u128;
+    let jobs = methods as u128 * seeds as u128;
+    let running = jobs.min(rayon::current_num_threads() as u128);
+    let mut sizes = vec![3 * UAVS];
+    sizes.extend(&a.hidden);
+    sizes.push(UAVS * MOVES);
+    let params = network_params(&sizes);
+    // A transition: two states of 3·UAVS f64, UAVS actions, two rewards, three Vec headers.
+    let transition = (2 * 3 * UAVS * 8 + UAVS * 8 + 16 + 3 * 24) as u128;
+    // Named after the larger factor: the one out of scale.
+    let field = if seeds as u128 > iterations {
+        "--seeds"
+    } else {
+        "agents.train_iterations"
+    };
+    vec![
+        part(
+            field,
+            format!(
+                "the training curves: --seeds {seeds} × {methods} methods × {iterations} iterations (agents.train_iterations + {} × agents.validation_iterations) × {row} B",
+                phases.saturating_sub(1)
+            ),
+            jobs * iterations * row + jobs * 64,
+        ),
+        part(
+            "agents.hidden",
+            format!(
+                "{running} runs at once × {UAVS} networks {sizes:?} × {params} parameters × 5 copies × 8 B"
+            ),
+            running * UAVS as u128 * params * 5 * 8,
+        ),
+        part(
+            "agents.replay_capacity",
+            format!(
+                "{running} runs at once × {UAVS} replay buffers × {} transitions × {transition} B",
+                a.replay_capacity
+            ),
+            running * UAVS as u128 * a.replay_capacity as u128 * transition,
+        ),
+    ]
+}
+
+/// `skyhaul train`: the tables of every phase in memory, then the training.
+pub fn train(s: &Scenario, methods: usize, seeds: usize) -> Estimate {
+    let phases = s.phases.count;
+    let mut parts = vec![tables_in_memory(s, phases)];
+    parts.extend(training(s, methods, seeds, phases));
+    Estimate {
+        command: "train".into(),
+        parts,
+    }
+}
+
+/// `skyhaul reproduce`: a phase's gains while the tables are built in memory, then training.
+pub fn reproduce(s: &Scenario, methods: usize, seeds: usize) -> Estimate {
+    let phases = s.phases.count;
+    let mut parts = phase(s);
+    parts.push(tables_in_memory(s, phases));
+    parts.extend(training(s, methods, seeds, phases));
+    Estimate {
+        command: "reproduce".into(),
+        parts,
+    }
+}
+
+/// `skyhaul bench`: a phase's gains and every placement's KPIs of one run.
+pub fn bench(s: &Scenario) -> Estimate {
+    let mut parts = phase(s);
+    let n = placements(s);
+    parts.push(part(
+        "[candidates]",
+        format!("{n} placements' KPI rows × {KPI_ROW} B of one run"),
+        n * KPI_ROW,
+    ));
+    Estimate {
+        command: "bench".into(),
+        parts,
+    }
+}
+
+/// `skyhaul scenario export`: a phase's users and their rows.
+pub fn export(s: &Scenario) -> Estimate {
+    let u = s.users.count as u128;
+    Estimate {
+        command: "scenario export".into(),
+        parts: vec![part(
+            "users.count",
+            format!(
+                "{u} users × {} B, and their CSV fields × 200 B",
+                size_of::<User>()
+            ),
+            u * (size_of::<User>() as u128 + 200),
+        )],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_in_powers_of_1024() {
+        assert_eq!(parse_bytes("100").unwrap(), 100);
+        assert_eq!(parse_bytes("8G").unwrap(), 8 * 1024 * 1024 * 1024);
+        assert_eq!(parse_bytes("512MiB").unwrap(), 512 * 1024 * 1024);
+        assert_eq!(parse_bytes("1.5k").unwrap(), 1536);
+        assert_eq!(parse_bytes("2T").unwrap(), 2 << 40);
+        for bad in ["", "G", "-1G", "0", "1e400", "8X", "nan"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn mem_total_is_read_in_kib() {
+        let text = "MemTotal:       24574432 kB\nMemFree:         1000 kB\n";
+        assert_eq!(mem_total(text), Some(24574432 * 1024));
+        assert_eq!(mem_total("MemFree: 1 kB\n"), None);
+    }
+
+    #[test]
+    fn per_item_sizes_are_the_hand_counts() {
+        // User: id (8) + position (3 × 8) + region (4, padded to 8) + Option<usize> (16).
+        assert_eq!(size_of::<User>(), 56);
+        // 56 + region 4 + best macro 4 + six f64 rows 48 + g_um 24 × 8 + g_mu 21 × 8.
+        assert_eq!(PER_USER, 56 + 4 + 4 + 48 + 192 + 168);
+        // g_au 3 × 8 + g_ua 4 × 8 + best gain 8 + best sector 4 + UL power 8 + RSRP 8.
+        assert_eq!(PER_USER_CANDIDATE, 24 + 32 + 8 + 4 + 8 + 8);
+        // 6 · 4 Kpis of f64 (192) + 6 backhaul f64 (48) + 3 donors u32 (12, padded to 16) +
+        // 2 means (16).
+        assert_eq!(KPI_ROW, 192 + 48 + 16 + 16);
+        // index 8 + positions 72 + KPIs 272 + reward 8 + m 24.
+        assert_eq!(TABLE_ROW, 8 + 72 + 272 + 8 + 24);
+    }
+
+    #[test]
+    fn the_paper_phase_is_counted_by_hand() {
+        let s = Scenario::paper();
+        // 26 + 26 + 28 candidates, 500 users.
+        assert_eq!(candidates(&s), 80);
+        assert_eq!(placements(&s), 18928);
+        let t = rayon::current_num_threads() as u64;
+        let p = phase(&s);
+        assert_eq!(p[0].bytes, 500 * 472 + t * 500 * 320);
+        assert_eq!(p[1].bytes, 500 * 80 * 84);
+        assert_eq!(p[2].bytes, 80 * 80 * 56);
+        let e = table(&s, Output::Full(crate::table::Format::Csv), 1 << 18, true);
+        assert_eq!(e.parts[3].bytes, 18928 * 272);
+    }
+
+    #[test]
+    fn networks_are_counted_by_hand() {
+        // (9 + 1)·16 + (16 + 1)·16 + (16 + 1)·81
+        assert_eq!(network_params(&[9, 16, 16, 81]), 160 + 272 + 1377);
+        let mut s = Scenario::paper();
+        s.agents.hidden = vec![100_000, 100_000];
+        let p = training(&s, 6, 10, 6);
+        let params = 10 * 100_000 + 100_001 * 100_000 + 100_001 * 81;
+        let running = 60.min(rayon::current_num_threads() as u64);
+        assert_eq!(p[1].bytes, running * 3 * params * 5 * 8);
+    }
+
+    #[test]
+    fn huge_inputs_are_refused_with_the_field_and_the_estimate() {
+        let limit = Limit {
+            bytes: 8 << 30,
+            source: "test".into(),
+        };
+        let mut s = Scenario::paper();
+        s.users.count = 1_000_000_000;
+        let e = table(&s, Output::Full(crate::table::Format::Csv), 1 << 18, false);
+        let err = e.check(&limit).unwrap_err().to_string();
+        assert!(
+            err.starts_with("users.count: table would hold about"),
+            "{err}"
+        );
+        assert!(err.contains(&human(e.total())), "{err}");
+        let mut s = Scenario::paper();
+        s.agents.train_iterations = 1_000_000_000_000;
+        let err = train(&s, 6, 10).check(&limit).unwrap_err().to_string();
+        assert!(err.contains("agents.train_iterations"), "{err}");
+        // The paper's own commands fit easily.
+        let s = Scenario::paper();
+        assert!(train(&s, 6, 10).check(&limit).is_ok());
+        assert!(reproduce(&s, 6, 10).check(&limit).is_ok());
+        assert!(
+            table(&s, Output::Full(crate::table::Format::Csv), 1 << 18, true)
+                .check(&limit)
+                .is_ok()
+        );
+    }
+}

@@ -1,0 +1,262 @@
+//! A table made in bounded memory (SPEC.md 8; eq. 9's min-max needs every placement's KPIs
+//! before the first reward, so two passes):
+//!
+//! 1. Pass 1 evaluates the placements `CHUNK_ROWS` at a time in index order, folds each chunk
+//!    into the running column bounds and hands it to the KPI store: memory when every row
+//!    fits the budget, else a spill file of compact rows in the output folder.
+//! 2. Pass 2 reads the store back row by row, computes reward and local metrics under the
+//!    final bounds, and writes the data file as it goes (`table::sink`), tracking Opt.
+//!
+//! Peak memory: the phase's gains, one chunk of KPIs, the writer's buffers (and with
+//! `--top K`, K rows), plus the store when it is kept in memory. A shard (`shard_phase`) is
+//! pass 1 over its slice, its rows written to the shard's file instead of a store.
+
+use std::ops::Range;
+use std::path::Path;
+use std::time::Instant;
+
+use super::{check_phase, references, table_meta, Evaluated};
+use crate::backend::{cpu::CpuEvaluator, Evaluator};
+use crate::error::{Error, Result};
+use crate::kpi::PlacementKpis;
+use crate::mobility::phase_users;
+use crate::phase::Phase;
+use crate::placement::Placements;
+use crate::scenario::Scenario;
+use crate::table::kpis::{encode, ColumnBounds, KpiStore, RECORD};
+use crate::table::shard::{shard_name, slice, ShardMeta, SHARD_KIND};
+use crate::table::sink::{write_hashed, write_rows, HistogramSpec, Output};
+use crate::table::{peak_rss_bytes, row_of, write_meta, FileMeta, Positions, TableJson};
+
+/// Placements per evaluation chunk: 2¹⁸ rows of KPIs are 71 MB, and a chunk is hundreds of
+/// the CPU backend's rayon tasks, so the threads finish a chunk nearly together.
+pub const CHUNK_ROWS: usize = 1 << 18;
+
+/// How `stream_phase` writes a table.
+#[derive(Debug, Clone, Copy)]
+pub struct StreamOptions {
+    /// The data file: every row or the top K, CSV or Parquet.
+    pub output: Output,
+    /// Bytes pass 1 may keep in memory for the KPI rows; a table needing more spills.
+    pub keep_bytes: u64,
+    /// Placements per evaluation chunk (`CHUNK_ROWS`).
+    pub chunk: usize,
+}
+
+/// The backend that ran pass 1, and how.
+fn evaluated(b: &dyn Evaluator, t0: Instant, fallback: Option<String>) -> Evaluated {
+    Evaluated {
+        backend: b.name().to_string(),
+        adapter: b.adapter(),
+        fallback,
+        eval_seconds: t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// Pass 1 over `range` through `backend`: chunks of `chunk` placements in index order, each
+/// handed to `take`; `progress(done)` counts the range's placements done.
+fn pass1(
+    backend: &dyn Evaluator,
+    ph: &Phase,
+    p: &Placements,
+    range: Range<usize>,
+    chunk: usize,
+    progress: &(dyn Fn(usize) + Sync),
+    take: &mut dyn FnMut(Vec<PlacementKpis>) -> Result<()>,
+) -> Result<()> {
+    let mut ev = backend.prepare(ph, p)?;
+    let mut first = range.start;
+    while first < range.end {
+        let end = first.saturating_add(chunk.max(1)).min(range.end);
+        let base = first - range.start;
+        let k = ev.evaluate_range(first..end, &|d| progress(base + d))?;
+        take(k)?;
+        first = end;
+    }
+    Ok(())
+}
+
+/// Runs `attempt` on `backend`; when it fails on a GPU under `auto` (`fallback_to_cpu`), runs
+/// it again on the CPU and returns why.
+fn with_fallback<T>(
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    attempt: &mut dyn FnMut(&dyn Evaluator) -> Result<T>,
+) -> Result<(T, &'static str, Option<String>)> {
+    match attempt(backend) {
+        Ok(t) => Ok((t, "", None)),
+        Err(e @ Error::Gpu(_)) if fallback_to_cpu && backend.name() != "cpu" => {
+            let note = format!("{} failed ({e}); finished on the CPU", backend.adapter());
+            Ok((attempt(&CpuEvaluator)?, "cpu", Some(note)))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The table of phase `phase`, streamed into `dir` as `opts` asks: data file, then
+/// `phase{P}.json`. Returns the JSON written.
+pub fn stream_phase(
+    s: &Scenario,
+    phase: usize,
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    opts: &StreamOptions,
+    dir: &Path,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<TableJson> {
+    check_phase(s, phase)?;
+    let placements = Placements::new(s);
+    let n = placements.len();
+    let users = phase_users(s, phase);
+    let t0 = Instant::now();
+    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let mut attempt = |b: &dyn Evaluator| -> Result<(KpiStore, ColumnBounds)> {
+        let mut store = KpiStore::new(n, opts.keep_bytes, dir)?;
+        let mut bounds = ColumnBounds::default();
+        pass1(b, &ph, &placements, 0..n, opts.chunk, progress, &mut |k| {
+            bounds.update(&k);
+            store.push(k)
+        })?;
+        Ok((store, bounds))
+    };
+    let ((store, bounds), used, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
+    let ran: &dyn Evaluator = if used == "cpu" {
+        &CpuEvaluator
+    } else {
+        backend
+    };
+    let ev = evaluated(ran, t0, fallback);
+    let kpi_store = store.kind();
+    let (pos, norm) = (Positions::of(&placements), bounds.normalisation());
+    let mut index = 0;
+    let mut kpis = store.into_rows()?;
+    let mut rows = std::iter::from_fn(|| {
+        let r = kpis
+            .next()?
+            .map(|k| row_of(index, k, &pos, &norm, &s.reward));
+        index += 1;
+        Some(r)
+    });
+    let hist = HistogramSpec {
+        bounds: &bounds,
+        weights: &s.reward,
+    };
+    let w = write_rows(dir, phase, opts.output, Some(hist), &mut rows)?;
+    let reference = references(s, phase, &users);
+    let mut file = FileMeta::new(&s.reward, kpi_store);
+    file.data = Some(w.data);
+    file.histograms = w.histograms;
+    file.peak_rss_bytes = peak_rss_bytes();
+    let json = TableJson {
+        meta: table_meta(s, phase, n, w.opt, reference, norm, ev),
+        file,
+    };
+    write_meta(dir, &json)?;
+    Ok(json)
+}
+
+/// The tables of `phases` in order, streamed into `dir`, with one progress bar over all their
+/// placements; `done(meta)` is called after each phase is written.
+pub fn stream_tables(
+    s: &Scenario,
+    phases: &[usize],
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    opts: &StreamOptions,
+    dir: &Path,
+    done: &mut dyn FnMut(&TableJson),
+) -> Result<()> {
+    for &p in phases {
+        check_phase(s, p)?;
+    }
+    let n = Placements::new(s).len() as u64;
+    let pb = crate::progress::bar(n * phases.len() as u64, "tables");
+    for (i, &p) in phases.iter().enumerate() {
+        let base = i as u64 * n;
+        let progress = |d: usize| pb.set_position(base + d as u64);
+        let meta = stream_phase(s, p, backend, fallback_to_cpu, opts, dir, &progress)?;
+        pb.suspend(|| done(&meta));
+    }
+    pb.finish_and_clear();
+    Ok(())
+}
+
+/// Shard `shard` of `shards` of phase `phase` into `dir`: pass 1 over its slice, the compact
+/// rows written to `phase{P}-shard{i}-of-{N}.kpis` as they come, then its JSON. Returns the
+/// JSON written.
+#[allow(clippy::too_many_arguments)]
+pub fn shard_phase(
+    s: &Scenario,
+    phase: usize,
+    (shard, shards): (usize, usize),
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    chunk: usize,
+    dir: &Path,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<ShardMeta> {
+    check_phase(s, phase)?;
+    let placements = Placements::new(s);
+    let n = placements.len();
+    let range = slice(shard, shards, n);
+    let users = phase_users(s, phase);
+    let t0 = Instant::now();
+    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let name = shard_name(phase, shard, shards);
+    let rows_path = dir.join(format!("{name}.kpis"));
+    let mut attempt = |b: &dyn Evaluator| -> Result<(ColumnBounds, String)> {
+        let (bounds, sha) = write_hashed(&rows_path, |w| {
+            let mut bounds = ColumnBounds::default();
+            let mut buf = Vec::new();
+            let r = range.clone();
+            pass1(b, &ph, &placements, r, chunk, progress, &mut |k| {
+                bounds.update(&k);
+                for part in k.chunks(4096) {
+                    buf.clear();
+                    part.iter().for_each(|k| encode(k, &mut buf));
+                    w.write_all(&buf)
+                        .map_err(|e| Error::io(format!("writing {}", rows_path.display()), e))?;
+                }
+                Ok(())
+            })?;
+            Ok(bounds)
+        })?;
+        Ok((bounds, sha))
+    };
+    let ((bounds, sha256), used, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
+    let ran: &dyn Evaluator = if used == "cpu" {
+        &CpuEvaluator
+    } else {
+        backend
+    };
+    let ev = evaluated(ran, t0, fallback);
+    let meta = ShardMeta {
+        kind: SHARD_KIND.into(),
+        skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario_name: s.name.clone(),
+        scenario_hash: s.model_hash(),
+        phase,
+        placements: n,
+        shard,
+        shards,
+        start: range.start,
+        end: range.end,
+        uavs: crate::layout::UAVS,
+        record_bytes: RECORD,
+        bounds,
+        positions: Positions::of(&placements),
+        reward_weights: s.reward.clone(),
+        reference: references(s, phase, &users),
+        backend: ev.backend,
+        adapter: ev.adapter,
+        eval_seconds: ev.eval_seconds,
+        fallback: ev.fallback,
+        file: format!("{name}.kpis"),
+        sha256,
+    };
+    crate::io::write_atomic(&dir.join(format!("{name}.json")), |w| {
+        serde_json::to_writer_pretty(&mut *w, &meta)?;
+        writeln!(w)
+    })?;
+    Ok(meta)
+}
