@@ -332,6 +332,7 @@ fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
     staging.commit(&staged)?;
     for m in &written {
         print_table(m, &a.out);
+        warn_degenerate(&m.meta);
     }
     Ok(())
 }
@@ -365,6 +366,13 @@ fn print_table(t: &TableJson, dir: &std::path::Path) {
         dir.join(data).display(),
         crate::table::json_path(dir, m.phase).display()
     );
+}
+
+/// Prints `degenerate::warnings` of a table to stderr.
+fn warn_degenerate(m: &crate::table::TableMeta) {
+    for w in crate::degenerate::warnings(m) {
+        eprintln!("warning: {w}");
+    }
 }
 
 fn shard_cmd(
@@ -435,6 +443,7 @@ fn merge_cmd(a: MergeArgs, limit: &Limit) -> Result<()> {
     let metas = crate::table::shard::merge(&a.shards, &a.out, out_of)?;
     for m in &metas {
         print_table(m, &a.out);
+        warn_degenerate(&m.meta);
     }
     Ok(())
 }
@@ -561,6 +570,9 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
         .map(|p| PhaseTable::read(&a.tables, p, Some(&hash)))
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
+    for t in &tables {
+        warn_degenerate(&t.meta);
+    }
     let staging = Staging::new(&a.out, "--out")?;
     let training = train(&s, &tables, &methods, a.seeds)?;
     let staged = write_training(staging.path(), &training)?;

@@ -100,6 +100,15 @@ pub fn degeneracy(norm: &Normalisation, w: &RewardWeights) -> Vec<Degeneracy> {
     out
 }
 
+/// The warning lines for a table: "phase P table is degenerate: <reason>" per reason its
+/// JSON records.
+pub fn warnings(meta: &crate::table::TableMeta) -> Vec<String> {
+    meta.degenerate
+        .iter()
+        .map(|d| format!("phase {} table is degenerate: {d}", meta.phase))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -75,15 +75,6 @@ impl Error {
         }
     }
 
-    /// Whether this is `Interrupted`, also inside `InFile`.
-    pub fn is_interrupted(&self) -> bool {
-        match self {
-            Error::Interrupted { .. } => true,
-            Error::InFile { inner, .. } => inner.is_interrupted(),
-            _ => false,
-        }
-    }
-
     /// A table problem.
     pub fn table(path: &Path, problem: impl Into<String>) -> Self {
         Error::Table {

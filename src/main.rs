@@ -8,18 +8,20 @@ fn main() -> ExitCode {
     match skyhaul::cli::run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // After an interrupt every stage stops at its next check, and a write in
+            // progress fails: whatever error surfaced, the cause is the signal.
+            if let (Some(status), Err(stop)) = (
+                skyhaul::interrupt::exit_status(),
+                skyhaul::interrupt::check(),
+            ) {
+                eprintln!("error: {stop}");
+                return ExitCode::from(status);
+            }
             eprintln!("error: {e}");
             for cause in e.chain().skip(1) {
                 eprintln!("  caused by: {cause}");
             }
-            let interrupted = e.chain().any(|c| {
-                c.downcast_ref::<skyhaul::Error>()
-                    .is_some_and(|e| e.is_interrupted())
-            });
-            match skyhaul::interrupt::exit_status() {
-                Some(status) if interrupted => ExitCode::from(status),
-                _ => ExitCode::FAILURE,
-            }
+            ExitCode::FAILURE
         }
     }
 }

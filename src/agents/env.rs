@@ -314,6 +314,7 @@ pub(crate) mod tests {
             adapter: "synthetic".into(),
             eval_seconds: 0.0,
             fallback: None,
+            degenerate: Vec::new(),
         };
         PhaseTable { meta, rows }
     }

@@ -39,6 +39,7 @@ pub fn table_meta(
     normalisation: Normalisation,
     ev: Evaluated,
 ) -> TableMeta {
+    let degenerate = degeneracy_notes(&normalisation, &s.reward);
     TableMeta {
         skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_name: s.name.clone(),
@@ -52,7 +53,16 @@ pub fn table_meta(
         adapter: ev.adapter,
         eval_seconds: ev.eval_seconds,
         fallback: ev.fallback,
+        degenerate,
     }
+}
+
+/// `degenerate::degeneracy` as the sentences a table's JSON records.
+pub fn degeneracy_notes(norm: &Normalisation, w: &crate::scenario::RewardWeights) -> Vec<String> {
+    crate::degenerate::degeneracy(norm, w)
+        .iter()
+        .map(|d| d.to_string())
+        .collect()
 }
 
 /// Both reference cases of a phase.

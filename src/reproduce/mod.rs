@@ -143,6 +143,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         backend: tables[0].meta.backend.clone(),
         adapter: tables[0].meta.adapter.clone(),
         fallbacks: fallbacks(&tables),
+        degenerate: degenerate(&tables),
         stages,
         claims,
         // Where the files will be once moved in.
@@ -287,6 +288,14 @@ fn fallbacks(tables: &[PhaseTable]) -> Vec<String> {
                 .as_ref()
                 .map(|f| format!("phase {}: {f}", t.meta.phase))
         })
+        .collect()
+}
+
+/// Every phase's degeneracy reasons, one line each.
+fn degenerate(tables: &[PhaseTable]) -> Vec<String> {
+    tables
+        .iter()
+        .flat_map(|t| crate::degenerate::warnings(&t.meta))
         .collect()
 }
 

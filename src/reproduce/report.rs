@@ -63,6 +63,9 @@ impl fmt::Display for ReproduceSummary {
             self.seeds
         )?;
         writeln!(f, "tables on {} ({})", self.backend, self.adapter)?;
+        for d in &self.degenerate {
+            writeln!(f, "warning: {d}")?;
+        }
         for s in &self.stages {
             writeln!(f, "  {:<8} {:>7.2} s", s.stage, s.seconds)?;
         }
@@ -192,6 +195,9 @@ fn run_section(o: &mut Markdown, s: &ReproduceSummary) {
     ));
     for f in &s.fallbacks {
         o.line(&format!("- fallback: {f}"));
+    }
+    for d in &s.degenerate {
+        o.line(&format!("- warning: {d}"));
     }
     o.line(&format!("- command: `{}`", s.command));
     o.line(&format!("- git commit: `{}`", s.git_commit));

@@ -106,6 +106,10 @@ pub struct ReproduceSummary {
     pub adapter: String,
     /// GPU failures that were finished on the CPU, per phase.
     pub fallbacks: Vec<String>,
+    /// Why a phase's table has little or nothing to optimise, one line per reason
+    /// (`degenerate::degeneracy`); absent when every table has something.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub degenerate: Vec<String>,
     pub stages: Vec<StageTime>,
     pub claims: Vec<Claim>,
     /// Every file written, in order.

@@ -123,6 +123,10 @@ pub struct TableMeta {
     pub eval_seconds: f64,
     /// Set when a GPU run fell back to the CPU mid-run, with the reason.
     pub fallback: Option<String>,
+    /// Why the table has little or nothing to optimise (`degenerate::degeneracy` of the
+    /// bounds and the weights), one sentence each; absent when it has something.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub degenerate: Vec<String>,
 }
 
 /// What `phase{P}.json` adds to `TableMeta`: the data file and how the table was made.

@@ -428,6 +428,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
                 .map(|f| format!("shard {}: {f}", s.meta.shard))
         })
         .collect();
+    let degenerate = crate::oracle::degeneracy_notes(&norm, w);
     let meta = TableMeta {
         skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_name: m0.scenario_name.clone(),
@@ -441,6 +442,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         adapter: join(&|m| &m.adapter),
         eval_seconds: list.iter().map(|s| s.meta.eval_seconds).sum(),
         fallback: (!fallbacks.is_empty()).then(|| fallbacks.join("; ")),
+        degenerate,
     };
     let mut file = FileMeta::new(w, "shards");
     file.data = Some(done.data);

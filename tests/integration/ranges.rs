@@ -408,3 +408,66 @@ fn scenario_show_prints_each_range_for_the_scenario_at_hand() {
     };
     assert_eq!(check("shown.toml"), check("wide.toml"));
 }
+
+/// A valid scenario whose table has nothing to optimise (a drop threshold no user reaches:
+/// every MC user dropped, every placement the same reward) still computes; `table` and
+/// `train` say why on stderr and the JSON records it.
+#[test]
+fn a_degenerate_table_computes_with_a_warning() {
+    let t = tempfile::tempdir().unwrap();
+    let toml = "[link]\ndrop_threshold_db = 30.0\n[phases]\ncount = 1\n\
+        [candidates]\nz_m = [10.0]\n\
+        uav1 = { x_m = [257.0, 428.0], y_m = [-342.0] }\n\
+        uav2 = { x_m = [-428.0, -257.0], y_m = [-342.0] }\n\
+        uav3 = { x_m = [85.0], y_m = [171.0, 342.0] }\n\
+        [agents]\ntrain_iterations = 20\nvalidation_iterations = 10\nreplay_capacity = 100\n";
+    std::fs::write(t.path().join("flat.toml"), toml).unwrap();
+    let table = run(
+        &[
+            "table",
+            "--scenario",
+            "flat.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "tables",
+        ],
+        t.path(),
+        LIMIT,
+    );
+    let err = String::from_utf8_lossy(&table.stderr);
+    assert_eq!(table.status.code(), Some(0), "{err}");
+    for reason in ["same reward R", "dropped in DL", "dropped in UL"] {
+        assert!(
+            err.contains("warning: phase 0 table is degenerate: every") && err.contains(reason),
+            "{err}"
+        );
+    }
+    let json = std::fs::read_to_string(t.path().join("tables/phase0.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let recorded = v["degenerate"].as_array().expect("a degenerate list");
+    assert!(recorded.len() >= 3, "{recorded:?}");
+    let train = run(
+        &[
+            "train",
+            "--scenario",
+            "flat.toml",
+            "--tables",
+            "tables",
+            "--method",
+            "hill-climb",
+            "--seeds",
+            "1",
+            "--out",
+            "runs",
+        ],
+        t.path(),
+        LIMIT,
+    );
+    let err = String::from_utf8_lossy(&train.stderr);
+    assert_eq!(train.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("warning: phase 0 table is degenerate"),
+        "{err}"
+    );
+}
