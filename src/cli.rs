@@ -332,7 +332,7 @@ fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
     staging.commit(&staged)?;
     for m in &written {
         print_table(m, &a.out);
-        warn_degenerate(&m.meta);
+        warn_degenerate(&m.meta, &m.file.reward_weights);
     }
     Ok(())
 }
@@ -369,8 +369,8 @@ fn print_table(t: &TableJson, dir: &std::path::Path) {
 }
 
 /// Prints `degenerate::warnings` of a table to stderr.
-fn warn_degenerate(m: &crate::table::TableMeta) {
-    for w in crate::degenerate::warnings(m) {
+fn warn_degenerate(m: &crate::table::TableMeta, weights: &crate::scenario::RewardWeights) {
+    for w in crate::degenerate::warnings(m, weights) {
         eprintln!("warning: {w}");
     }
 }
@@ -443,7 +443,7 @@ fn merge_cmd(a: MergeArgs, limit: &Limit) -> Result<()> {
     let metas = crate::table::shard::merge(&a.shards, &a.out, out_of)?;
     for m in &metas {
         print_table(m, &a.out);
-        warn_degenerate(&m.meta);
+        warn_degenerate(&m.meta, &m.file.reward_weights);
     }
     Ok(())
 }
@@ -571,7 +571,7 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
         .collect::<crate::Result<Vec<_>>>()
         .with_context(|| format!("cannot use the tables in {}", a.tables.display()))?;
     for t in &tables {
-        warn_degenerate(&t.meta);
+        warn_degenerate(&t.meta, &s.reward);
     }
     let staging = Staging::new(&a.out, "--out")?;
     let training = train(&s, &tables, &methods, a.seeds)?;

@@ -39,7 +39,7 @@ pub fn table_meta(
     normalisation: Normalisation,
     ev: Evaluated,
 ) -> TableMeta {
-    let degenerate = degeneracy_notes(&normalisation, &s.reward);
+    let degenerate = crate::degenerate::notes(&normalisation, &s.reward);
     TableMeta {
         skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_name: s.name.clone(),
@@ -55,14 +55,6 @@ pub fn table_meta(
         fallback: ev.fallback,
         degenerate,
     }
-}
-
-/// `degenerate::degeneracy` as the sentences a table's JSON records.
-pub fn degeneracy_notes(norm: &Normalisation, w: &crate::scenario::RewardWeights) -> Vec<String> {
-    crate::degenerate::degeneracy(norm, w)
-        .iter()
-        .map(|d| d.to_string())
-        .collect()
 }
 
 /// Both reference cases of a phase.

@@ -143,7 +143,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         backend: tables[0].meta.backend.clone(),
         adapter: tables[0].meta.adapter.clone(),
         fallbacks: fallbacks(&tables),
-        degenerate: degenerate(&tables),
+        degenerate: degenerate(&tables, &scenario.reward),
         stages,
         claims,
         // Where the files will be once moved in.
@@ -292,10 +292,10 @@ fn fallbacks(tables: &[PhaseTable]) -> Vec<String> {
 }
 
 /// Every phase's degeneracy reasons, one line each.
-fn degenerate(tables: &[PhaseTable]) -> Vec<String> {
+fn degenerate(tables: &[PhaseTable], w: &crate::scenario::RewardWeights) -> Vec<String> {
     tables
         .iter()
-        .flat_map(|t| crate::degenerate::warnings(&t.meta))
+        .flat_map(|t| crate::degenerate::warnings(&t.meta, w))
         .collect()
 }
 

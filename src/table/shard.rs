@@ -428,7 +428,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
                 .map(|f| format!("shard {}: {f}", s.meta.shard))
         })
         .collect();
-    let degenerate = crate::oracle::degeneracy_notes(&norm, w);
+    let degenerate = crate::degenerate::notes(&norm, w);
     let meta = TableMeta {
         skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_name: m0.scenario_name.clone(),

@@ -3,6 +3,7 @@
 //! inputs, out-of-range scenario values.
 
 mod cli;
+mod degenerate;
 mod fuzz_corpus;
 mod golden;
 mod gpu;

@@ -411,7 +411,8 @@ fn scenario_show_prints_each_range_for_the_scenario_at_hand() {
 
 /// A valid scenario whose table has nothing to optimise (a drop threshold no user reaches:
 /// every MC user dropped, every placement the same reward) still computes; `table` and
-/// `train` say why on stderr and the JSON records it.
+/// `train` say why on stderr, the JSON records it, and so do `reproduce`'s output,
+/// summary.json and report.md.
 #[test]
 fn a_degenerate_table_computes_with_a_warning() {
     let t = tempfile::tempdir().unwrap();
@@ -470,4 +471,38 @@ fn a_degenerate_table_computes_with_a_warning() {
         err.contains("warning: phase 0 table is degenerate"),
         "{err}"
     );
+    let rep = run(
+        &[
+            "reproduce",
+            "--scenario",
+            "flat.toml",
+            "--seeds",
+            "2",
+            "--backend",
+            "cpu",
+            "--out",
+            "rep",
+        ],
+        t.path(),
+        LIMIT,
+    );
+    let out = String::from_utf8_lossy(&rep.stdout);
+    assert_eq!(
+        rep.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
+    assert!(
+        out.contains("warning: phase 0 table is degenerate: every"),
+        "{out}"
+    );
+    let summary = std::fs::read_to_string(t.path().join("rep/summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert!(
+        v["degenerate"].as_array().is_some_and(|d| d.len() >= 3),
+        "{summary}"
+    );
+    let report = std::fs::read_to_string(t.path().join("rep/report.md")).unwrap();
+    assert!(report.contains("- warning: phase 0 table is degenerate"));
 }
