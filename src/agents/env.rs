@@ -8,6 +8,8 @@
 //! decided) is a candidate; otherwise that coordinate keeps its old index. So a diagonal move
 //! around an excluded corner still makes the part of it that is allowed.
 
+use std::sync::Arc;
+
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -43,10 +45,29 @@ pub struct Observation {
     pub m: [f64; UAVS],
 }
 
+/// Where an `Env`'s tables live: borrowed from the caller (`train`, which holds them for the
+/// whole run), or shared by reference count, for an owner that cannot lend a borrow for the
+/// environment's lifetime (the Python bindings' environments, each a Python object).
+#[derive(Debug, Clone)]
+enum Tables<'t> {
+    Borrowed(&'t [PhaseTable]),
+    Shared(Arc<[PhaseTable]>),
+}
+
+impl std::ops::Deref for Tables<'_> {
+    type Target = [PhaseTable];
+    fn deref(&self) -> &[PhaseTable] {
+        match self {
+            Tables::Borrowed(t) => t,
+            Tables::Shared(t) => t,
+        }
+    }
+}
+
 /// The environment: phase tables, the move graph and the UAVs' current candidates.
 #[derive(Debug, Clone)]
 pub struct Env<'t> {
-    tables: &'t [PhaseTable],
+    tables: Tables<'t>,
     placements: Placements,
     /// `next[m][c][a]`: UAV m's candidate after move `a` from candidate `c`.
     next: [Vec<[usize; MOVES]>; UAVS],
@@ -61,6 +82,16 @@ impl<'t> Env<'t> {
     /// phase 0 with every UAV at its first candidate. Refuses a table of another scenario
     /// (model hash), of the wrong size, or out of phase order.
     pub fn new(scenario: &Scenario, tables: &'t [PhaseTable]) -> Result<Self> {
+        Self::with_tables(scenario, Tables::Borrowed(tables))
+    }
+
+    /// `new` over tables shared by reference count: the environment owns its share, so it
+    /// borrows nothing (the same checks as `new`).
+    pub fn shared(scenario: &Scenario, tables: Arc<[PhaseTable]>) -> Result<Env<'static>> {
+        Env::with_tables(scenario, Tables::Shared(tables))
+    }
+
+    fn with_tables(scenario: &Scenario, tables: Tables<'t>) -> Result<Self> {
         if tables.is_empty() {
             return Err(Error::Invalid(
                 "training needs at least the table of phase 0".into(),
@@ -140,13 +171,25 @@ impl<'t> Env<'t> {
 
     /// The row of the current placement in the current phase.
     pub fn observe(&self) -> Observation {
-        let index = self.placements.index(self.cand);
-        let row = &self.tables[self.phase].rows[index];
+        self.observe_at(self.phase, self.cand)
+    }
+
+    /// The row of per-UAV candidates `cand` in phase `phase` (< `phases()`), whatever the
+    /// environment's own state: what a batch of episodes over one environment looks up.
+    pub fn observe_at(&self, phase: usize, cand: [usize; UAVS]) -> Observation {
+        let index = self.placements.index(cand);
+        let row = &self.tables[phase].rows[index];
         Observation {
             index,
             reward: row.reward,
             m: row.m,
         }
+    }
+
+    /// The candidates after moves `moves` from `cand` (the move rule above), whatever the
+    /// environment's own state. `step` is this applied to the current candidates.
+    pub fn successor(&self, cand: [usize; UAVS], moves: [usize; UAVS]) -> [usize; UAVS] {
+        std::array::from_fn(|m| self.next[m][cand[m]][moves[m]])
     }
 
     /// UAV `m`'s candidate after move `a` from candidate `c` (the move rule above).
@@ -156,14 +199,19 @@ impl<'t> Env<'t> {
 
     /// Applies move `moves[m]` to every UAV m at once and returns the new row.
     pub fn step(&mut self, moves: [usize; UAVS]) -> Observation {
-        self.cand = std::array::from_fn(|m| self.next[m][self.cand[m]][moves[m]]);
+        self.cand = self.successor(self.cand, moves);
         self.observe()
     }
 
     /// UAV `m`'s position (x, y, z) normalised to [0, 1] in the box of all UAVs' candidates
     /// (0 on an axis of one value).
     pub fn normalised(&self, m: usize) -> [f64; 3] {
-        let pos = self.placements.per_uav[m][self.cand[m]].pos.to_array();
+        self.normalised_of(m, self.cand[m])
+    }
+
+    /// `normalised` of UAV `m` at its candidate `c`.
+    pub fn normalised_of(&self, m: usize, c: usize) -> [f64; 3] {
+        let pos = self.placements.per_uav[m][c].pos.to_array();
         let (lo, span) = self.frame;
         std::array::from_fn(|i| {
             if span[i] > 0.0 {

@@ -3,6 +3,8 @@
 //!
 //! - `dqn`: MLP, Adam, replay buffer, target network, ε-greedy.
 //! - `env`: the environment over a scenario's phase tables (one step = one table lookup).
+//! - `episodes`: a batch of episodes over one `env` through a phase schedule (what the Python
+//!   environments step).
 //! - `decrl`: DecRL-AE&VAS and the retrained DecRL baseline (Algorithms 1-4).
 //! - `baselines`: CRL, IRL, hill climbing with restarts, simulated annealing.
 //! - `runner`: the `Runner` trait every method implements and the `Record` it reports.
@@ -14,6 +16,7 @@ pub mod curves;
 pub mod decrl;
 pub mod dqn;
 pub mod env;
+pub mod episodes;
 pub mod runner;
 pub mod train;
 

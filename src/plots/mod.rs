@@ -112,15 +112,23 @@ pub fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>> {
     Ok(vec![svg, png])
 }
 
-/// Draws `fig` into an RGB buffer and writes it as PNG through `io::write_atomic`.
-fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
+/// `fig` drawn into an RGB buffer, row-major, 3 bytes a pixel, with its width and height
+/// [px]; `what` names it in an error.
+pub fn rgb(fig: &impl Figure, what: &Path) -> Result<(Vec<u8>, u32, u32)> {
+    register_font();
     let (w, h) = fig.size();
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(|e| draw_error(png, e))?;
-        root.present().map_err(|e| draw_error(png, e))?;
+        fig.draw(&root).map_err(|e| draw_error(what, e))?;
+        root.present().map_err(|e| draw_error(what, e))?;
     }
+    Ok((rgb, w, h))
+}
+
+/// Draws `fig` into an RGB buffer and writes it as PNG through `io::write_atomic`.
+fn write_png(fig: &impl Figure, png: &Path) -> Result<()> {
+    let (rgb, w, h) = rgb(fig, png)?;
     write_atomic(png, |out| {
         use image::ImageEncoder;
         image::codecs::png::PngEncoder::new(out)

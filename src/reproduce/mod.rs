@@ -28,7 +28,7 @@ mod summary;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-pub use figures::{FigureJob, FIGURES};
+pub use figures::{map_at, FigureJob, FIGURES};
 pub use report::{claim_line, fmt_number, interval_text, number_line};
 pub use summary::{Claim, Measured, ReproduceSummary, StageTime, Verdict};
 

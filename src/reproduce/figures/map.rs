@@ -8,7 +8,7 @@ use crate::mobility::phase_users;
 use crate::plots::map::{MapData, UserKind};
 use crate::reproduce::context::Context;
 use crate::scenario::Scenario;
-use crate::table::PhaseTable;
+use crate::table::{PhaseTable, TableRow};
 
 /// The map and its CSV.
 pub fn make(ctx: &Context<'_>) -> Result<FigureOutput> {
@@ -21,8 +21,20 @@ pub fn make(ctx: &Context<'_>) -> Result<FigureOutput> {
 }
 
 fn map_data(s: &Scenario, t0: &PhaseTable) -> MapData {
+    let opt = &t0.meta.opt;
+    let title = format!(
+        "Scenario {}: phase 0, Opt placement #{} (reward {:.4})",
+        s.name, opt.index, opt.reward
+    );
+    map_at(s, 0, opt, title)
+}
+
+/// The map of phase `phase`'s users with the UAVs of `row` (drawn where Opt goes, with their
+/// donor links) under `title`: the reproduction's map with phase 0's Opt, the Python
+/// environments' `render()` with the UAVs where they stand.
+pub fn map_at(s: &Scenario, phase: usize, row: &TableRow, title: String) -> MapData {
     let sites = site_positions(s);
-    let users = phase_users(s, 0)
+    let users = phase_users(s, phase)
         .iter()
         .map(|u| {
             let kind = match u.team {
@@ -33,9 +45,8 @@ fn map_data(s: &Scenario, t0: &PhaseTable) -> MapData {
             (u.pos.x, u.pos.y, kind)
         })
         .collect();
-    let opt = &t0.meta.opt;
     let donors = std::array::from_fn(|m| {
-        let id = opt.kpi.donor[m];
+        let id = row.kpi.donor[m];
         let site = sites
             .get(id as usize / SECTORS)
             .copied()
@@ -52,12 +63,9 @@ fn map_data(s: &Scenario, t0: &PhaseTable) -> MapData {
         candidates: std::array::from_fn(|m| {
             ground_points(s, m).iter().map(|g| [g.2.x, g.2.y]).collect()
         }),
-        opt: opt.pos,
+        opt: row.pos,
         donors,
-        title: format!(
-            "Scenario {}: phase 0, Opt placement #{} (reward {:.4})",
-            s.name, opt.index, opt.reward
-        ),
+        title,
     }
 }
 

@@ -14,6 +14,7 @@ mod training;
 
 use std::path::{Path, PathBuf};
 
+pub use map::map_at;
 use output::FigureOutput;
 
 use super::context::Context;
