@@ -48,6 +48,8 @@ struct Slot {
     t: usize,
     /// Schedule entry of the next step.
     entry: usize,
+    /// The phase of the last lookup (the reset's or the last step's).
+    phase: usize,
     rng: ChaCha8Rng,
 }
 
@@ -118,6 +120,7 @@ impl<'t> Episodes<'t> {
                 cand: [0; UAVS],
                 t: 0,
                 entry: 0,
+                phase: 0,
                 rng: episode_rng(seed.wrapping_add(i as u64)),
             })
             .collect();
@@ -159,6 +162,11 @@ impl<'t> Episodes<'t> {
         self.slots[i].cand
     }
 
+    /// The phase episode `i`'s candidates were last looked up in.
+    pub fn phase(&self, i: usize) -> usize {
+        self.slots[i].phase
+    }
+
     /// Restarts episode `i` at step 0 of the schedule, from the start (with `seed`, first
     /// reseeding the episode's random stream, so the same seed gives the same start).
     pub fn reset(&mut self, i: usize, seed: Option<u64>) -> Step {
@@ -173,6 +181,7 @@ impl<'t> Episodes<'t> {
         slot.t = 0;
         slot.entry = 0;
         let phase = self.schedule[0].0;
+        slot.phase = phase;
         Step {
             obs: self.env.observe_at(phase, slot.cand),
             cand: slot.cand,
@@ -241,6 +250,7 @@ impl<'t> Episodes<'t> {
         let slot = &mut self.slots[i];
         let phase = self.schedule[slot.entry].0;
         slot.cand = self.env.successor(slot.cand, moves);
+        slot.phase = phase;
         slot.t += 1;
         if slot.t == self.ends[slot.entry] {
             slot.entry += 1;
@@ -301,6 +311,7 @@ mod tests {
                 k += 1;
                 assert_eq!(got.obs, want);
                 assert_eq!(got.phase, phase);
+                assert_eq!(e.phase(0), phase);
                 assert_eq!(got.cand, reference.candidates());
                 assert_eq!(got.t, k);
                 assert_eq!(got.truncated, k == 9);

@@ -1,0 +1,354 @@
+//! Tables: `build_table`, `read_table`, `evaluate`, and `Table` with its columns as NumPy
+//! arrays.
+//!
+//! The library keeps a table row by row (`TableRow`, what its writers and the environment
+//! read), so the columns are gathered once per table, on first use, into vectors that NumPy
+//! then owns without a second copy; the arrays are read-only, as the table is.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::sync::Arc;
+
+use numpy::PyArray1;
+use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::GILOnceCell;
+use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
+
+use skyhaul::backend::{cpu::global_candidates, select, BackendChoice};
+use skyhaul::link::{evaluate as evaluate_one, Scratch};
+use skyhaul::mobility::phase_users;
+use skyhaul::oracle::{build_phase, check_phase};
+use skyhaul::phase::Phase;
+use skyhaul::reward::rewards;
+use skyhaul::scenario::RewardWeights;
+use skyhaul::table::{header, kpis::values, PhaseTable, TableRow};
+
+use crate::errors::{guard, to_py};
+use crate::{indices, json_loads, PyScenario};
+
+/// One phase's table of every placement (SPEC.md 8): its columns (`columns`, the CSV's,
+/// as NumPy arrays), Opt, the reference cases and the normalisation bounds.
+#[pyclass(name = "Table", module = "skyhaul", frozen)]
+pub struct PyTable {
+    pub(crate) inner: Arc<PhaseTable>,
+    /// The weights of eq. 9 of the scenario the table belongs to (for `write`).
+    weights: RewardWeights,
+    columns: GILOnceCell<Py<PyDict>>,
+}
+
+impl PyTable {
+    pub(crate) fn new(t: PhaseTable, weights: RewardWeights) -> Self {
+        PyTable {
+            inner: Arc::new(t),
+            weights,
+            columns: GILOnceCell::new(),
+        }
+    }
+
+    fn columns_dict<'py>(&self, py: Python<'py>) -> PyResult<&Bound<'py, PyDict>> {
+        let d = self
+            .columns
+            .get_or_try_init(py, || -> PyResult<Py<PyDict>> {
+                Ok(column_dict(py, &self.inner.rows)?.unbind())
+            })?;
+        Ok(d.bind(py))
+    }
+}
+
+/// The columns of `rows`, in `header()` order: `index` and the donors as int64, the rest
+/// as float64, each array read-only.
+fn column_dict<'py>(py: Python<'py>, rows: &[TableRow]) -> PyResult<Bound<'py, PyDict>> {
+    let names = header();
+    let n = rows.len();
+    // Gathered in header order: index, 9 positions, the KPI values with the donors after
+    // bh_ul, mean_dl_all, mean_ul_all, reward, m1..m3.
+    let mut index = Vec::with_capacity(n);
+    let mut f: Vec<Vec<f64>> = vec![Vec::with_capacity(n); names.len()];
+    let mut donors: Vec<Vec<i64>> = vec![Vec::with_capacity(n); 3];
+    for r in rows {
+        index.push(r.index as i64);
+        let mut c = 1;
+        for p in r.pos.iter().flatten() {
+            f[c].push(*p);
+            c += 1;
+        }
+        let v = values(&r.kpi);
+        // values(): mc 6, regions 18, bh_dl 3, bh_ul 3, mean_dl_all, mean_ul_all.
+        for x in &v[..30] {
+            f[c].push(*x);
+            c += 1;
+        }
+        for (m, d) in r.kpi.donor.iter().enumerate() {
+            donors[m].push(*d as i64);
+        }
+        c += 3;
+        for x in [v[30], v[31], r.reward].iter().chain(r.m.iter()) {
+            f[c].push(*x);
+            c += 1;
+        }
+    }
+    let d = PyDict::new(py);
+    let mut donors = donors.into_iter();
+    for (i, name) in names.iter().enumerate() {
+        let arr: Bound<'py, PyAny> = if i == 0 {
+            PyArray1::from_vec(py, std::mem::take(&mut index)).into_any()
+        } else if name.starts_with("donor_") {
+            PyArray1::from_vec(py, donors.next().unwrap_or_default()).into_any()
+        } else {
+            PyArray1::from_vec(py, std::mem::take(&mut f[i])).into_any()
+        };
+        let kw = PyDict::new(py);
+        kw.set_item("write", false)?;
+        arr.call_method("setflags", (), Some(&kw))?;
+        d.set_item(name, arr)?;
+    }
+    Ok(d)
+}
+
+#[pymethods]
+impl PyTable {
+    /// The phase the table is of.
+    #[getter]
+    fn phase(&self) -> usize {
+        self.inner.meta.phase
+    }
+
+    /// The model hash of the scenario that made the table.
+    #[getter]
+    fn hash(&self) -> String {
+        self.inner.meta.scenario_hash.clone()
+    }
+
+    /// Name of the scenario that made the table.
+    #[getter]
+    fn scenario_name(&self) -> String {
+        self.inner.meta.scenario_name.clone()
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.rows.len()
+    }
+
+    /// The column names, in the CSV's order.
+    #[getter]
+    fn column_names(&self) -> Vec<String> {
+        header()
+    }
+
+    /// Every column as a read-only NumPy array, name → array, in the CSV's order: `index`
+    /// and `donor_1..3` int64, the rest float64 (positions [m], drop rates [fraction],
+    /// throughputs and backhaul rates [Mbps], rewards [-]).
+    #[getter]
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        Ok(self.columns_dict(py)?.copy()?)
+    }
+
+    /// The column `name` as a read-only NumPy array.
+    fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.columns_dict(py)?.get_item(name)?.ok_or_else(|| {
+            PyKeyError::new_err(format!(
+                "no column {name:?}; the columns are {}",
+                header().join(", ")
+            ))
+        })
+    }
+
+    fn __contains__(&self, name: &str) -> bool {
+        header().iter().any(|h| h == name)
+    }
+
+    /// Opt, the exhaustive-search optimum (the row of highest global reward, the first on
+    /// ties): dict with `index`, `pos` ([[x, y, z]] per UAV [m]), `kpi`, `reward`, `m`.
+    #[getter]
+    fn opt<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_json(py, &self.inner.meta.opt)
+    }
+
+    /// The reference cases without UAVs: dict `seven_macro` (all sites on) and `six_macro`
+    /// (centre off), each with the MC users' and each region's KPIs and the all-user means.
+    #[getter]
+    fn references<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_json(py, &self.inner.meta.reference)
+    }
+
+    /// The min-max bounds of eq. 9's normalisation: dict `mc` and `region` (one per region),
+    /// each with `min` and `max` KPI dicts.
+    #[getter]
+    fn normalisation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_json(py, &self.inner.meta.normalisation)
+    }
+
+    /// All of the table's metadata (what `phase{P}.json` holds but the data file).
+    #[getter]
+    fn meta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_json(py, &self.inner.meta)
+    }
+
+    /// Writes `phase{P}.csv` and `phase{P}.json` into `folder` (created if missing), as
+    /// `skyhaul table` writes them; `read_table` and `skyhaul train` read them back.
+    fn write(&self, py: Python<'_>, folder: PathBuf) -> PyResult<()> {
+        let t = self.inner.clone();
+        let w = self.weights.clone();
+        py.allow_threads(move || {
+            guard(|| {
+                std::fs::create_dir_all(&folder)
+                    .map_err(|e| to_py(skyhaul::Error::io(format!("creating {}", folder.display()), e)))?;
+                t.write(&folder, &w).map(|_| ()).map_err(to_py)
+            })
+        })
+    }
+
+    /// The table as a pandas DataFrame (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = py.import("pandas").map_err(|_| {
+            PyImportError::new_err("Table.to_pandas needs pandas: pip install pandas")
+        })?;
+        let cols = self.columns_dict(py)?;
+        let kw = PyDict::new(py);
+        kw.set_item("columns", PyList::new(py, header())?)?;
+        pd.getattr("DataFrame")?.call((cols,), Some(&kw))
+    }
+
+    /// The table as a pyarrow Table (needs pyarrow).
+    fn to_arrow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pa = py.import("pyarrow").map_err(|_| {
+            PyImportError::new_err("Table.to_arrow needs pyarrow: pip install pyarrow")
+        })?;
+        pa.getattr("table")?.call1((self.columns_dict(py)?,))
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.inner.meta;
+        format!(
+            "Table(scenario={:?}, hash={:?}, phase={}, placements={}, opt_index={}, opt_reward={})",
+            m.scenario_name,
+            &m.scenario_hash[..m.scenario_hash.len().min(12)],
+            m.phase,
+            self.inner.rows.len(),
+            m.opt.index,
+            m.opt.reward
+        )
+    }
+}
+
+fn to_json<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    json_loads(py, &text)
+}
+
+fn phase_of(s: &skyhaul::Scenario, phase: i64) -> PyResult<usize> {
+    let last = s.phases.count - 1;
+    if phase < 0 || phase as u64 > last as u64 {
+        return Err(PyValueError::new_err(format!(
+            "phase {phase} does not exist: the scenario has phases 0..={last}"
+        )));
+    }
+    Ok(phase as usize)
+}
+
+/// The table of phase `phase` of `scenario`, every placement evaluated on `backend`
+/// (`"auto"`: a hardware GPU when there is one, else the CPU; `"cpu"`: rayon, f64, the
+/// reference; `"gpu"`: WGSL through wgpu, f32, on whatever adapter exists). The rows are
+/// those `skyhaul table` writes for the same scenario, phase and backend.
+#[pyfunction]
+#[pyo3(signature = (scenario, phase = 0, backend = "auto"))]
+pub fn build_table(
+    py: Python<'_>,
+    scenario: PyRef<'_, PyScenario>,
+    phase: i64,
+    backend: &str,
+) -> PyResult<PyTable> {
+    let s = scenario.inner.clone();
+    let p = phase_of(&s, phase)?;
+    let choice = BackendChoice::from_str(backend).map_err(to_py)?;
+    let t = py.allow_threads(move || {
+        guard(|| {
+            check_phase(&s, p).map_err(to_py)?;
+            let ev = select(choice).map_err(to_py)?;
+            build_phase(&s, p, ev.as_ref(), choice == BackendChoice::Auto, &|_| {}).map_err(to_py)
+        })
+    })?;
+    Ok(PyTable::new(t, scenario.inner.reward.clone()))
+}
+
+/// Phase `phase`'s table from `folder` (what `skyhaul table --out folder` wrote), with the
+/// CLI's checks: the JSON's model hash against `scenario`'s (a mismatch is a `ValueError`
+/// naming both hashes), the data file's SHA-256, every value, reward, Opt and the bounds.
+/// A missing file is a `FileNotFoundError`.
+#[pyfunction]
+pub fn read_table(
+    py: Python<'_>,
+    folder: PathBuf,
+    phase: i64,
+    scenario: PyRef<'_, PyScenario>,
+) -> PyResult<PyTable> {
+    let s = scenario.inner.clone();
+    let p = phase_of(&s, phase)?;
+    let t = py.allow_threads(move || {
+        guard(|| PhaseTable::read(&folder, p, Some(&s.model_hash())).map_err(to_py))
+    })?;
+    Ok(PyTable::new(t, scenario.inner.reward.clone()))
+}
+
+/// The KPIs of the placements `placements` (indices) of phase `phase` only, on the CPU
+/// (the numbers of the table's rows): dict of NumPy arrays, the table's columns but the
+/// rewards. With `table` (a `Table` of the same scenario and phase), also `reward` and
+/// `m1..m3` under that table's normalisation bounds.
+#[pyfunction]
+#[pyo3(signature = (scenario, phase, placements, table = None))]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'_, PyScenario>,
+    phase: i64,
+    placements: Vec<i64>,
+    table: Option<PyRef<'_, PyTable>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = scenario.inner.clone();
+    let p = phase_of(&s, phase)?;
+    let pl = scenario.placements.clone();
+    let idx = indices(&placements, pl.len(), "placement index")?;
+    if let Some(t) = &table {
+        if t.inner.meta.scenario_hash != s.model_hash() || t.inner.meta.phase != p {
+            return Err(PyValueError::new_err(format!(
+                "table: phase {} of the scenario with hash {}, expected phase {p} of hash {}",
+                t.inner.meta.phase,
+                &t.inner.meta.scenario_hash[..t.inner.meta.scenario_hash.len().min(12)],
+                &s.model_hash()[..12]
+            )));
+        }
+    }
+    let norm = table.as_ref().map(|t| t.inner.meta.normalisation.clone());
+    let rows: Vec<TableRow> = py.allow_threads(|| {
+        guard(|| {
+            let users = phase_users(&s, p);
+            let ph = Phase::new(&s, p, &users, false, Some(&pl));
+            Ok(idx
+                .par_iter()
+                .map_init(Scratch::default, |sc, &i| {
+                    let k = evaluate_one(&ph, &global_candidates(&pl, i), sc);
+                    let c = pl.decode(i);
+                    let (reward, m) = match &norm {
+                        Some(n) => rewards(&k, n, &s.reward),
+                        None => (f64::NAN, [f64::NAN; 3]),
+                    };
+                    TableRow {
+                        index: i,
+                        pos: std::array::from_fn(|u| pl.per_uav[u][c[u]].pos.to_array()),
+                        kpi: k,
+                        reward,
+                        m,
+                    }
+                })
+                .collect())
+        })
+    })?;
+    let d = column_dict(py, &rows)?;
+    if table.is_none() {
+        for k in ["reward", "m1", "m2", "m3"] {
+            d.del_item(k)?;
+        }
+    }
+    Ok(d)
+}
