@@ -65,6 +65,7 @@ __all__ = [
     "VectorPlacementEnv",
     "SkyhaulParallelEnv",
     "parallel_env",
+    "aec_env",
     "AGENTS",
     "MOVES",
 ]
@@ -265,6 +266,8 @@ class PlacementEnv(gym.Env):
         self._ready = False
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        if seed is not None:
+            _seed_of(seed, self.np_random)  # a ValueError for a seed Gymnasium would refuse
         super().reset(seed=seed)
         s = None if (seed is None and self._ready) else _seed_of(seed, self.np_random)
         self._ready = True
@@ -400,6 +403,14 @@ def parallel_env(**kwargs: Any) -> SkyhaulParallelEnv:
     """The PettingZoo ``ParallelEnv`` of the paper's decentralised agents; keyword options as
     :class:`SkyhaulParallelEnv` (the module's)."""
     return SkyhaulParallelEnv(**kwargs)
+
+
+def aec_env(**kwargs: Any):
+    """:func:`parallel_env` as a PettingZoo AEC environment (agents move one after another in
+    the API, the UAVs together in the environment: PettingZoo's ``parallel_to_aec``)."""
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    return parallel_to_aec(parallel_env(**kwargs))
 
 
 def _autoreset_metadata() -> dict:
