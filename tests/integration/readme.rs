@@ -214,20 +214,31 @@ fn every_readme_command_runs_as_printed() {
         );
     }
 
-    // The two set-up commands stay as they are, and CI runs the second.
+    // The two set-up commands stay as they are, and CI runs the second, which runs the Rust
+    // tests and then the Python suite.
     for setup in [
         "bash scripts/setup.sh && cargo run --release --locked -- reproduce",
-        "bash scripts/setup.sh && cargo test --release --locked",
+        "bash scripts/test.sh",
     ] {
         assert!(
             readme.lines().any(|l| l == setup),
             "README.md lacks `{setup}`"
         );
     }
-    let ci = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/run")).unwrap();
-    assert!(ci
-        .lines()
-        .any(|l| l.trim() == "cargo test --release --locked"));
+    let root = env!("CARGO_MANIFEST_DIR");
+    let ci = std::fs::read_to_string(format!("{root}/.ci/run")).unwrap();
+    assert!(ci.lines().any(|l| l.trim() == "bash scripts/test.sh"));
+    let test_sh = std::fs::read_to_string(format!("{root}/scripts/test.sh")).unwrap();
+    for step in [
+        "bash scripts/setup.sh",
+        "cargo test --release --locked",
+        ".venv/bin/python -m pytest -q python/tests",
+    ] {
+        assert!(
+            test_sh.lines().any(|l| l.trim() == step),
+            "scripts/test.sh lacks `{step}`"
+        );
+    }
 
     let dir = tempfile::tempdir().unwrap();
     let bin = Path::new(env!("CARGO_BIN_EXE_skyhaul")).parent().unwrap();
