@@ -240,7 +240,7 @@ impl PyEpisodes {
         observe_phase: bool,
     ) -> PyResult<Self> {
         let reward = RewardKind::parse(reward)?;
-        if num_envs < 1 || num_envs > 1 << 24 {
+        if !(1..=1 << 24).contains(&num_envs) {
             return Err(PyValueError::new_err(format!(
                 "num_envs {num_envs} is out of range; valid: 1..={}",
                 1 << 24
@@ -345,7 +345,13 @@ impl PyEpisodes {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let moves = moves_of(action)?;
         let s = guard(|| self.e.step(0, moves).map_err(to_py))?;
         let (o, info) = self.joint_result(py, &s)?;
@@ -444,7 +450,11 @@ impl PyEpisodes {
         if self.out.len() != n {
             // Overwritten by `step_all` before it is read.
             let blank = Step {
-                obs: Observation { index: 0, reward: 0.0, m: [0.0; UAVS] },
+                obs: Observation {
+                    index: 0,
+                    reward: 0.0,
+                    m: [0.0; UAVS],
+                },
                 cand: [0; UAVS],
                 phase: 0,
                 t: 0,
@@ -514,7 +524,11 @@ impl PyEpisodes {
         let mut ratio = Vec::with_capacity(n);
         for (i, s) in self.out.iter().enumerate() {
             self.joint_obs(s.cand, s.phase, &mut obs[i * d..(i + 1) * d]);
-            rew.push(if s.reset { 0.0 } else { self.reward.joint(&s.obs) });
+            rew.push(if s.reset {
+                0.0
+            } else {
+                self.reward.joint(&s.obs)
+            });
             trunc.push(s.truncated);
             placement.push(s.obs.index as i64);
             phase.push(s.phase as i64);
@@ -554,7 +568,11 @@ impl PyRustEnv {
     fn new(scenario: PyRef<'_, PyScenario>, tables: Vec<PyRef<'_, PyTable>>) -> PyResult<Self> {
         let s = scenario.inner.clone();
         let t = shared_tables(&tables);
-        guard(|| Ok(PyRustEnv { env: Env::shared(&s, t).map_err(to_py)? }))
+        guard(|| {
+            Ok(PyRustEnv {
+                env: Env::shared(&s, t).map_err(to_py)?,
+            })
+        })
     }
 
     /// Puts the UAVs at `candidates`: (index, R, (M1, M2, M3)) there.

@@ -6,8 +6,8 @@
 //! entry point runs under `guard`, so a panic becomes a `RuntimeError` instead of unwinding
 //! into the interpreter.
 
-mod errors;
 mod episodes;
+mod errors;
 mod table;
 
 use std::path::PathBuf;
@@ -64,7 +64,11 @@ impl PyScenario {
         if source.is_instance_of::<PyString>() {
             let text: String = source.extract()?;
             if looks_like_toml(&text) {
-                return guard(|| Scenario::from_toml(&text).map(PyScenario::new).map_err(to_py));
+                return guard(|| {
+                    Scenario::from_toml(&text)
+                        .map(PyScenario::new)
+                        .map_err(to_py)
+                });
             }
             if text == "paper" {
                 return Self::paper();
@@ -76,7 +80,11 @@ impl PyScenario {
                 source.get_type().name().map(|n| n.to_string()).unwrap_or_default()
             ))
         })?;
-        guard(|| Scenario::from_file(&path).map(PyScenario::new).map_err(to_py))
+        guard(|| {
+            Scenario::from_file(&path)
+                .map(PyScenario::new)
+                .map_err(to_py)
+        })
     }
 
     /// The resolved scenario as TOML: every key, with its valid range as a comment.

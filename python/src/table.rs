@@ -65,8 +65,8 @@ fn column_dict<'py>(py: Python<'py>, rows: &[TableRow]) -> PyResult<Bound<'py, P
     // Gathered in header order: index, 9 positions, the KPI values with the donors after
     // bh_ul, mean_dl_all, mean_ul_all, reward, m1..m3.
     let mut index = Vec::with_capacity(n);
-    let mut f: Vec<Vec<f64>> = vec![Vec::with_capacity(n); names.len()];
-    let mut donors: Vec<Vec<i64>> = vec![Vec::with_capacity(n); 3];
+    let mut f: Vec<Vec<f64>> = (0..names.len()).map(|_| Vec::with_capacity(n)).collect();
+    let mut donors: Vec<Vec<i64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
     for r in rows {
         index.push(r.index as i64);
         let mut c = 1;
@@ -142,7 +142,7 @@ impl PyTable {
     /// throughputs and backhaul rates [Mbps], rewards [-]).
     #[getter]
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        Ok(self.columns_dict(py)?.copy()?)
+        self.columns_dict(py)?.copy()
     }
 
     /// The column `name` as a read-only NumPy array.
@@ -193,8 +193,12 @@ impl PyTable {
         let w = self.weights.clone();
         py.allow_threads(move || {
             guard(|| {
-                std::fs::create_dir_all(&folder)
-                    .map_err(|e| to_py(skyhaul::Error::io(format!("creating {}", folder.display()), e)))?;
+                std::fs::create_dir_all(&folder).map_err(|e| {
+                    to_py(skyhaul::Error::io(
+                        format!("creating {}", folder.display()),
+                        e,
+                    ))
+                })?;
                 t.write(&folder, &w).map(|_| ()).map_err(to_py)
             })
         })

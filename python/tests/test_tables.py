@@ -144,3 +144,13 @@ def test_to_pandas_and_to_arrow_when_installed(small_tables):
         df = method()
         assert list(df.column_names if lib == "pyarrow" else df.columns) == t.column_names
         assert len(df) == len(t)
+
+
+def test_the_gpu_backend_agrees_with_the_cpu_within_spec_tolerance(small, small_tables):
+    # SPEC.md 11: f32 on the GPU, within 1e-3 relative (or 1e-3 Mbps absolute near 0).
+    g = skyhaul.build_table(small, 0, backend="gpu")
+    assert g.meta["backend"] == "gpu"
+    c = small_tables[0]
+    for name in c.column_names:
+        if name.startswith(("drop", "dl_", "ul_", "r1_", "r2_", "r3_", "bh_", "mean_")):
+            assert np.allclose(g[name], c[name], rtol=1e-3, atol=1e-3), name

@@ -297,7 +297,8 @@ mod tests {
         let env = Env::new(&s, &t).unwrap();
         let schedule = vec![(0, 4), (2, 3), (1, 2)];
         let start = [3, 5, 7];
-        let mut e = Episodes::new(env.clone(), schedule.clone(), Start::Fixed(start), 1, 0).unwrap();
+        let mut e =
+            Episodes::new(env.clone(), schedule.clone(), Start::Fixed(start), 1, 0).unwrap();
         assert_eq!(e.episode_steps(), 9);
         let mut reference = env;
         reference.place(start);
@@ -346,7 +347,13 @@ mod tests {
         let mut out = vec![blank; n];
         for round in 0..3 {
             let moves: Vec<[usize; UAVS]> = (0..n)
-                .map(|i| [(i + round) % MOVES, (2 * i + 1) % MOVES, (round * 7) % MOVES])
+                .map(|i| {
+                    [
+                        (i + round) % MOVES,
+                        (2 * i + 1) % MOVES,
+                        (round * 7) % MOVES,
+                    ]
+                })
                 .collect();
             batch.step_all(&moves, &mut out).unwrap();
             for i in 0..n {
@@ -370,7 +377,9 @@ mod tests {
         let t = tables(&s, 2);
         let env = Env::new(&s, &t).unwrap();
         let err = |sch: Vec<(usize, usize)>, st: Start, n: usize| {
-            Episodes::new(env.clone(), sch, st, n, 0).unwrap_err().to_string()
+            Episodes::new(env.clone(), sch, st, n, 0)
+                .unwrap_err()
+                .to_string()
         };
         assert!(err(vec![(2, 1)], Start::Random, 1).contains("phase 2 has no table"));
         assert!(err(vec![(0, 0)], Start::Random, 1).contains("steps 0"));
