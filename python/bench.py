@@ -8,6 +8,7 @@ vector-environment agent-steps/s (one env step moves 3 UAV agents), and build_ta
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import statistics
 import subprocess
@@ -83,19 +84,26 @@ def main() -> None:
     )
 
     # build_table against the CLI, alternating so both see the same machine load.
-    py, cli = [], []
+    # Also each side's own evaluation time (phase{P}.json's eval_seconds, the "in X s" the
+    # CLI prints): the same work without the CLI's process start and CSV writing.
+    py, cli, py_eval, cli_eval = [], [], [], []
     with tempfile.TemporaryDirectory() as d:
         for i in range(a.runs):
             t0 = time.perf_counter()
-            skyhaul.build_table(s, 0, backend=a.backend)
+            t = skyhaul.build_table(s, 0, backend=a.backend)
             py.append(time.perf_counter() - t0)
+            py_eval.append(t.meta["eval_seconds"])
             t0 = time.perf_counter()
             subprocess.run([a.bin, "table", "--backend", a.backend, "--out", f"{d}/t{i}"], check=True, capture_output=True)
             cli.append(time.perf_counter() - t0)
+            with open(f"{d}/t{i}/phase0.json") as f:
+                cli_eval.append(json.load(f)["eval_seconds"])
     mp, mc = statistics.median(py), statistics.median(cli)
     print(f"build_table(paper, 0, {a.backend!r}): {mp:.3f} s  ({min(py):.3f}, {max(py):.3f})")
     print(f"skyhaul table --backend {a.backend} (process, CSV written): {mc:.3f} s  ({min(cli):.3f}, {max(cli):.3f})")
     print(f"build_table / skyhaul table: {mp / mc:.2f}")
+    pe, ce = statistics.median(py_eval), statistics.median(cli_eval)
+    print(f"evaluation alone (eval_seconds): build_table {pe:.3f} s, skyhaul table {ce:.3f} s, ratio {pe / ce:.2f}")
 
 
 if __name__ == "__main__":
