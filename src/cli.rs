@@ -370,7 +370,7 @@ fn print_table(t: &TableJson, dir: &std::path::Path) {
 
 /// Prints `degenerate::warnings` of a table to stderr.
 fn warn_degenerate(m: &crate::table::TableMeta, weights: &crate::scenario::RewardWeights) {
-    for w in crate::degenerate::warnings(m, weights) {
+    for w in crate::degenerate::warnings(m.phase, &m.normalisation, weights) {
         eprintln!("warning: {w}");
     }
 }

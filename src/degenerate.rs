@@ -105,11 +105,11 @@ pub fn notes(norm: &Normalisation, w: &RewardWeights) -> Vec<String> {
     degeneracy(norm, w).iter().map(|d| d.to_string()).collect()
 }
 
-/// The warning lines for a table made with weights `w`: "phase P table is degenerate:
-/// <reason>" per reason.
-pub fn warnings(meta: &crate::table::TableMeta, w: &RewardWeights) -> Vec<String> {
-    notes(&meta.normalisation, w)
+/// The warning lines for phase `phase`'s table of bounds `norm`, made with weights `w`:
+/// "phase P table is degenerate: <reason>" per reason.
+pub fn warnings(phase: usize, norm: &Normalisation, w: &RewardWeights) -> Vec<String> {
+    notes(norm, w)
         .iter()
-        .map(|d| format!("phase {} table is degenerate: {d}", meta.phase))
+        .map(|d| format!("phase {phase} table is degenerate: {d}"))
         .collect()
 }

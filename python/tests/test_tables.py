@@ -144,6 +144,9 @@ def test_to_pandas_and_to_arrow_when_installed(small_tables):
         df = method()
         assert list(df.column_names if lib == "pyarrow" else df.columns) == t.column_names
         assert len(df) == len(t)
+        for name in t.column_names:
+            col = df[name].to_numpy()
+            assert np.array_equal(col, t[name]), name
 
 
 def test_the_gpu_backend_agrees_with_the_cpu_within_spec_tolerance(small, small_tables):

@@ -295,7 +295,7 @@ fn fallbacks(tables: &[PhaseTable]) -> Vec<String> {
 fn degenerate(tables: &[PhaseTable], w: &crate::scenario::RewardWeights) -> Vec<String> {
     tables
         .iter()
-        .flat_map(|t| crate::degenerate::warnings(&t.meta, w))
+        .flat_map(|t| crate::degenerate::warnings(t.meta.phase, &t.meta.normalisation, w))
         .collect()
 }
 
