@@ -97,6 +97,29 @@ def evaluate(
 ) -> Dict[str, npt.NDArray[Any]]:
     """KPI columns of the given placements only (with ``table``: reward and m1..m3 too)."""
 
+def build_shard(
+    scenario: Scenario,
+    phase: int,
+    i: int,
+    n: int,
+    folder: Union[str, "os.PathLike[str]"],
+    backend: str = "cpu",
+) -> Dict[str, Any]:
+    """Shard ``i`` of ``n`` of ``phase`` into ``folder``, as ``skyhaul table --shard i/n``
+    writes it; returns the shard's JSON."""
+def check_shard(
+    scenario: Scenario, phase: int, i: int, n: int, folder: Union[str, "os.PathLike[str]"]
+) -> Dict[str, Any]:
+    """The shard's JSON if its files in ``folder`` pass merge's checks (scenario hash, phase,
+    slice, rows length and SHA-256); else ValueError / FileNotFoundError."""
+def merge_shards(
+    shards: Union[str, "os.PathLike[str]", Sequence[Union[str, "os.PathLike[str]"]]],
+    out: Union[str, "os.PathLike[str]"],
+    format: str = "auto",
+) -> List[Table]:
+    """``skyhaul merge``: the shards (a folder, or shard JSONs and folders) merged into
+    ``out``; the merged tables, read back with read_table's checks, in phase order."""
+
 class _Episodes:
     def __init__(
         self,

@@ -329,6 +329,9 @@ fn _skyhaul(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(table::build_table, m)?)?;
     m.add_function(wrap_pyfunction!(table::read_table, m)?)?;
     m.add_function(wrap_pyfunction!(table::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(table::build_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(table::check_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(table::merge_shards, m)?)?;
     let d = PyDict::new(m.py());
     d.set_item("uavs", UAVS)?;
     d.set_item("moves", skyhaul::agents::env::MOVES)?;

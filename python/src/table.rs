@@ -1,4 +1,5 @@
-//! Tables: `build_table`, `read_table`, `evaluate`, and `Table` with its columns as NumPy
+//! Tables: `build_table`, `read_table`, `evaluate`, shards (`build_shard`, `check_shard`,
+//! `merge_shards`), and `Table` with its columns as NumPy
 //! arrays.
 //!
 //! The library keeps a table row by row (`TableRow`, what its writers and the environment
@@ -19,11 +20,13 @@ use rayon::prelude::*;
 use skyhaul::backend::{cpu::global_candidates, select, BackendChoice};
 use skyhaul::link::{evaluate as evaluate_one, Scratch};
 use skyhaul::mobility::phase_users;
+use skyhaul::oracle::stream::{shard_phase, CHUNK_ROWS};
 use skyhaul::oracle::{build_phase, check_phase};
 use skyhaul::phase::Phase;
 use skyhaul::reward::rewards;
 use skyhaul::scenario::RewardWeights;
-use skyhaul::table::{header, kpis::values, PhaseTable, TableRow};
+use skyhaul::table::shard::{check_shard as check_shard_files, merge};
+use skyhaul::table::{header, kpis::values, Format, Output, PhaseTable, TableRow};
 
 use crate::errors::{guard, to_py};
 use crate::{indices, json_loads, PyScenario};
@@ -355,4 +358,133 @@ pub fn evaluate<'py>(
         }
     }
     Ok(d)
+}
+
+fn create_dir(folder: &std::path::Path) -> PyResult<()> {
+    std::fs::create_dir_all(folder).map_err(|e| {
+        to_py(skyhaul::Error::io(
+            format!("creating {}", folder.display()),
+            e,
+        ))
+    })
+}
+
+/// `(i, n)` as a shard i of N, 0 ≤ i < N.
+fn shard_of(i: i64, n: i64) -> PyResult<(usize, usize)> {
+    if n < 1 || i < 0 || i >= n {
+        return Err(PyValueError::new_err(format!(
+            "shard {i}/{n}: expected 0 <= i < n and n >= 1, e.g. 0/4 (the first of four shards)"
+        )));
+    }
+    Ok((i as usize, n as usize))
+}
+
+/// Shard `i` of `n` of phase `phase` of `scenario`, written into `folder` (created if
+/// missing) as `skyhaul table --shard i/n --phase phase --out folder` writes it:
+/// `phase{P}-shard{i}-of-{n}.kpis` and `.json`. Returns the shard's JSON as a dict.
+#[pyfunction]
+#[pyo3(signature = (scenario, phase, i, n, folder, backend = "cpu"))]
+pub fn build_shard<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'_, PyScenario>,
+    phase: i64,
+    i: i64,
+    n: i64,
+    folder: PathBuf,
+    backend: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = scenario.inner.clone();
+    let p = phase_of(&s, phase)?;
+    let shard = shard_of(i, n)?;
+    let choice = BackendChoice::from_str(backend).map_err(to_py)?;
+    let m = py.allow_threads(move || {
+        guard(|| {
+            create_dir(&folder)?;
+            let ev = select(choice).map_err(to_py)?;
+            shard_phase(
+                &s,
+                p,
+                shard,
+                ev.as_ref(),
+                choice == BackendChoice::Auto,
+                CHUNK_ROWS,
+                &folder,
+                &|_| {},
+            )
+            .map_err(to_py)
+        })
+    })?;
+    to_json(py, &m)
+}
+
+/// Shard `i` of `n` of phase `phase` of `scenario` in `folder`, checked as `merge_shards`
+/// checks it (its JSON names this scenario's hash, phase and slice; its rows file has the
+/// recorded length and SHA-256): the shard's JSON as a dict, or `ValueError` /
+/// `FileNotFoundError` saying what is wrong.
+#[pyfunction]
+pub fn check_shard<'py>(
+    py: Python<'py>,
+    scenario: PyRef<'_, PyScenario>,
+    phase: i64,
+    i: i64,
+    n: i64,
+    folder: PathBuf,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = scenario.inner.clone();
+    let p = phase_of(&s, phase)?;
+    let shard = shard_of(i, n)?;
+    let m = py.allow_threads(move || {
+        guard(|| check_shard_files(&folder, p, shard, &s.model_hash()).map_err(to_py))
+    })?;
+    to_json(py, &m)
+}
+
+/// Merges `shards` (a folder: every shard JSON in it; or a list of shard JSONs and folders)
+/// into `out`, as `skyhaul merge SHARDS --out out` does (`format`: `"auto"`, `"csv"` or
+/// `"parquet"`), refusing shards of another scenario, a missing or a repeated shard; returns
+/// the merged tables, read back from `out` with `read_table`'s checks, in phase order.
+#[pyfunction]
+#[pyo3(signature = (shards, out, format = "auto"))]
+pub fn merge_shards(
+    py: Python<'_>,
+    shards: &Bound<'_, PyAny>,
+    out: PathBuf,
+    format: &str,
+) -> PyResult<Vec<PyTable>> {
+    let paths: Vec<PathBuf> = match shards.extract::<PathBuf>() {
+        Ok(p) => vec![p],
+        Err(_) => shards.extract().map_err(|_| {
+            PyValueError::new_err(
+                "merge_shards: shards must be a folder (str or os.PathLike) or a list of shard JSONs and folders",
+            )
+        })?,
+    };
+    let format = match format {
+        "auto" => None,
+        "csv" => Some(Format::Csv),
+        "parquet" => Some(Format::Parquet),
+        f => {
+            return Err(PyValueError::new_err(format!(
+                "format {f:?}: expected \"auto\", \"csv\" or \"parquet\""
+            )))
+        }
+    };
+    let tables = py.allow_threads(move || {
+        guard(|| {
+            let metas =
+                merge(&paths, &out, |rows| Output::choose(format, None, rows)).map_err(to_py)?;
+            metas
+                .iter()
+                .map(|m| {
+                    let t = PhaseTable::read(&out, m.meta.phase, Some(&m.meta.scenario_hash))
+                        .map_err(to_py)?;
+                    Ok((t, m.file.reward_weights.clone()))
+                })
+                .collect::<PyResult<Vec<_>>>()
+        })
+    })?;
+    Ok(tables
+        .into_iter()
+        .map(|(t, w)| PyTable::new(t, w))
+        .collect())
 }

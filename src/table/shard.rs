@@ -164,6 +164,70 @@ fn read_shard(json: &Path) -> Result<Shard> {
     })
 }
 
+/// Shard `i` of `n` of phase `phase` in `dir`, checked as `merge` checks it: its JSON reads
+/// as a shard of that phase, slice and scenario (`scenario_hash`), and its rows file has the
+/// length and the SHA-256 the JSON records. A resumed run (the Python driver) keeps a shard
+/// that passes and recomputes one that does not; the JSON is written after its rows file, so
+/// a shard cut off while being written never passes.
+pub fn check_shard(
+    dir: &Path,
+    phase: usize,
+    (i, n): (usize, usize),
+    scenario_hash: &str,
+) -> Result<ShardMeta> {
+    let json = dir.join(format!("{}.json", shard_name(phase, i, n)));
+    let s = read_shard(&json)?;
+    let m = &s.meta;
+    if m.scenario_hash != scenario_hash {
+        return Err(Error::table(
+            &json,
+            format!(
+                "a shard of another scenario (hash {}, expected {})",
+                &m.scenario_hash[..m.scenario_hash.len().min(12)],
+                &scenario_hash[..scenario_hash.len().min(12)]
+            ),
+        ));
+    }
+    if (m.phase, m.shard, m.shards) != (phase, i, n) {
+        return Err(Error::table(
+            &json,
+            format!(
+                "shard {}/{} of phase {}, expected {i}/{n} of phase {phase}",
+                m.shard, m.shards, m.phase
+            ),
+        ));
+    }
+    let path = s.rows_path();
+    let what = || format!("reading {}", path.display());
+    let f = File::open(&path).map_err(|e| Error::io(what(), e))?;
+    let rows = m.end - m.start;
+    let len = f.metadata().map_err(|e| Error::io(what(), e))?.len();
+    if len != (rows * RECORD) as u64 {
+        return Err(Error::table(
+            &path,
+            format!("{len} bytes, expected {rows} rows of {RECORD} bytes"),
+        ));
+    }
+    let mut r = HashingReader {
+        r: BufReader::with_capacity(1 << 20, f),
+        hash: Sha256::new(),
+    };
+    std::io::copy(&mut r, &mut std::io::sink()).map_err(|e| Error::io(what(), e))?;
+    let sha = hex(&r.hash.finalize());
+    if sha != m.sha256 {
+        return Err(Error::table(
+            &path,
+            format!(
+                "SHA-256 {} does not match the {} that {} records",
+                &sha[..12],
+                &m.sha256[..m.sha256.len().min(12)],
+                json.display()
+            ),
+        ));
+    }
+    Ok(s.meta)
+}
+
 /// The shards of each phase, checked to form whole phases of one scenario: one hash, every
 /// shard i of N present once per phase, each of the same N and placement count.
 fn group(shards: Vec<Shard>) -> Result<BTreeMap<usize, Vec<Shard>>> {
