@@ -57,6 +57,7 @@ fn table(s: &Scenario, p: &Placements, phase: usize) -> PhaseTable {
         adapter: "synthetic".into(),
         eval_seconds: 0.0,
         fallback: None,
+        degenerate: Vec::new(),
     };
     PhaseTable { meta, rows }
 }

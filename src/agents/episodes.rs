@@ -340,8 +340,8 @@ mod tests {
                 e
             })
             .collect();
-        for i in 0..n {
-            assert_eq!(batch.candidates(i), single[i].candidates(0));
+        for (i, e) in single.iter().enumerate() {
+            assert_eq!(batch.candidates(i), e.candidates(0));
         }
         let blank = batch.reset(0, Some(42));
         let mut out = vec![blank; n];
