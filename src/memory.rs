@@ -178,10 +178,7 @@ impl Estimate {
 /// Candidates of all UAVs together, without building them when the grids are huge: an upper
 /// bound (every grid point × every height) when the product exceeds `EXACT_UP_TO`.
 pub fn candidates(s: &Scenario) -> u128 {
-    let c = &s.candidates;
-    let bound: u128 = (0..UAVS)
-        .map(|m| c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128)
-        .sum();
+    let bound: u128 = (0..UAVS).map(|m| grid_points(s, m)).sum();
     if bound <= EXACT_UP_TO {
         Placements::new(s).counts().iter().map(|&n| n as u128).sum()
     } else {
@@ -194,19 +191,18 @@ const EXACT_UP_TO: u128 = 1 << 22;
 
 /// Placements (product of the candidate counts), as `candidates` counts them.
 pub fn placements(s: &Scenario) -> u128 {
-    let c = &s.candidates;
-    let bound: u128 = (0..UAVS)
-        .map(|m| c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128)
-        .sum();
+    let bound: u128 = (0..UAVS).map(|m| grid_points(s, m)).sum();
     if bound <= EXACT_UP_TO {
         Placements::new(s).len() as u128
     } else {
-        (0..UAVS)
-            .map(|m| {
-                c.grid(m).x_m.len() as u128 * c.grid(m).y_m.len() as u128 * c.z_m.len() as u128
-            })
-            .product()
+        (0..UAVS).map(|m| grid_points(s, m)).product()
     }
+}
+
+/// UAV `m`'s grid points × heights: its candidate count before the separation rule.
+fn grid_points(s: &Scenario, m: usize) -> u128 {
+    let (g, c) = (s.candidates.grid(m), &s.candidates);
+    g.x_m.len() as u128 * g.y_m.len() as u128 * c.z_m.len() as u128
 }
 
 /// Bytes per user of `PhaseGains` and `User`: the user itself, eight per-user rows of 4-8
