@@ -544,6 +544,24 @@ pub struct TrainArgs {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Start the learning settings from this preset (paper or tuned) instead of the
+    /// scenario's `[agents]` section.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Set one `[agents]` key, e.g. `--set gamma=0.5 --set reward=difference` (repeatable;
+    /// `skyhaul scenario show` lists the keys).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// A `--preset` value.
+pub fn parse_preset(name: &str) -> Result<crate::scenario::agents::Preset> {
+    use crate::scenario::agents::Preset;
+    Preset::ALL
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|p| p.1)
+        .ok_or_else(|| anyhow::anyhow!("--preset {name:?}: expected paper or tuned"))
 }
 
 #[derive(Debug, Args)]
@@ -557,11 +575,16 @@ pub struct ReproduceArgs {
     pub backend: String,
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
+    /// Train only the scenario's own `[agents]` preset, not also `tuned` (into `tuned/`).
+    #[arg(long)]
+    pub no_tuned: bool,
 }
 
 fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
     use crate::agents::train::{train, write_training, Method};
-    let s = load_scenario(&a.scenario)?;
+    let mut s = load_scenario(&a.scenario)?;
+    let preset = a.preset.as_deref().map(parse_preset).transpose()?;
+    s.agents = crate::scenario::agents::with_overrides(&s.agents, preset, &a.set)?;
     let methods = Method::parse_list(&a.method)?;
     memory::train(&s, methods.len(), a.seeds).check(limit)?;
     check_output_dir(&a.out, "--out", &crate::reproduce::training_files(&methods))?;
@@ -611,12 +634,14 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
 fn reproduce_cmd(a: ReproduceArgs, limit: &Limit) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     let methods = crate::agents::train::Method::all().len();
-    memory::reproduce(&s, methods, a.seeds).check(limit)?;
+    let presets = if a.no_tuned { 1 } else { 2 };
+    memory::reproduce(&s, methods * presets, a.seeds).check(limit)?;
     let opts = crate::reproduce::ReproduceOptions {
         scenario: a.scenario,
         seeds: a.seeds,
         backend: parse_backend(&a.backend)?,
         out: a.out,
+        tuned: !a.no_tuned,
         ..Default::default()
     };
     let summary = crate::reproduce::reproduce(&opts)?;

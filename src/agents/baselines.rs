@@ -18,18 +18,11 @@ use rand_chacha::ChaCha8Rng;
 use super::decrl::{DecRl, Variant};
 use super::dqn::{Dqn, Transition};
 use super::env::{Env, Observation, MOVES, STAY};
+use super::rewards::{lookups_per_step, objective};
 use super::runner::{Record, Runner};
 use super::AgentSettings;
 use crate::layout::UAVS;
-use crate::reward::agent_reward;
-
-/// The reward every UAV of a fully connected team gets (eq. 10 with all others as
-/// neighbours = the mean of M1..M3). CRL and the searches optimise it, like DecRL, so that
-/// the comparison is about the method and not the objective.
-pub fn team_reward(local: &[f64; UAVS]) -> f64 {
-    let others: Vec<usize> = (1..UAVS).collect();
-    agent_reward(local, 0, &others)
-}
+use crate::scenario::agents::RewardSource;
 
 /// IRL: independent agents with their own local reward, no exchange, no AE/VAS.
 pub fn irl(settings: &AgentSettings, rng: ChaCha8Rng) -> DecRl {
@@ -62,9 +55,10 @@ impl Crl {
 
     fn step(&mut self, env: &mut Env) -> Observation {
         let s = env.joint_state();
+        let source = self.settings.reward;
         let r_s = *self
             .r_now
-            .get_or_insert_with(|| team_reward(&env.observe().m));
+            .get_or_insert_with(|| objective(source, &env.observe()));
         // One coin per step: the whole joint move is random or the whole move is greedy.
         let moves: Vec<usize> = if self.rng.random::<f64>() < self.epsilon {
             (0..UAVS).map(|_| self.rng.random_range(0..MOVES)).collect()
@@ -72,7 +66,7 @@ impl Crl {
             self.dqn.greedy(&s, &mut self.rng)
         };
         let obs = env.step(std::array::from_fn(|m| moves[m]));
-        let r = team_reward(&obs.m);
+        let r = objective(source, &obs);
         self.r_now = Some(r);
         self.dqn.remember(Transition {
             s,
@@ -100,7 +94,7 @@ impl Runner for Crl {
             (self.epsilon * self.settings.epsilon_decay).max(self.settings.epsilon_floor);
         Record {
             obs,
-            agent_rewards: [team_reward(&obs.m); UAVS],
+            agent_rewards: [objective(self.settings.reward, &obs); UAVS],
             epsilon: self.epsilon,
         }
     }
@@ -109,13 +103,19 @@ impl Runner for Crl {
 /// What a search reports after an iteration: the placement where the UAVs are now (the
 /// last one looked up), like the learners — what a deployed system delivers, probes
 /// included. The best placement visited is tracked for every method alike in `train::run`.
-fn held(env: &Env) -> Record {
+fn held(env: &Env, source: RewardSource) -> Record {
     let obs = env.observe();
     Record {
         obs,
-        agent_rewards: [team_reward(&obs.m); UAVS],
+        agent_rewards: [objective(source, &obs); UAVS],
         epsilon: f64::NAN,
     }
+}
+
+/// A search's lookups per iteration: as many as the learners make in one (T steps, each of
+/// `lookups_per_step`).
+fn search_steps(settings: &AgentSettings) -> usize {
+    settings.steps_per_iteration * lookups_per_step(settings.reward)
 }
 
 /// A neighbour of a placement: one UAV makes one of its 26 non-stay moves (3 · 26 = 78).
@@ -140,6 +140,7 @@ fn all_single_moves() -> Vec<(usize, usize)> {
 pub struct HillClimb {
     rng: ChaCha8Rng,
     steps: usize,
+    source: RewardSource,
     incumbent: [usize; UAVS],
     value: f64,
     untried: Vec<(usize, usize)>,
@@ -151,7 +152,8 @@ impl HillClimb {
     pub fn new(settings: &AgentSettings, rng: ChaCha8Rng) -> Self {
         HillClimb {
             rng,
-            steps: settings.steps_per_iteration,
+            steps: search_steps(settings),
+            source: settings.reward,
             incumbent: [0; UAVS],
             value: f64::NEG_INFINITY,
             untried: Vec::new(),
@@ -161,7 +163,7 @@ impl HillClimb {
 
     fn accept(&mut self, obs: Observation, at: [usize; UAVS]) {
         self.incumbent = at;
-        self.value = team_reward(&obs.m);
+        self.value = objective(self.source, &obs);
         self.untried = all_single_moves();
         self.untried.shuffle(&mut self.rng);
     }
@@ -186,7 +188,7 @@ impl HillClimb {
         };
         let to = next.unwrap_or_else(|| env.random_candidates(&mut self.rng));
         let obs = env.place(to);
-        if next.is_none() || team_reward(&obs.m) > self.value {
+        if next.is_none() || objective(self.source, &obs) > self.value {
             self.accept(obs, to);
         }
     }
@@ -204,7 +206,7 @@ impl Runner for HillClimb {
         for _ in 0..self.steps {
             self.step(env);
         }
-        held(env)
+        held(env, self.source)
     }
 }
 
@@ -216,6 +218,7 @@ impl Runner for HillClimb {
 pub struct Annealing {
     rng: ChaCha8Rng,
     steps: usize,
+    source: RewardSource,
     t_start: f64,
     t_end: f64,
     current: [usize; UAVS],
@@ -230,7 +233,8 @@ impl Annealing {
     pub fn new(settings: &AgentSettings, rng: ChaCha8Rng) -> Self {
         Annealing {
             rng,
-            steps: settings.steps_per_iteration,
+            steps: search_steps(settings),
+            source: settings.reward,
             t_start: settings.anneal_t_start,
             t_end: settings.anneal_t_end,
             current: [0; UAVS],
@@ -249,7 +253,7 @@ impl Annealing {
     fn step(&mut self, env: &mut Env) {
         if self.step_in_phase == 0 {
             let obs = env.place(self.current);
-            self.value = team_reward(&obs.m);
+            self.value = objective(self.source, &obs);
             self.step_in_phase += 1;
             return;
         }
@@ -265,7 +269,7 @@ impl Annealing {
             }
         }
         let obs = env.place(to);
-        let delta = team_reward(&obs.m) - self.value;
+        let delta = objective(self.source, &obs) - self.value;
         let t = self.temperature();
         if delta >= 0.0 || self.rng.random::<f64>() < (delta / t).exp() {
             self.current = to;
@@ -289,7 +293,7 @@ impl Runner for Annealing {
         for _ in 0..self.steps {
             self.step(env);
         }
-        held(env)
+        held(env, self.source)
     }
 }
 

@@ -1,21 +1,24 @@
 //! Per-UAV DQN agents (SPEC.md 10; paper sec. III, Algorithms 1-4): DecRL-AE&VAS, the
 //! retrained DecRL baseline, and — with exchange switched off — IRL.
 //!
-//! One iteration = `steps_per_iteration` steps; in each step every agent picks a move from
-//! its own state, the environment applies the three moves at once (one table lookup), each
-//! agent computes its reward from the local metrics it receives, stores the transition and
-//! takes `gradient_steps` gradient steps. ε is updated once per iteration (SPEC.md 10: "decay
-//! 0.995 per iteration"); DecRL averages the weights every `averaging_period` iterations.
+//! One iteration = `steps_per_iteration` steps (T of Algorithm 1); in each step every agent
+//! picks a move from its own state, the environment applies the three moves at once (one
+//! table lookup), each agent computes its reward (`rewards`), stores the transition and
+//! takes `gradient_steps` gradient steps. AE updates ε after every step, where Algorithm 1
+//! places it; the plain decay of the variants without AE is per iteration (SPEC.md 10:
+//! "decay 0.995 per iteration"). With T = 1 the two coincide. DecRL averages the weights
+//! every `averaging_period` iterations (when `averaging` is on).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::dqn::{epsilon_greedy, Dqn, Transition};
 use super::env::{move_vector, Env, MOVES, STAY};
+use super::rewards::{step_rewards, StepRewards};
 use super::runner::{Record, Runner};
 use super::AgentSettings;
 use crate::layout::UAVS;
-use crate::reward::agent_reward;
+use crate::scenario::agents::AeReference;
 
 /// Which parts of DecRL a runner uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,12 +59,17 @@ impl Variant {
 struct Agent {
     dqn: Dqn,
     epsilon: f64,
-    /// Reward before the last step (r_p) and after it (r_t); r_p starts at 0 (Algorithm 1).
+    /// Reward level (`StepRewards::level`) before the last step (r_p) and after it (r_t);
+    /// r_p starts at 0 (Algorithm 1).
     r_prev: f64,
     r_now: f64,
+    /// The learned reward of the last step (the potential of the state it reached, for
+    /// `stay_shaping`).
+    learned_now: f64,
     /// The move that led from r_p to r_t (VAS compares new moves with it).
     last_move: usize,
-    /// Best reward the agent has received so far, for the AE upper threshold.
+    /// Best reward level the agent has received so far (or since the last restart, see
+    /// `AeReference`), for the AE upper threshold.
     best_seen: f64,
 }
 
@@ -90,6 +98,7 @@ impl DecRl {
                 epsilon: 1.0,
                 r_prev: 0.0,
                 r_now: 0.0,
+                learned_now: 0.0,
                 last_move: STAY,
                 best_seen: f64::NEG_INFINITY,
             })
@@ -100,17 +109,6 @@ impl DecRl {
             agents,
             rng,
             iterations: 0,
-        }
-    }
-
-    /// Agent `m`'s reward from the local metrics of a step: eq. 10 with every other UAV as a
-    /// registered neighbour, or its own M_m without exchange.
-    fn reward(&self, m: usize, local: &[f64; UAVS]) -> f64 {
-        if self.variant.exchange {
-            let neighbours: Vec<usize> = (0..UAVS).filter(|c| *c != m).collect();
-            agent_reward(local, m, &neighbours)
-        } else {
-            local[m]
         }
     }
 
@@ -135,39 +133,53 @@ impl DecRl {
         let ex = self.variant.exchange;
         let states: Vec<Vec<f64>> = (0..UAVS).map(|m| env.agent_state(m, ex)).collect();
         let moves: [usize; UAVS] = std::array::from_fn(|m| self.choose(m, &states[m]));
+        let before = env.candidates();
         let obs = env.step(moves);
-        let rewards: [f64; UAVS] = std::array::from_fn(|m| self.reward(m, &obs.m));
+        let StepRewards { learn, level } =
+            step_rewards(env, self.settings.reward, ex, before, moves, &obs);
         for m in 0..UAVS {
             let s2 = env.agent_state(m, ex);
             let a = &mut self.agents[m];
             a.dqn.remember(Transition {
                 s: states[m].clone(),
                 a: vec![moves[m]],
-                r: rewards[m],
-                r_s: a.r_now,
+                r: learn[m],
+                r_s: a.learned_now,
                 s2,
             });
             for _ in 0..self.settings.gradient_steps {
                 a.dqn.learn(&mut self.rng);
             }
             a.r_prev = a.r_now;
-            a.r_now = rewards[m];
+            a.r_now = level[m];
+            a.learned_now = learn[m];
             a.last_move = moves[m];
         }
-        rewards
+        if self.variant.ae_vas {
+            self.adapt_exploration();
+        }
+        learn
     }
 
-    /// Algorithm 2 with the no-peeking upper threshold (see `AgentSettings::ae_upper_margin`),
-    /// or the plain decay.
-    fn update_epsilon(&mut self) {
+    /// Algorithm 2 after a step, with the no-peeking upper threshold (see
+    /// `AgentSettings::ae_upper_margin` and `ae_upper_reference`).
+    fn adapt_exploration(&mut self) {
         let s = &self.settings;
         for a in &mut self.agents {
-            if !self.variant.ae_vas {
-                a.epsilon = (a.epsilon * s.epsilon_decay).max(s.epsilon_floor);
-                continue;
+            let restart = a.r_prev - a.r_now > s.ae_drop_threshold;
+            if restart && s.ae_upper_reference == AeReference::SinceRestart {
+                a.best_seen = a.r_now;
             }
             a.best_seen = a.best_seen.max(a.r_now);
             a.epsilon = adaptive_exploration(a.epsilon, a.r_prev, a.r_now, a.best_seen, s);
+        }
+    }
+
+    /// The plain ε decay of the variants without AE, once per iteration.
+    fn decay_epsilon(&mut self) {
+        let s = &self.settings;
+        for a in &mut self.agents {
+            a.epsilon = (a.epsilon * s.epsilon_decay).max(s.epsilon_floor);
         }
     }
 
@@ -210,9 +222,13 @@ impl Runner for DecRl {
         // Before the very first move the agents observe where they start (r_t of
         // Algorithm 1). Later phases are not announced: AE has to notice the change.
         if self.iterations == 0 {
-            let local = env.observe().m;
+            let here = env.candidates();
+            let obs = env.observe();
+            let ex = self.variant.exchange;
+            let start = step_rewards(env, self.settings.reward, ex, here, [STAY; UAVS], &obs);
             for m in 0..UAVS {
-                self.agents[m].r_now = self.reward(m, &local);
+                self.agents[m].r_now = start.level[m];
+                self.agents[m].learned_now = start.learn[m];
             }
         }
     }
@@ -222,9 +238,12 @@ impl Runner for DecRl {
         for _ in 0..self.settings.steps_per_iteration {
             rewards = self.step(env);
         }
-        self.update_epsilon();
+        if !self.variant.ae_vas {
+            self.decay_epsilon();
+        }
         self.iterations += 1;
         if self.variant.exchange
+            && self.settings.averaging
             && self
                 .iterations
                 .is_multiple_of(self.settings.averaging_period)
@@ -280,6 +299,38 @@ pub fn vas_pool(last_move: usize, improved: bool) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agents::env::tests::synthetic_table;
+    use crate::rng::stream;
+    use crate::scenario::Scenario;
+
+    /// Algorithm 1's inner loop: an iteration is T steps, each one move of every UAV, one
+    /// stored transition per agent and `gradient_steps` updates per transition.
+    #[test]
+    fn an_iteration_is_t_steps_each_with_its_updates() {
+        let s = Scenario::paper();
+        let tables = [synthetic_table(&s, 0, |c| {
+            let r = (c[0] + c[1] + c[2]) as f64 / 100.0;
+            (r, [r; UAVS])
+        })];
+        let mut env = Env::new(&s, &tables).unwrap();
+        env.place([0, 0, 0]);
+        let settings = AgentSettings {
+            steps_per_iteration: 3,
+            gradient_steps: 2,
+            batch_size: 1,
+            ..AgentSettings::default()
+        };
+        let mut team = DecRl::new(Variant::DECRL_AE_VAS, &settings, stream(5, "test-t", &[]));
+        team.start_phase(&mut env, 0, 4);
+        for _ in 0..4 {
+            team.iterate(&mut env);
+        }
+        for a in &team.agents {
+            assert_eq!(a.dqn.replay.len(), 4 * 3);
+            assert_eq!(a.dqn.updates(), 4 * 3 * 2);
+        }
+        assert_eq!(team.iterations, 4);
+    }
 
     #[test]
     fn vas_pools_split_by_dot_product() {

@@ -86,6 +86,14 @@ impl Mlp {
     /// Forward pass keeping every layer's output: `acts[0]` is the input, `acts[l + 1]` the
     /// output of layer `l` (after ReLU except for the last).
     pub fn forward_cached(&self, x: &[f64], acts: &mut Vec<Vec<f64>>) {
+        self.forward_outputs(x, acts, None);
+    }
+
+    /// `forward_cached`, computing of the output layer only the rows `outputs` (the others
+    /// are left at 0, each computed row is the same expression as in `forward_cached`): the
+    /// loss of a transition needs the taken moves' values alone, and the output layer is the
+    /// widest.
+    pub fn forward_outputs(&self, x: &[f64], acts: &mut Vec<Vec<f64>>, outputs: Option<&[usize]>) {
         debug_assert_eq!(x.len(), self.inputs());
         let layers = self.sizes.len() - 1;
         // The buffers are reused between calls: a mini-batch makes thousands of passes.
@@ -99,15 +107,18 @@ impl Mlp {
             let b = &self.params[off + n_in * n_out..off + (n_in + 1) * n_out];
             let (done, rest) = acts.split_at_mut(l + 1);
             let (input, out) = (&done[l], &mut rest[0]);
+            let z = |i: usize| b[i] + dot(&w[i * n_in..(i + 1) * n_in], input);
             out.clear();
-            out.extend((0..n_out).map(|i| {
-                let z = b[i] + dot(&w[i * n_in..(i + 1) * n_in], input);
-                if l + 1 < layers {
-                    z.max(0.0)
-                } else {
-                    z
+            match outputs {
+                Some(rows) if l + 1 == layers => {
+                    out.resize(n_out, 0.0);
+                    for &i in rows {
+                        out[i] = z(i);
+                    }
                 }
-            }));
+                _ if l + 1 < layers => out.extend((0..n_out).map(|i| z(i).max(0.0))),
+                _ => out.extend((0..n_out).map(z)),
+            }
         }
     }
 
@@ -202,10 +213,13 @@ impl Adam {
         self.t += 1;
         let c1 = 1.0 - Self::B1.powi(self.t);
         let c2 = 1.0 - Self::B2.powi(self.t);
-        for i in 0..params.len() {
-            self.m[i] = Self::B1 * self.m[i] + (1.0 - Self::B1) * grad[i];
-            self.v[i] = Self::B2 * self.v[i] + (1.0 - Self::B2) * grad[i] * grad[i];
-            params[i] -= self.lr * (self.m[i] / c1) / ((self.v[i] / c2).sqrt() + Self::EPS);
+        // Zipped rather than indexed: no bounds checks, so the element-wise updates
+        // vectorise; each element's arithmetic is the same expression in the same order.
+        let moments = self.m.iter_mut().zip(self.v.iter_mut());
+        for ((p, g), (m, v)) in params.iter_mut().zip(grad).zip(moments) {
+            *m = Self::B1 * *m + (1.0 - Self::B1) * g;
+            *v = Self::B2 * *v + (1.0 - Self::B2) * g * g;
+            *p -= self.lr * (*m / c1) / ((*v / c2).sqrt() + Self::EPS);
         }
     }
 }
@@ -297,6 +311,8 @@ pub struct DqnConfig {
     pub output_gain: f64,
     /// Potential-based shaping with Φ(s) = the value of staying at s forever (`td_target`).
     pub stay_shaping: bool,
+    /// Double DQN (`Dqn::next_value`).
+    pub double_dqn: bool,
 }
 
 /// An online network, its target copy, Adam and the replay buffer (Algorithm 1).
@@ -319,6 +335,10 @@ struct Scratch {
     next_acts: Vec<Vec<f64>>,
     dout: Vec<f64>,
     back: (Vec<f64>, Vec<f64>),
+    /// The online network's pass over s' (double DQN only).
+    chooser: Vec<Vec<f64>>,
+    /// The outputs of the moves taken (one per branch).
+    taken: Vec<usize>,
 }
 
 impl Dqn {
@@ -374,7 +394,7 @@ impl Dqn {
     }
 
     /// One gradient step on a uniformly sampled mini-batch against the target
-    /// y = κ·r + γ·max_a' Q_target(s', a') per branch (`td_target`; no terminal states:
+    /// y = κ·r + γ·Q'(s') per branch (`td_target`, `next_value`; no terminal states:
     /// placement never ends). Waits until the buffer holds one batch. Returns the mean
     /// Huber loss.
     pub fn learn(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
@@ -382,32 +402,51 @@ impl Dqn {
             return None;
         }
         let (na, nb) = (self.cfg.actions, self.cfg.branches);
+        let n_params = self.online.params().len();
         let Scratch {
             grad,
             acts,
             next_acts,
             dout,
             back,
+            chooser,
+            taken,
         } = &mut self.scratch;
         grad.clear();
-        grad.resize(self.online.params().len(), 0.0);
+        grad.resize(n_params, 0.0);
         dout.clear();
         dout.resize(na * nb, 0.0);
         let mut loss = 0.0;
         let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
+        // With γ = 0 the target is the reward alone: the pass over s' would be multiplied by 0.
+        let bootstrap = self.cfg.gamma != 0.0;
         for _ in 0..self.cfg.batch_size {
             let t = self.replay.sample(rng);
-            self.target.forward_cached(&t.s2, next_acts);
-            let next = &next_acts[next_acts.len() - 1];
-            self.online.forward_cached(&t.s, acts);
+            if bootstrap {
+                self.target.forward_cached(&t.s2, next_acts);
+                if self.cfg.double_dqn {
+                    self.online.forward_cached(&t.s2, chooser);
+                }
+            }
+            // The loss reads only the taken moves' values at s.
+            taken.clear();
+            taken.extend((0..nb).map(|b| b * na + t.a[b]));
+            self.online.forward_outputs(&t.s, acts, Some(taken));
             let q = &acts[acts.len() - 1];
             dout.iter_mut().for_each(|d| *d = 0.0);
             for b in 0..nb {
-                let best_next = next[b * na..(b + 1) * na]
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let y = td_target(t, best_next, &self.cfg);
+                let q_next = if bootstrap {
+                    let branch = b * na..(b + 1) * na;
+                    let target = &next_acts[next_acts.len() - 1][branch.clone()];
+                    let online = self
+                        .cfg
+                        .double_dqn
+                        .then(|| &chooser[chooser.len() - 1][branch]);
+                    next_value(target, online)
+                } else {
+                    0.0
+                };
+                let y = td_target(t, q_next, &self.cfg);
                 let k = b * na + t.a[b];
                 let (l, g) = huber(q[k] - y, self.cfg.huber_delta);
                 loss += l * scale;
@@ -423,6 +462,18 @@ impl Dqn {
                 .copy_from_slice(self.online.params());
         }
         Some(loss)
+    }
+}
+
+/// The bootstrap value Q'(s') of one branch from the target network's values `target`:
+/// max_a' Q_target(s', a') (DQN, Algorithm 1), or — given the online network's values
+/// `online` — Q_target(s', argmax_a' Q_online(s', a')) (double DQN, van Hasselt et al.
+/// 2016), which does not pick and value a move with the same noisy estimate. Ties of the
+/// online values go to the first move.
+pub fn next_value(target: &[f64], online: Option<&[f64]>) -> f64 {
+    match online {
+        Some(q) => target[argmax(q)],
+        None => target.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     }
 }
 
@@ -574,6 +625,54 @@ mod tests {
     /// A 6-state chain: action 1 moves right, action 0 left; reward 1 only on arriving at (or
     /// staying in) the right end. With γ = 0.9 the optimal policy is "right" everywhere, and
     /// Q*(s, right) = 1/(1 - γ) · γ^(steps to the end - 1) is known in closed form.
+    /// Double DQN's target on a two-action case, by hand. A 1-1-2 network with weights set so
+    /// that at s = s' = (1) the hidden unit is 1 and the outputs are the output weights:
+    /// online Q(s') = (5, 0), target Q(s') = (1, 2). Transition a = 0, r = 0.5, γ = 0.5,
+    /// κ = 1, no shaping, batch 1. DQN: y = 0.5 + 0.5·max(1, 2) = 1.5, error Q(s, 0) − y =
+    /// 5 − 1.5 = 3.5, loss 3.5²/2 = 6.125. Double DQN: the online net picks move 0 at s',
+    /// valued by the target at 1: y = 1.0, error 4, loss 8.
+    #[test]
+    fn double_dqn_values_the_online_choice_with_the_target() {
+        assert_eq!(next_value(&[1.0, 2.0], None), 2.0);
+        assert_eq!(next_value(&[1.0, 2.0], Some(&[5.0, 0.0])), 1.0);
+        let loss = |double_dqn: bool| {
+            let cfg = DqnConfig {
+                sizes: vec![1, 1, 2],
+                branches: 1,
+                actions: 2,
+                learning_rate: 1e-9,
+                gamma: 0.5,
+                replay_capacity: 1,
+                batch_size: 1,
+                target_sync: 1000,
+                huber_delta: 100.0,
+                reward_scale: 1.0,
+                output_gain: 0.0,
+                stay_shaping: false,
+                double_dqn,
+            };
+            let mut rng = stream(3, "test-double", &[]);
+            let mut dqn = Dqn::new(cfg, &mut rng);
+            // Layout: w0 (1×1), b0 (1), w1 (2×1), b1 (2).
+            dqn.online
+                .params_mut()
+                .copy_from_slice(&[1.0, 0.0, 5.0, 0.0, 0.0, 0.0]);
+            dqn.target
+                .params_mut()
+                .copy_from_slice(&[1.0, 0.0, 1.0, 2.0, 0.0, 0.0]);
+            dqn.remember(Transition {
+                s: vec![1.0],
+                a: vec![0],
+                r: 0.5,
+                r_s: 0.0,
+                s2: vec![1.0],
+            });
+            dqn.learn(&mut rng).unwrap()
+        };
+        assert!((loss(false) - 6.125).abs() < 1e-12, "{}", loss(false));
+        assert!((loss(true) - 8.0).abs() < 1e-12, "{}", loss(true));
+    }
+
     #[test]
     fn dqn_learns_a_chain() {
         const N: usize = 6;
@@ -592,6 +691,7 @@ mod tests {
             reward_scale: 1.0,
             output_gain: 1.0,
             stay_shaping: false,
+            double_dqn: false,
         };
         let mut rng = stream(7, "test-chain", &[]);
         let mut dqn = Dqn::new(cfg, &mut rng);
@@ -643,6 +743,7 @@ mod tests {
             reward_scale,
             output_gain,
             stay_shaping,
+            double_dqn: false,
         }
     }
 

@@ -7,6 +7,7 @@
 //!   environments step).
 //! - `decrl`: DecRL-AE&VAS and the retrained DecRL baseline (Algorithms 1-4).
 //! - `baselines`: CRL, IRL, hill climbing with restarts, simulated annealing.
+//! - `rewards`: the reward each agent learns from and the objective of the searches.
 //! - `runner`: the `Runner` trait every method implements and the `Record` it reports.
 //! - `curves`: a seed's trajectory and a method's mean curve with its band.
 //! - `train`: methods × seeds × phases, scored per phase; writing the runs is its own step.
@@ -17,6 +18,7 @@ pub mod decrl;
 pub mod dqn;
 pub mod env;
 pub mod episodes;
+pub mod rewards;
 pub mod runner;
 pub mod train;
 
@@ -44,5 +46,6 @@ pub fn dqn_config(settings: &AgentSettings, inputs: usize, branches: usize) -> d
         reward_scale: if s.scaled_values { 1.0 - s.gamma } else { 1.0 },
         output_gain: s.output_gain,
         stay_shaping: s.stay_shaping,
+        double_dqn: s.double_dqn,
     }
 }

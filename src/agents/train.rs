@@ -18,10 +18,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Serialize, Serializer};
 
-use super::baselines::{irl, team_reward, Annealing, Crl, HillClimb};
+use super::baselines::{irl, Annealing, Crl, HillClimb};
 use super::curves::{iterations_to, CurveRow, PhaseCurve, SeedRun};
 use super::decrl::{DecRl, Variant};
 use super::env::{Env, Observation};
+use super::rewards::{objective, team_reward};
 use super::runner::Runner;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
@@ -248,7 +249,8 @@ pub fn run(env: &Env, scenario: &Scenario, method: Method, seed: usize) -> Vec<C
                 return rows;
             }
             let record = runner.iterate(&mut env);
-            let better = |b: &Observation| team_reward(&record.obs.m) > team_reward(&b.m);
+            let source = scenario.agents.reward;
+            let better = |b: &Observation| objective(source, &record.obs) > objective(source, b);
             if best.as_ref().is_none_or(better) {
                 best = Some(record.obs);
             }

@@ -24,6 +24,8 @@ pub struct CurveSeries {
 pub struct RewardCurves {
     pub title: String,
     pub x_label: String,
+    /// What y is ("reward R", or the regret 1 − R/Opt).
+    pub y_label: String,
     pub series: Vec<CurveSeries>,
     /// Opt reward as a step line: (x_start, x_end, reward) per phase.
     pub opt: Vec<(f64, f64, f64)>,
@@ -95,7 +97,7 @@ impl Figure for RewardCurves {
         chart
             .configure_mesh()
             .x_desc(self.x_label.as_str())
-            .y_desc("reward R")
+            .y_desc(self.y_label.as_str())
             .label_style(font(14))
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)

@@ -131,6 +131,19 @@ fn validation_gap(ctx: &Context<'_>) -> Claim {
                 hi: gap(s.final_lo),
                 unit: "%".into(),
             });
+            if let Some(runs) = ctx.training.runs(Method::DecrlAeVas) {
+                let close = runs
+                    .seeds
+                    .iter()
+                    .filter_map(|r| r.last(s.phase))
+                    .filter(|l| gap(l.record.obs.reward) <= 6.0)
+                    .count();
+                numbers.push(Measured::exact(
+                    format!("phase {}: seeds ending within 6 % of Opt", s.phase),
+                    close as f64,
+                    &format!("of {}", runs.seeds.len()),
+                ));
+            }
             if gap(s.average_mean) <= 6.0 {
                 within += 1;
             }
@@ -196,6 +209,38 @@ fn seed_averages(seeds: &[SeedRun], phases: std::ops::Range<usize>) -> Vec<f64> 
         .collect()
 }
 
+/// Per validation phase, DecRL-AE&VAS's average reward minus each learning baseline's,
+/// paired by seed (the same seed number starts every method at the same placement): by how
+/// much it beats each, or does not, with the interval of the mean difference.
+fn per_phase_margins(ctx: &Context<'_>) -> Vec<Measured> {
+    let Some(ours) = ctx.training.runs(Method::DecrlAeVas) else {
+        return Vec::new();
+    };
+    let mut numbers = Vec::new();
+    for p in 1..ctx.tables.len() {
+        let mine = seed_averages(&ours.seeds, p..p + 1);
+        for other in [Method::Crl, Method::Irl, Method::DecrlRetrained] {
+            let Some(theirs) = ctx.training.runs(other) else {
+                continue;
+            };
+            let diff: Vec<f64> = seed_averages(&theirs.seeds, p..p + 1)
+                .iter()
+                .zip(&mine)
+                .map(|(t, m)| m - t)
+                .collect();
+            numbers.push(Measured::over_seeds(
+                format!(
+                    "phase {p}: decrl-ae-vas minus {}, average reward",
+                    other.name()
+                ),
+                &diff,
+                "-",
+            ));
+        }
+    }
+    numbers
+}
+
 fn ranking(ctx: &Context<'_>) -> Claim {
     let phases = ctx.tables.len();
     let mut numbers = Vec::new();
@@ -221,6 +266,7 @@ fn ranking(ctx: &Context<'_>) -> Claim {
             numbers.push(m);
         }
     }
+    numbers.extend(per_phase_margins(ctx));
     let g = |map: &BTreeMap<&str, f64>, m: Method| map.get(m.name()).copied();
     let training_order = match (
         g(&train_avg, Method::DecrlAeVas),
@@ -247,7 +293,7 @@ fn ranking(ctx: &Context<'_>) -> Claim {
     Claim {
         id: "ranking".into(),
         paper: "Training phase: DecRL-AE&VAS above baseline CRL above baseline IRL (IRL performs poorly throughout). Validation phases: DecRL-AE&VAS best, above retrained DecRL and baseline CRL (Figs. 6-8).".into(),
-        method: "Reward averaged over all iterations of the training phase, and over all iterations of the validation phases, per seed; mean over seeds with 95 % interval. \
+        method: "Reward averaged over all iterations of the training phase, and over all iterations of the validation phases, per seed; mean over seeds with 95 % interval; and per validation phase DecRL-AE&VAS's average minus each learning baseline's, paired by seed. \
                  Holds if both orders hold, partly if one does. Hill climbing and annealing are beyond the paper and do not enter the verdict."
             .into(),
         verdict,

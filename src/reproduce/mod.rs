@@ -13,6 +13,8 @@
 //!   iteration, large), `<method>-summary.csv`, `train-report.json`;
 //! - `figures/<stem>.svg|png|csv` — the figures (see `FIGURES`);
 //! - `final-placements.csv` — every method's placement at the end of every phase, per seed;
+//! - `tuned/{train,figures,final-placements.csv}` — the same for the `tuned` agent preset
+//!   (SPEC.md 10), when the scenario's own `[agents]` are another preset;
 //! - `summary.json` — the `ReproduceSummary`; `report.md` — the written comparison.
 //!
 //! Fig. 9 and the claims on it use phase 0 (the training phase, after its last iteration):
@@ -30,13 +32,14 @@ use std::time::Instant;
 
 pub use figures::{map_at, FigureJob, FIGURES};
 pub use report::{claim_line, fmt_number, interval_text, number_line};
-pub use summary::{Claim, Measured, ReproduceSummary, StageTime, Verdict};
+pub use summary::{Claim, Measured, PresetClaims, ReproduceSummary, StageTime, Verdict};
 
 use crate::agents::{train, write_training, Method, Training};
 use crate::backend::{select, BackendChoice, Evaluator};
 use crate::error::{Error, Result};
 use crate::io::{check_output_dir, write_atomic, write_csv, Staging};
 use crate::oracle::build_tables;
+use crate::scenario::agents::{AgentSettings, Preset};
 use crate::scenario::Scenario;
 use crate::table::PhaseTable;
 use context::Context;
@@ -53,6 +56,9 @@ pub struct ReproduceOptions {
     pub out: PathBuf,
     /// Methods to train; the figures and claims need DecRL-AE&VAS among them.
     pub methods: Vec<Method>,
+    /// Train the `tuned` preset too (into `tuned/`), unless the scenario's `[agents]`
+    /// already are that preset.
+    pub tuned: bool,
 }
 
 impl Default for ReproduceOptions {
@@ -64,6 +70,7 @@ impl Default for ReproduceOptions {
             backend: BackendChoice::Auto,
             out: PathBuf::from("results"),
             methods: Method::all().to_vec(),
+            tuned: true,
         }
     }
 }
@@ -77,10 +84,11 @@ impl ReproduceOptions {
             BackendChoice::Cpu => "cpu",
         };
         format!(
-            "skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}",
+            "skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}{}",
             self.scenario,
             self.seeds,
-            self.out.display()
+            self.out.display(),
+            if self.tuned { "" } else { " --no-tuned" }
         )
     }
 }
@@ -116,17 +124,21 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     let tables = tables_stage(&scenario, opts, root, &mut files)?;
     stages.push(stage_time("tables", t));
 
-    let t = Instant::now();
-    let training = train_stage(&scenario, &tables, opts, root, &mut files)?;
-    stages.push(stage_time("train", t));
+    let (training, claims) =
+        preset_stages(&scenario, &tables, opts, root, &mut files, &mut stages)?;
+    let tuned_scenario = tuned_of(&scenario, opts);
+    let tuned = match &tuned_scenario {
+        Some(s) => {
+            let dir = root.join(TUNED_DIR);
+            Some((
+                preset_stages(s, &tables, opts, &dir, &mut files, &mut stages)?,
+                s,
+            ))
+        }
+        None => None,
+    };
 
     let t = Instant::now();
-    let ctx = Context::new(&scenario, &tables, &training)?;
-    files.extend(figures::write_figures(&ctx, &root.join("figures"))?);
-    stages.push(stage_time("figures", t));
-
-    let t = Instant::now();
-    let claims = claims::claims(&ctx);
     let summary_path = root.join("summary.json");
     let report_path = root.join("report.md");
     files.push(summary_path.clone());
@@ -145,7 +157,13 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         fallbacks: fallbacks(&tables),
         degenerate: degenerate(&tables, &scenario.reward),
         stages,
+        agents_preset: scenario.agents.preset.name().into(),
         claims,
+        tuned: tuned.as_ref().map(|((_, claims), s)| PresetClaims {
+            preset: s.agents.preset.name().into(),
+            folder: TUNED_DIR.into(),
+            claims: claims.clone(),
+        }),
         // Where the files will be once moved in.
         files: files.iter().map(|f| staging.final_path(f)).collect(),
     };
@@ -156,10 +174,71 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         writeln!(w)
     })?;
-    let text = report::report_markdown(&summary, &tables, &training.report);
+    let tuned_report = tuned.as_ref().map(|((t, _), _)| &t.report);
+    let text = report::report_markdown(&summary, &tables, &training.report, tuned_report);
     write_atomic(&report_path, |w| w.write_all(text.as_bytes()))?;
     staging.commit(&files)?;
     Ok(summary)
+}
+
+/// The folder of the `tuned` preset's training, figures and final placements.
+pub const TUNED_DIR: &str = "tuned";
+
+/// The scenario with the `tuned` preset's learning settings on the scenario's own schedule
+/// (iterations per phase), if `opts` asks for it and the scenario's `[agents]` are another
+/// preset.
+fn tuned_of(s: &Scenario, opts: &ReproduceOptions) -> Option<Scenario> {
+    if !opts.tuned || s.agents.preset == Preset::Tuned {
+        return None;
+    }
+    let mut t = s.clone();
+    t.agents = AgentSettings {
+        train_iterations: s.agents.train_iterations,
+        validation_iterations: s.agents.validation_iterations,
+        ..AgentSettings::tuned()
+    };
+    Some(t)
+}
+
+/// Training, figures and claims of one agent preset into `root` (`train/`, `figures/`,
+/// `final-placements.csv`).
+fn preset_stages(
+    s: &Scenario,
+    tables: &[PhaseTable],
+    opts: &ReproduceOptions,
+    root: &Path,
+    files: &mut Vec<PathBuf>,
+    stages: &mut Vec<StageTime>,
+) -> Result<(Training, Vec<Claim>)> {
+    let name = |stage: &str| match s.agents.preset {
+        Preset::Paper => stage.to_string(),
+        p => format!("{stage} ({})", p.name()),
+    };
+    let t = Instant::now();
+    let training = train_stage(s, tables, opts, root, files)?;
+    stages.push(stage_time(&name("train"), t));
+    let t = Instant::now();
+    let ctx = Context::new(s, tables, &training)?;
+    files.extend(figures::write_figures(&ctx, &root.join("figures"))?);
+    stages.push(stage_time(&name("figures"), t));
+    let claims = claims::claims(&ctx);
+    drop(ctx);
+    Ok((training, claims))
+}
+
+/// What one preset's stages write, relative to its folder.
+fn preset_files(opts: &ReproduceOptions) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = training_files(&opts.methods)
+        .iter()
+        .map(|f| Path::new("train").join(f))
+        .collect();
+    files.push("final-placements.csv".into());
+    for job in &FIGURES {
+        for ext in ["svg", "png", "csv"] {
+            files.push(Path::new("figures").join(format!("{}.{ext}", job.stem)));
+        }
+    }
+    files
 }
 
 /// Every file `reproduce` writes, relative to its output folder (checked before the work).
@@ -173,16 +252,13 @@ pub fn promised_files(s: &Scenario, opts: &ReproduceOptions) -> Vec<PathBuf> {
             ]
         })
         .collect();
-    files.extend(
-        training_files(&opts.methods)
-            .iter()
-            .map(|f| Path::new("train").join(f)),
-    );
-    files.push("final-placements.csv".into());
-    for job in &FIGURES {
-        for ext in ["svg", "png", "csv"] {
-            files.push(Path::new("figures").join(format!("{}.{ext}", job.stem)));
-        }
+    files.extend(preset_files(opts));
+    if tuned_of(s, opts).is_some() {
+        files.extend(
+            preset_files(opts)
+                .iter()
+                .map(|f| Path::new(TUNED_DIR).join(f)),
+        );
     }
     files.push("summary.json".into());
     files.push("report.md".into());

@@ -67,10 +67,17 @@ impl fmt::Display for ReproduceSummary {
             writeln!(f, "warning: {d}")?;
         }
         for s in &self.stages {
-            writeln!(f, "  {:<8} {:>7.2} s", s.stage, s.seconds)?;
+            writeln!(f, "  {:<16} {:>7.2} s", s.stage, s.seconds)?;
         }
+        writeln!(f, "claims, {} preset:", self.agents_preset)?;
         for c in &self.claims {
-            writeln!(f, "claim {:<16} {}", c.id, c.verdict)?;
+            writeln!(f, "  {:<16} {}", c.id, c.verdict)?;
+        }
+        if let Some(t) = &self.tuned {
+            writeln!(f, "claims, {} preset ({}/):", t.preset, t.folder.display())?;
+            for c in &t.claims {
+                writeln!(f, "  {:<16} {}", c.id, c.verdict)?;
+            }
         }
         writeln!(f, "wrote {} files:", self.files.len())?;
         for p in &self.files {
@@ -96,6 +103,7 @@ pub fn report_markdown(
     s: &ReproduceSummary,
     tables: &[PhaseTable],
     report: &TrainReport,
+    tuned: Option<&TrainReport>,
 ) -> String {
     let mut o = Markdown::default();
     o.line("# skyhaul reproduction of \"5G Network on Wings\", section V");
@@ -105,7 +113,30 @@ pub fn report_markdown(
         s.command, s.git_commit
     ));
     o.line("");
-    claims_section(&mut o, &s.claims);
+    o.line(&format!(
+        "Agents: the `{}` preset (`train/`, `figures/`){}. docs/AGENTS.md says what each preset sets and why.",
+        s.agents_preset,
+        match &s.tuned {
+            Some(t) => format!(", then the `{}` preset (`{}/`)", t.preset, t.folder.display()),
+            None => String::new(),
+        }
+    ));
+    o.line("");
+    claims_section(&mut o, "Claims", &s.claims);
+    if let Some(t) = &s.tuned {
+        o.line("");
+        claims_section(
+            &mut o,
+            &format!("Claims with the `{}` preset", t.preset),
+            &t.claims,
+        );
+    }
+    o.line("");
+    learners_section(&mut o, &s.agents_preset, report);
+    if let (Some(t), Some(r)) = (&s.tuned, tuned) {
+        o.line("");
+        learners_section(&mut o, &t.preset, r);
+    }
     o.line("");
     opt_section(&mut o, tables, report);
     o.line("");
@@ -115,8 +146,8 @@ pub fn report_markdown(
     o.0
 }
 
-fn claims_section(o: &mut Markdown, claims: &[Claim]) {
-    o.line("## Claims");
+fn claims_section(o: &mut Markdown, title: &str, claims: &[Claim]) {
+    o.line(&format!("## {title}"));
     o.line("");
     o.line("| claim | measured (95 % interval) | holds? |");
     o.line("|---|---|---|");
@@ -138,6 +169,46 @@ fn claims_section(o: &mut Markdown, claims: &[Claim]) {
         for m in &c.numbers {
             o.line(&number_line(m));
         }
+    }
+}
+
+/// Every method's final and average R / Opt per phase, with the eq.-10 ceiling beside them:
+/// what a perfect optimiser of eq. 10 would hold, so that a learner of eq. 10 is read against
+/// what its objective allows.
+fn learners_section(o: &mut Markdown, preset: &str, report: &TrainReport) {
+    o.line(&format!("## Learners per phase, `{preset}` preset"));
+    o.line("");
+    o.line("Final R / Opt (mean over seeds) and R / Opt averaged over the phase; the eq.-10 ceiling is R / Opt at the placement that maximises eq. 10 over the table.");
+    o.line("");
+    let names: Vec<String> = report
+        .methods
+        .iter()
+        .map(|m| m.method.to_string())
+        .collect();
+    o.line(&format!(
+        "| phase | Opt | eq.-10 ceiling | {} |",
+        names.join(" | ")
+    ));
+    o.line(&format!("|---|---|---|{}", "---|".repeat(names.len())));
+    for (p, opt) in report.opt_reward.iter().enumerate() {
+        let cells: Vec<String> = report
+            .methods
+            .iter()
+            .map(|m| {
+                let s = &m.phases[p];
+                format!(
+                    "{:.3} / {:.3}",
+                    s.final_ratio,
+                    s.average_mean / s.opt_reward
+                )
+            })
+            .collect();
+        o.line(&format!(
+            "| {p} | {} | {:.3} | {} |",
+            fmt_number(*opt),
+            report.ceiling_ratio[p],
+            cells.join(" | ")
+        ));
     }
 }
 

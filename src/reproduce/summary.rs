@@ -89,6 +89,15 @@ pub struct Claim {
     pub numbers: Vec<Measured>,
 }
 
+/// The claims of a second agent preset's training.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PresetClaims {
+    pub preset: String,
+    /// Its folder in the output, holding `train/`, `figures/` and `final-placements.csv`.
+    pub folder: PathBuf,
+    pub claims: Vec<Claim>,
+}
+
 /// What a reproduction did and wrote; also written as `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReproduceSummary {
@@ -111,7 +120,13 @@ pub struct ReproduceSummary {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub degenerate: Vec<String>,
     pub stages: Vec<StageTime>,
+    /// The preset of the scenario's own `[agents]` section, whose training is `train/`,
+    /// `figures/` and `claims`.
+    pub agents_preset: String,
     pub claims: Vec<Claim>,
+    /// The same claims for the `tuned` preset (`tuned/`), when it was trained too.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tuned: Option<PresetClaims>,
     /// Every file written, in order.
     pub files: Vec<PathBuf>,
 }

@@ -12,6 +12,13 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AgentSettings {
+    /// The preset the other values start from (`paper` or `tuned`, docs/AGENTS.md); keys
+    /// given beside it override it. Recorded so that a resolved scenario says where its
+    /// values came from.
+    pub preset: Preset,
+    /// The reward each learning agent learns from (`RewardSource`); the searches optimise
+    /// the same objective.
+    pub reward: RewardSource,
     /// Adam learning rate [-] (paper: 5e-5).
     pub learning_rate: f64,
     /// Discount γ [-] (paper: 0.99).
@@ -42,6 +49,9 @@ pub struct AgentSettings {
     pub target_sync: usize,
     /// Huber threshold on the TD error [reward units].
     pub huber_delta: f64,
+    /// Double DQN (van Hasselt et al. 2016): the next state's move is chosen by the online
+    /// network and valued by the target network.
+    pub double_dqn: bool,
     /// Learn the (1 − γ)-scaled action value: TD target (1 − γ)·r + γ·max Q' instead of
     /// r + γ·max Q'. A reparametrisation, not a new objective: its fixed point is (1 − γ)·Q*,
     /// so every greedy choice is the same, but the values live in the rewards' [0, 1] range
@@ -52,6 +62,8 @@ pub struct AgentSettings {
     /// Potential-based shaping with Φ(s) = the value of staying at s forever (see
     /// `dqn::td_target`); leaves the greedy policy of the fixed point unchanged.
     pub stay_shaping: bool,
+    /// Weight averaging of DecRL (Algorithm 3) on or off.
+    pub averaging: bool,
     /// Weight-averaging period f of DecRL [iterations] (Algorithm 3).
     pub averaging_period: usize,
     /// AE drop threshold: a fall of the agent's reward by more than this in one step
@@ -60,14 +72,94 @@ pub struct AgentSettings {
     /// AE upper threshold as a margin below the best reward the agent itself has received so
     /// far [reward units] (no peeking: never the table's maximum).
     pub ae_upper_margin: f64,
+    /// What "best" the AE upper threshold is measured from (`AeReference`).
+    pub ae_upper_reference: AeReference,
     /// Simulated annealing: start and end temperature of each phase [reward units].
     pub anneal_t_start: f64,
     pub anneal_t_end: f64,
 }
 
+/// Where an `[agents]` section's values start from (SPEC.md 10, docs/AGENTS.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The paper's published values; every value it does not publish as documented.
+    Paper,
+    /// The values chosen by `scripts/sweep-agents.py` on other user drops' training phases.
+    Tuned,
+}
+
+impl Preset {
+    /// Every preset, by name.
+    pub const ALL: [(&'static str, Preset); 2] =
+        [("paper", Preset::Paper), ("tuned", Preset::Tuned)];
+
+    /// The settings of this preset.
+    pub fn settings(self) -> AgentSettings {
+        match self {
+            Preset::Paper => AgentSettings::default(),
+            Preset::Tuned => AgentSettings::tuned(),
+        }
+    }
+
+    /// The preset's name as the scenario spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Tuned => "tuned",
+        }
+    }
+}
+
+/// The reward a learning agent learns from (SPEC.md 10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardSource {
+    /// Eq. 10: the mean of the agent's own and its registered neighbours' local metrics
+    /// (IRL: its own M_m); the paper's choice.
+    Eq10,
+    /// Eq. 9: the global reward R of the placement, the same for every agent.
+    Global,
+    /// R minus R of the placement where this UAV had stayed and the others moved as they
+    /// did (Wolpert & Tumer's difference reward): the part of R this UAV's move made.
+    Difference,
+}
+
+/// The reference of AE's upper reward threshold (Algorithm 2's "upper reward threshold",
+/// which the paper does not define).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AeReference {
+    /// The best reward the agent has received since training began.
+    BestEver,
+    /// The best reward received since exploration was last restarted by a drop (or since
+    /// the start): after the environment worsens, the old best is out of reach and the
+    /// threshold must follow it down for ε_End ever to be set again.
+    SinceRestart,
+}
+
+impl AgentSettings {
+    /// The `tuned` preset: the paper's values where the sweep kept them, the sweep's choice
+    /// elsewhere (docs/AGENTS.md, "The tuned preset").
+    pub fn tuned() -> Self {
+        AgentSettings {
+            preset: Preset::Tuned,
+            gamma: 0.0,
+            reward: RewardSource::Difference,
+            learning_rate: 3e-3,
+            steps_per_iteration: 3,
+            stay_shaping: false,
+            epsilon_end: 0.01,
+            ..AgentSettings::default()
+        }
+    }
+}
+
 impl Default for AgentSettings {
     fn default() -> Self {
         AgentSettings {
+            preset: Preset::Paper,
+            reward: RewardSource::Eq10,
             learning_rate: 5e-5,
             gamma: 0.99,
             epsilon_decay: 0.995,
@@ -83,16 +175,101 @@ impl Default for AgentSettings {
             gradient_steps: 1,
             target_sync: 100,
             huber_delta: 1.0,
+            double_dqn: false,
             scaled_values: true,
             output_gain: 0.0,
             stay_shaping: true,
+            averaging: true,
             averaging_period: 25,
             ae_drop_threshold: 0.1,
             ae_upper_margin: 0.02,
+            ae_upper_reference: AeReference::BestEver,
             anneal_t_start: 0.05,
             anneal_t_end: 1e-3,
         }
     }
+}
+
+/// The scenario text with its `[agents]` section laid over the preset it names, when that
+/// preset is not `paper` (whose values are the field defaults); None when there is nothing to
+/// lay over, or when the text does not parse (the caller's parse then reports why).
+pub fn with_preset(text: &str) -> Option<String> {
+    let mut doc: toml::Table = text.parse().ok()?;
+    let agents = doc.get_mut("agents")?.as_table_mut()?;
+    let name = agents.get("preset")?.as_str()?;
+    let preset = Preset::ALL.iter().find(|(n, _)| *n == name)?.1;
+    if preset == Preset::Paper {
+        return None;
+    }
+    *agents = overlay(preset.settings(), agents);
+    toml::to_string(&doc).ok()
+}
+
+/// `base` as a TOML table with the keys of `over` replacing its own.
+pub fn overlay(base: AgentSettings, over: &toml::Table) -> toml::Table {
+    let mut t = match toml::Value::try_from(base) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => unreachable!("settings always serialise to a table"),
+    };
+    for (k, v) in over {
+        t.insert(k.clone(), v.clone());
+    }
+    t
+}
+
+/// `base` with the command line's choices: `preset` replaces it entirely, then each
+/// `KEY=VALUE` of `sets` (VALUE in TOML syntax; a bare word is a string) replaces one key.
+/// Errors name the key as `agents.<key>` with its valid values, as a scenario file's would.
+pub fn with_overrides(
+    base: &AgentSettings,
+    preset: Option<Preset>,
+    sets: &[String],
+) -> Result<AgentSettings> {
+    let start = preset.map_or_else(|| base.clone(), Preset::settings);
+    let known = overlay(start.clone(), &toml::Table::new());
+    let mut over = toml::Table::new();
+    for kv in sets {
+        let Some((key, value)) = kv.split_once('=') else {
+            return Err(Error::Invalid(format!(
+                "--set {kv:?}: expected KEY=VALUE, e.g. --set gamma=0.5"
+            )));
+        };
+        let key = key.trim().trim_start_matches("agents.");
+        if !known.contains_key(key) {
+            let keys: Vec<&str> = known.keys().map(String::as_str).collect();
+            return Err(Error::Invalid(format!(
+                "--set {kv:?}: `agents.{key}` is no agents setting; valid keys: {}",
+                keys.join(", ")
+            )));
+        }
+        over.insert(key.to_string(), parse_value(value.trim()));
+    }
+    let table = toml::Value::Table(overlay(start, &over));
+    let settings: AgentSettings = serde_path_to_error::deserialize(table).map_err(|e| {
+        let key = format!("agents.{}", e.path());
+        let valid = crate::scenario::agents_ranges::AGENT_KEYS
+            .iter()
+            .find(|k| k.path == key)
+            .map(|k| format!("; valid: {}", k.valid(None)))
+            .unwrap_or_default();
+        Error::Field {
+            field: key,
+            problem: format!("{}{valid}", e.inner()),
+        }
+    })?;
+    crate::scenario::agents_ranges::check_agent_ranges(&settings)?;
+    settings.validate()?;
+    Ok(settings)
+}
+
+/// A command-line value as TOML: a number, boolean, list or quoted string as written, and
+/// any other word as a string (`reward=difference`).
+fn parse_value(text: &str) -> toml::Value {
+    format!("v = {text}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
 }
 
 impl AgentSettings {
@@ -185,6 +362,64 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("agents.gamma"));
+    }
+
+    #[test]
+    fn a_preset_fills_the_keys_not_given() {
+        let text = "[agents]\npreset = \"tuned\"\nlearning_rate = 0.01\n";
+        let s = crate::scenario::Scenario::from_toml(text).unwrap();
+        let tuned = AgentSettings::tuned();
+        assert_eq!(s.agents.learning_rate, 0.01);
+        assert_eq!(s.agents.preset, Preset::Tuned);
+        assert_eq!(
+            AgentSettings {
+                learning_rate: tuned.learning_rate,
+                ..s.agents.clone()
+            },
+            tuned
+        );
+        // An explicit `paper` is the defaults.
+        let s = crate::scenario::Scenario::from_toml("[agents]\npreset = \"paper\"\n").unwrap();
+        assert_eq!(s.agents, AgentSettings::default());
+        // An unknown preset is an error naming the key.
+        let e = crate::scenario::Scenario::from_toml("[agents]\npreset = \"best\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("agents.preset"), "{e}");
+    }
+
+    #[test]
+    fn command_line_overrides_name_the_key() {
+        let d = AgentSettings::default();
+        let sets = [
+            "gamma=0.5",
+            "reward=difference",
+            "hidden=[8, 8]",
+            "double_dqn=true",
+        ]
+        .map(String::from);
+        let s = with_overrides(&d, None, &sets).unwrap();
+        assert_eq!(
+            (s.gamma, s.reward, s.hidden.clone(), s.double_dqn),
+            (0.5, RewardSource::Difference, vec![8, 8], true)
+        );
+        let s = with_overrides(&d, Some(Preset::Tuned), &[]).unwrap();
+        assert_eq!(s, AgentSettings::tuned());
+        let e = with_overrides(&d, None, &["gamma=1.5".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("agents.gamma"), "{e}");
+        let e = with_overrides(&d, None, &["reward=best".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("agents.reward") && e.contains("difference"),
+            "{e}"
+        );
+        let e = with_overrides(&d, None, &["gama=0.5".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("agents.gama") && e.contains("gamma"), "{e}");
     }
 
     #[test]

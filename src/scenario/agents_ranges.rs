@@ -21,6 +21,20 @@ const REWARD_STEP: Kind = Kind::Real(closed(0.0, 1.0));
 /// Every key of `[agents]`, in `scenario show` order.
 pub const AGENT_KEYS: &[Key] = &[
     Key {
+        path: "agents.preset",
+        unit: "",
+        kind: Kind::Choice(&["paper", "tuned"]),
+        why: "the values the other keys start from",
+        meaning: "Preset of every key not given here (docs/AGENTS.md).",
+    },
+    Key {
+        path: "agents.reward",
+        unit: "",
+        kind: Kind::Choice(&["eq10", "global", "difference"]),
+        why: "",
+        meaning: "Reward each agent learns from: eq. 10 (paper), eq. 9's R, or R minus R with this UAV held still.",
+    },
+    Key {
         path: "agents.learning_rate",
         unit: "",
         kind: Kind::Real(open_closed(0.0, 1.0)),
@@ -133,6 +147,13 @@ pub const AGENT_KEYS: &[Key] = &[
         meaning: "Huber threshold on the TD error.",
     },
     Key {
+        path: "agents.double_dqn",
+        unit: "",
+        kind: Kind::Bool,
+        why: "",
+        meaning: "Double DQN: the online network picks the next move, the target network values it.",
+    },
+    Key {
         path: "agents.scaled_values",
         unit: "",
         kind: Kind::Bool,
@@ -155,6 +176,13 @@ pub const AGENT_KEYS: &[Key] = &[
         meaning: "Potential-based shaping by the value of staying (docs/AGENTS.md).",
     },
     Key {
+        path: "agents.averaging",
+        unit: "",
+        kind: Kind::Bool,
+        why: "",
+        meaning: "Weight averaging of DecRL (Algorithm 3) on or off.",
+    },
+    Key {
         path: "agents.averaging_period",
         unit: "iterations",
         kind: COUNT,
@@ -175,6 +203,13 @@ pub const AGENT_KEYS: &[Key] = &[
         kind: REWARD_STEP,
         why: "rewards lie in [0, 1]",
         meaning: "AE: upper threshold as a margin below the best reward the agent has received.",
+    },
+    Key {
+        path: "agents.ae_upper_reference",
+        unit: "",
+        kind: Kind::Choice(&["best_ever", "since_restart"]),
+        why: "",
+        meaning: "AE: the best reward the upper threshold is measured from: ever, or since the last restart.",
     },
     Key {
         path: "agents.anneal_t_start",

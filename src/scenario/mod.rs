@@ -57,6 +57,8 @@ impl Scenario {
     /// Parses and validates a TOML document. A value of the wrong type or shape is an error
     /// naming the key by its dotted path, with its valid values.
     pub fn from_toml(text: &str) -> Result<Self> {
+        let merged = agents::with_preset(text);
+        let text = merged.as_deref().unwrap_or(text);
         let s: Scenario =
             serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
                 let path = e.path().to_string();

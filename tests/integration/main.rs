@@ -8,6 +8,7 @@ mod fuzz_corpus;
 mod golden;
 mod gpu;
 mod hostile;
+mod presets;
 mod properties;
 mod ranges;
 mod readme;

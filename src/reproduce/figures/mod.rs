@@ -3,7 +3,7 @@
 //! Every figure is written as `figures/<stem>.svg|png|csv`; the CSV holds the numbers the
 //! figure draws. One file per figure family computes the data:
 //! - `map`: the scenario map; `backhaul`: Fig. 5 (both from the phase-0 table);
-//! - `training`: Figs. 6, 7 and 8 (from the training);
+//! - `training`: Figs. 6, 7 and 8 and the regret (from the training);
 //! - `kpis`: Fig. 9 (reference cases, Opt and DecRL-AE&VAS's final placements).
 
 mod backhaul;
@@ -31,7 +31,7 @@ pub struct FigureJob {
 }
 
 /// Every figure, in the order they are made and listed.
-pub const FIGURES: [FigureJob; 6] = [
+pub const FIGURES: [FigureJob; 7] = [
     FigureJob {
         stem: "map",
         shows: "scenario map: sites and sectors, failed site, MC area and regions, users, UAV candidates, phase-0 Opt and its donor links",
@@ -56,6 +56,11 @@ pub const FIGURES: [FigureJob; 6] = [
         stem: "fig8-validation-average",
         shows: "paper Fig. 8: average reward per validation phase per method, Opt",
         make: training::validation_average,
+    },
+    FigureJob {
+        stem: "regret",
+        shows: "beyond the paper: regret 1 − R/Opt vs iteration over all phases, per method, mean and 95 % band over seeds",
+        make: training::regret_curves,
     },
     FigureJob {
         stem: "fig9-kpis",

@@ -101,10 +101,81 @@ fn curves(report: &TrainReport, phases: Range<usize>, title: &str, x_label: &str
     RewardCurves {
         title: title.into(),
         x_label: x_label.into(),
+        y_label: "reward R".into(),
         series,
         opt,
         phase_starts,
     }
+}
+
+/// The regret 1 − R/Opt over every phase back to back, per method: mean and 95 % band over
+/// the seeds. Opt is fixed within a phase, so the band is the reward band's image under
+/// the same map (1 − hi/Opt to 1 − lo/Opt): the interval of the mean regret. Exact regret
+/// needs the oracle, which the paper did not have.
+pub fn regret_curves(ctx: &Context<'_>) -> Result<FigureOutput> {
+    let report = &ctx.training.report;
+    let phases = 0..ctx.tables.len();
+    let mut figure = curves(
+        report,
+        phases.clone(),
+        "Regret 1 − R/Opt over all phases",
+        "iteration (phases back to back)",
+    );
+    figure.y_label = "regret 1 − R/Opt".into();
+    let opt_of = |x: f64| {
+        figure
+            .opt
+            .iter()
+            .find(|o| x >= o.0 && x <= o.1)
+            .map_or(f64::NAN, |o| o.2)
+    };
+    let regret: Vec<CurveSeries> = figure
+        .series
+        .iter()
+        .map(|s| {
+            let opt: Vec<f64> = s.x.iter().map(|x| opt_of(*x)).collect();
+            let map =
+                |v: &[f64]| -> Vec<f64> { v.iter().zip(&opt).map(|(r, o)| 1.0 - r / o).collect() };
+            CurveSeries {
+                name: s.name.clone(),
+                x: s.x.clone(),
+                mean: map(&s.mean),
+                lo: map(&s.hi),
+                hi: map(&s.lo),
+            }
+        })
+        .collect();
+    figure.series = regret;
+    for o in &mut figure.opt {
+        o.2 = 0.0;
+    }
+    let mut rows = Vec::new();
+    for m in &report.methods {
+        let mut x = 0;
+        for p in phases.clone() {
+            let (c, opt) = (&m.curves[p], report.opt_reward[p]);
+            for i in 0..c.mean.len() {
+                x += 1;
+                rows.push(vec![
+                    m.method.to_string(),
+                    p.to_string(),
+                    i.to_string(),
+                    x.to_string(),
+                    reward6(1.0 - c.mean[i] / opt),
+                    reward6(1.0 - c.hi[i] / opt),
+                    reward6(1.0 - c.lo[i] / opt),
+                ]);
+            }
+        }
+    }
+    let csv = Csv::new(
+        &["method", "phase", "iteration", "x", "regret", "lo", "hi"],
+        rows,
+    );
+    Ok(FigureOutput {
+        figure: Box::new(figure),
+        csv,
+    })
 }
 
 /// One row per method and iteration of `phases`: the mean curve, its band and Opt.

@@ -1,0 +1,211 @@
+#!/usr/bin/env python3
+"""Chooses the `tuned` agent preset (docs/AGENTS.md, "The tuned preset") without looking at
+the paper scenario.
+
+The sweep trains DecRL-AE&VAS on a *chain of training phases*: the phase-0 table of user
+drop 1 of the list, then the phase-0 tables of the next drops as phases 1..5 (each
+relabelled, its rows untouched). Every phase it sees is a training phase of another user
+drop; a change of phase redraws every user, which tests the same tracking a validation phase
+does. The paper scenario's seed is refused, so none of its tables can enter.
+
+It is a coordinate descent: starting from the `paper` preset, each knob in turn takes every
+value of its axis with the others at the best so far, and keeps the best; a second pass
+revisits every knob, since an early choice (γ with eq. 10) may stop being best once later
+knobs change. The score of a
+setting is the mean over the chain's phases of final R / Opt (mean over the runs); a setting
+is eligible only if its gradient work per agent and iteration (steps_per_iteration x
+gradient_steps x hidden width, relative to `paper`) is at most `--max-cost`, so that
+`skyhaul reproduce` keeps its time budget. Every tried setting and its outcome is written as a Markdown table (OUT/sweep.md)
+and as JSON (OUT/sweep.json).
+
+Usage: scripts/sweep-agents.py --drops 11,12,13,14,15,16 --out sweep [--runs 5]
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# (key, values) in the order the descent visits them.
+AXES = [
+    ("gamma", [0.99, 0.9, 0.5, 0.0]),
+    ("reward", ["eq10", "global", "difference"]),
+    ("learning_rate", [5e-5, 3e-4, 1e-3, 3e-3]),
+    ("steps_per_iteration", [1, 2, 3]),
+    ("gradient_steps", [1, 2, 3]),
+    ("stay_shaping", [True, False]),
+    ("ae_upper_reference", ["best_ever", "since_restart"]),
+    ("epsilon_end", [1e-4, 0.01, 0.03]),
+    ("replay_capacity", [1000, 300]),
+    ("double_dqn", [False, True]),
+    ("target_sync", [100, 10]),
+    ("averaging", [True, False]),
+    ("hidden", [[16, 16], [32, 32]]),
+]
+
+
+def toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def run(cmd):
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"sweep-agents: {' '.join(map(str, cmd))} failed:\n{done.stderr}")
+    return done
+
+
+def scenario_seed(skyhaul):
+    """The `paper` scenario's seed, as the binary resolves it (`skyhaul scenario show`)."""
+    for line in run([skyhaul, "scenario", "show"]).stdout.splitlines():
+        key, _, value = line.partition("=")
+        if key.strip() == "seed":
+            return int(value.split("#")[0])
+    sys.exit("sweep-agents: `skyhaul scenario show` printed no seed")
+
+
+def build_chain(skyhaul, drops, work):
+    """Phase-0 tables of `drops`, relabelled as phases 0..n-1 of the first drop's scenario."""
+    chain = work / "chain"
+    chain.mkdir()
+    first = None
+    for p, seed in enumerate(drops):
+        scenario = work / f"drop-{seed}.toml"
+        scenario.write_text(f'name = "drop-{seed}"\nseed = {seed}\n')
+        tables = work / f"tables-{seed}"
+        run([skyhaul, "table", "--scenario", scenario, "--phase", "0", "--backend", "cpu",
+             "--out", tables])
+        meta = json.loads((tables / "phase0.json").read_text())
+        if first is None:
+            first = meta
+        meta["phase"] = p
+        meta["scenario_hash"] = first["scenario_hash"]
+        meta["scenario_name"] = first["scenario_name"]
+        data = meta["data"]["file"]
+        new_data = data.replace("phase0", f"phase{p}")
+        meta["data"]["file"] = new_data
+        shutil.copy(tables / data, chain / new_data)
+        (chain / f"phase{p}.json").write_text(json.dumps(meta))
+    return work / f"drop-{drops[0]}.toml", chain
+
+
+def train(skyhaul, scenario, chain, settings, runs, work, n):
+    out = work / f"train-{n}"
+    sets = []
+    for k, v in settings.items():
+        sets += ["--set", f"{k}={toml_value(v)}"]
+    started = time.time()
+    run([skyhaul, "train", "--scenario", scenario, "--tables", chain, "--method",
+         "decrl-ae-vas", "--seeds", str(runs), "--preset", "paper", *sets, "--out", out])
+    wall = time.time() - started
+    report = json.loads((out / "train-report.json").read_text())
+    phases = report["methods"][0]["phases"]
+    shutil.rmtree(out)
+    finals = [p["final_ratio"] for p in phases]
+    return {
+        "settings": dict(settings),
+        "score": sum(finals) / len(finals),
+        "final_ratio": finals,
+        "average_ratio": [p["average_mean"] / p["opt_reward"] for p in phases],
+        "iterations_to_95": phases[0]["iterations_to_95_mean"],
+        "never_95": phases[0]["never_reached_95"],
+        "cpu_seconds": report["methods"][0]["seconds"],
+        "wall_seconds": wall,
+    }
+
+
+def cost(settings):
+    """Gradient work per agent and iteration relative to `paper` (1 step of a 16-16 net)."""
+    s = {"steps_per_iteration": 1, "gradient_steps": 1, "hidden": [16, 16], **settings}
+    return s["steps_per_iteration"] * s["gradient_steps"] * sum(s["hidden"]) / 32
+
+
+def markdown(tried, chosen, runs, drops):
+    lines = [
+        f"Chain of the phase-0 tables of user drops {', '.join(map(str, drops))}; "
+        f"DecRL-AE&VAS, {runs} runs per setting; score = mean over the phases of final "
+        "R / Opt. Each row changes one key from the best setting so far.",
+        "",
+        "| # | setting (changes from `paper`) | score | final R / Opt per phase | "
+        "95 % in phase 0 at (never) | cost | CPU s |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for i, t in enumerate(tried):
+        diff = ", ".join(f"{k} = {toml_value(v)}" for k, v in t["settings"].items()) or "the paper preset"
+        mark = " **chosen**" if t["settings"] == chosen else ""
+        t95 = t["iterations_to_95"]  # NaN (JSON null) when no run reached 95 %
+        t95 = "–" if t95 is None or t95 != t95 else f"{t95:.0f}"
+        lines.append(
+            f"| {i + 1} | {diff}{mark} | {t['score']:.3f} | "
+            f"{' '.join(f'{x:.3f}' for x in t['final_ratio'])} | {t95} ({t['never_95']}) | "
+            f"{cost(t['settings']):g}{'' if t['eligible'] else ' (over)'} | {t['cpu_seconds']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drops", required=True,
+                    help="comma-separated user-drop seeds, one per phase of the chain")
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--runs", type=int, default=5, help="training runs (seeds) per setting")
+    ap.add_argument("--passes", type=int, default=2,
+                    help="passes over the knobs (a setting already tried is not rerun)")
+    ap.add_argument("--max-cost", type=float, default=3.0,
+                    help="most gradient work per agent and iteration of an eligible setting, "
+                         "in units of the paper preset's (steps x gradient steps x width)")
+    ap.add_argument("--skyhaul", default=os.environ.get("SKYHAUL", "target/release/skyhaul"))
+    a = ap.parse_args()
+    try:
+        drops = [int(x) for x in a.drops.split(",")]
+    except ValueError:
+        sys.exit(f"sweep-agents: --drops {a.drops!r}: expected comma-separated integers")
+    paper_seed = scenario_seed(a.skyhaul)
+    if paper_seed in drops:
+        sys.exit(f"sweep-agents: --drops holds {paper_seed}, the paper scenario's seed: the "
+                 "preset must be chosen without the paper scenario's tables (no peeking)")
+    if len(drops) != 6 or len(set(drops)) != 6:
+        sys.exit("sweep-agents: --drops needs 6 different seeds, one per phase of the chain")
+    if a.out.exists():
+        sys.exit(f"sweep-agents: --out {a.out} exists; choose a new folder")
+    a.out.mkdir(parents=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        scenario, chain = build_chain(a.skyhaul, drops, work)
+        best, tried = {}, []
+        best_score = None
+        for key, values in AXES * a.passes:
+            for v in values:
+                candidate = {**best, key: v}
+                default = next(vals[0] for k, vals in AXES if k == key)
+                if v == default:
+                    candidate.pop(key)
+                if any(t["settings"] == candidate for t in tried):
+                    continue
+                t = train(a.skyhaul, scenario, chain, candidate, a.runs, work, len(tried))
+                t["eligible"] = cost(candidate) <= a.max_cost
+                tried.append(t)
+                print(f"{t['score']:.4f} {'' if t['eligible'] else '(too costly) '}{candidate}",
+                      flush=True)
+                if t["eligible"] and (best_score is None or t["score"] > best_score):
+                    best_score, best = t["score"], candidate
+                # Written after every setting, so that an interrupted sweep keeps its rows.
+                (a.out / "sweep.json").write_text(json.dumps(
+                    {"drops": drops, "runs": a.runs, "chosen": best, "tried": tried}, indent=1))
+                (a.out / "sweep.md").write_text(markdown(tried, best, a.runs, drops))
+        print(f"chosen: {best} (score {best_score:.4f}); table in {a.out / 'sweep.md'}")
+
+
+if __name__ == "__main__":
+    main()
