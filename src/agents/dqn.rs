@@ -116,8 +116,13 @@ impl Mlp {
                         out[i] = z(i);
                     }
                 }
-                _ if l + 1 < layers => out.extend((0..n_out).map(|i| z(i).max(0.0))),
-                _ => out.extend((0..n_out).map(z)),
+                _ => {
+                    out.resize(n_out, 0.0);
+                    affine(w, b, input, out);
+                    if l + 1 < layers {
+                        out.iter_mut().for_each(|v| *v = v.max(0.0));
+                    }
+                }
             }
         }
     }
@@ -181,6 +186,38 @@ impl Mlp {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `out[i] = b[i] + dot(w[i], x)` for every row `i` of the row-major `w`, four rows at a
+/// time: each row's sum is still taken in input order from the same start as `dot`'s
+/// (`Sum` for f64 starts at −0.0), so the values are bit for bit `dot`'s, but four
+/// independent chains of additions keep the adder busy where one chain waits on each sum.
+fn affine(w: &[f64], b: &[f64], x: &[f64], out: &mut [f64]) {
+    let n_in = x.len();
+    let mut rows = w.chunks_exact(4 * n_in);
+    let mut blocks = out.chunks_exact_mut(4);
+    let mut i = 0;
+    for (w4, o4) in (&mut rows).zip(&mut blocks) {
+        let (w0, rest) = w4.split_at(n_in);
+        let (w1, rest) = rest.split_at(n_in);
+        let (w2, w3) = rest.split_at(n_in);
+        let mut acc = [-0.0f64; 4];
+        for k in 0..n_in {
+            acc[0] += w0[k] * x[k];
+            acc[1] += w1[k] * x[k];
+            acc[2] += w2[k] * x[k];
+            acc[3] += w3[k] * x[k];
+        }
+        for (j, o) in o4.iter_mut().enumerate() {
+            *o = b[i + j] + acc[j];
+        }
+        i += 4;
+    }
+    let tail = blocks.into_remainder();
+    for (o, row) in tail.iter_mut().zip(w[i * n_in..].chunks_exact(n_in)) {
+        *o = b[i] + dot(row, x);
+        i += 1;
+    }
 }
 
 /// Adam (Kingma & Ba, 2015) with the usual β1 = 0.9, β2 = 0.999, ε = 1e-8; `lr` is the

@@ -41,9 +41,12 @@ pub fn number_line(m: &Measured) -> String {
     )
 }
 
-/// The overview-table line of a claim; the integration test looks for exactly this.
-pub fn claim_line(c: &Claim) -> String {
-    format!("| [{0}](#{0}) | {1} | {2} |", c.id, c.headline, c.verdict)
+/// The overview-table line of a claim, linked to its section `#<id><anchor>`.
+pub fn claim_line(c: &Claim, anchor: &str) -> String {
+    format!(
+        "| [{0}](#{0}{3}) | {1} | {2} |",
+        c.id, c.headline, c.verdict, anchor
+    )
 }
 
 fn short_hash(h: &str) -> &str {
@@ -122,13 +125,14 @@ pub fn report_markdown(
         }
     ));
     o.line("");
-    claims_section(&mut o, "Claims", &s.claims);
+    claims_section(&mut o, "Claims", &s.claims, None);
     if let Some(t) = &s.tuned {
         o.line("");
         claims_section(
             &mut o,
             &format!("Claims with the `{}` preset", t.preset),
             &t.claims,
+            Some(&t.preset),
         );
     }
     o.line("");
@@ -146,17 +150,23 @@ pub fn report_markdown(
     o.0
 }
 
-fn claims_section(o: &mut Markdown, title: &str, claims: &[Claim]) {
+/// The claims' overview table and a section per claim. A second preset's sections are titled
+/// "<id> (<preset>)", so that their anchors ("#<id>-<preset>") differ from the first's.
+fn claims_section(o: &mut Markdown, title: &str, claims: &[Claim], preset: Option<&str>) {
+    let (heading, anchor) = match preset {
+        Some(p) => (format!(" ({p})"), format!("-{p}")),
+        None => (String::new(), String::new()),
+    };
     o.line(&format!("## {title}"));
     o.line("");
     o.line("| claim | measured (95 % interval) | holds? |");
     o.line("|---|---|---|");
     for c in claims {
-        o.line(&claim_line(c));
+        o.line(&claim_line(c, &anchor));
     }
     for c in claims {
         o.line("");
-        o.line(&format!("### {}", c.id));
+        o.line(&format!("### {}{heading}", c.id));
         o.line("");
         o.line(&format!("**Paper:** {}", c.paper));
         o.line("");
