@@ -5,6 +5,7 @@
 use std::ops::Range;
 
 use super::output::{Csv, FigureOutput};
+use crate::agents::curves::PhaseCurve;
 use crate::agents::TrainReport;
 use crate::error::Result;
 use crate::plots::bars::{Bar, GroupedBars};
@@ -149,25 +150,13 @@ pub fn regret_curves(ctx: &Context<'_>) -> Result<FigureOutput> {
     for o in &mut figure.opt {
         o.2 = 0.0;
     }
-    let mut rows = Vec::new();
-    for m in &report.methods {
-        let mut x = 0;
-        for p in phases.clone() {
-            let (c, opt) = (&m.curves[p], report.opt_reward[p]);
-            for i in 0..c.mean.len() {
-                x += 1;
-                rows.push(vec![
-                    m.method.to_string(),
-                    p.to_string(),
-                    i.to_string(),
-                    x.to_string(),
-                    reward6(1.0 - c.mean[i] / opt),
-                    reward6(1.0 - c.hi[i] / opt),
-                    reward6(1.0 - c.lo[i] / opt),
-                ]);
-            }
-        }
-    }
+    let rows = curve_rows(report, phases, |c, i, opt| {
+        vec![
+            reward6(1.0 - c.mean[i] / opt),
+            reward6(1.0 - c.hi[i] / opt),
+            reward6(1.0 - c.lo[i] / opt),
+        ]
+    });
     let csv = Csv::new(
         &["method", "phase", "iteration", "x", "regret", "lo", "hi"],
         rows,
@@ -180,26 +169,14 @@ pub fn regret_curves(ctx: &Context<'_>) -> Result<FigureOutput> {
 
 /// One row per method and iteration of `phases`: the mean curve, its band and Opt.
 fn curves_csv(report: &TrainReport, phases: Range<usize>) -> Csv {
-    let mut rows = Vec::new();
-    for m in &report.methods {
-        let mut x = 0;
-        for p in phases.clone() {
-            let c = &m.curves[p];
-            for i in 0..c.mean.len() {
-                x += 1;
-                rows.push(vec![
-                    m.method.to_string(),
-                    p.to_string(),
-                    i.to_string(),
-                    x.to_string(),
-                    reward6(c.mean[i]),
-                    reward6(c.lo[i]),
-                    reward6(c.hi[i]),
-                    report.opt_reward[p].to_string(),
-                ]);
-            }
-        }
-    }
+    let rows = curve_rows(report, phases, |c, i, opt| {
+        vec![
+            reward6(c.mean[i]),
+            reward6(c.lo[i]),
+            reward6(c.hi[i]),
+            opt.to_string(),
+        ]
+    });
     Csv::new(
         &[
             "method",
@@ -213,6 +190,34 @@ fn curves_csv(report: &TrainReport, phases: Range<usize>) -> Csv {
         ],
         rows,
     )
+}
+
+/// The rows `method, phase, iteration, x` (x counts the iterations of `phases` back to back)
+/// followed by `values(curve, iteration, Opt)`, for every method and iteration of `phases`.
+fn curve_rows(
+    report: &TrainReport,
+    phases: Range<usize>,
+    values: impl Fn(&PhaseCurve, usize, f64) -> Vec<String>,
+) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for m in &report.methods {
+        let mut x = 0;
+        for p in phases.clone() {
+            let (c, opt) = (&m.curves[p], report.opt_reward[p]);
+            for i in 0..c.mean.len() {
+                x += 1;
+                let mut row = vec![
+                    m.method.to_string(),
+                    p.to_string(),
+                    i.to_string(),
+                    x.to_string(),
+                ];
+                row.extend(values(c, i, opt));
+                rows.push(row);
+            }
+        }
+    }
+    rows
 }
 
 /// A reward in [0, 1] with 6 decimals: the curves files would double in size at full
