@@ -160,7 +160,7 @@ def main():
                     help="comma-separated user-drop seeds, one per phase of the chain")
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--runs", type=int, default=5, help="training runs (seeds) per setting")
-    ap.add_argument("--passes", type=int, default=2,
+    ap.add_argument("--passes", type=int, default=3,
                     help="passes over the knobs (a setting already tried is not rerun)")
     ap.add_argument("--max-cost", type=float, default=3.0,
                     help="most gradient work per agent and iteration of an eligible setting, "
