@@ -23,7 +23,7 @@ fn table(s: &Scenario, p: &Placements, phase: usize) -> PhaseTable {
             let reward = m.iter().sum::<f64>() / 3.0;
             TableRow {
                 index,
-                pos: [[0.0; 3]; 3],
+                pos: skyhaul::layout::PerUav::filled(3, [0.0; 3]),
                 kpi: PlacementKpis::default(),
                 reward,
                 m,

@@ -11,7 +11,7 @@ use std::fmt;
 use serde::{Serialize, Serializer};
 
 use crate::kpi::Kpis;
-use crate::layout::UAVS;
+use crate::layout::REGIONS;
 use crate::reward::{Bounds, Normalisation};
 use crate::scenario::RewardWeights;
 
@@ -92,7 +92,7 @@ pub fn degeneracy(norm: &Normalisation, w: &RewardWeights) -> Vec<Degeneracy> {
     if norm.mc.min.drop_ul >= 1.0 {
         out.push(Degeneracy::AllDroppedUl);
     }
-    for r in 0..UAVS {
+    for r in 0..REGIONS {
         if ties(&norm.region[r], w) {
             out.push(Degeneracy::RegionTie(r));
         }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::layout::UAVS;
+use crate::layout::{PerUav, REGIONS};
 use crate::mobility::McGroups;
 
 /// The six reward KPIs over one user group (SPEC.md 8). Drop rates in [0, 1]; throughputs
@@ -54,12 +54,12 @@ pub struct PlacementKpis {
     /// Over all MC users.
     pub mc: Kpis,
     /// Over the MC users of R1, R2, R3.
-    pub region: [Kpis; UAVS],
+    pub region: [Kpis; REGIONS],
     /// DL / UL backhaul rate of each UAV [Mbps] (0 for a UAV with no attached user).
-    pub bh_dl: [f64; UAVS],
-    pub bh_ul: [f64; UAVS],
+    pub bh_dl: PerUav<f64>,
+    pub bh_ul: PerUav<f64>,
     /// Donor macro cell id of each UAV (site·3 + sector).
-    pub donor: [u32; UAVS],
+    pub donor: PerUav<u32>,
     /// Mean DL / UL throughput over all users, dropped users counting 0 [Mbps].
     pub mean_dl_all: f64,
     pub mean_ul_all: f64,
@@ -133,7 +133,7 @@ fn sort_along(keys: &mut [u64], order: &mut [u32]) {
 /// Which part holds the next key is as good as random, so the step picks it with selects
 /// rather than branches (an exhausted part shows `UNSERVED`, which every served key beats).
 #[inline(always)]
-fn merged_ranks<const K: usize>(parts: [&[u64]; UAVS], want: [usize; K]) -> [u64; K] {
+fn merged_ranks<const K: usize>(parts: [&[u64]; REGIONS], want: [usize; K]) -> [u64; K] {
     let [p0, p1, p2] = parts;
     let at = |p: &[u64], i: usize| p.get(i).copied().unwrap_or(UNSERVED);
     // The heads in locals, not an array indexed by the part taken: that index would make
@@ -179,12 +179,12 @@ pub struct KpiBuffers {
 /// The six KPIs of every MC user, then of R1..R3 (SPEC.md 8), from every user's DL and UL
 /// rate [Mbps] (`DROPPED` when dropped).
 #[inline(always)]
-pub fn mc_kpis(mc: &McGroups, dl: &[f64], ul: &[f64], b: &mut KpiBuffers) -> [Kpis; 1 + UAVS] {
+pub fn mc_kpis(mc: &McGroups, dl: &[f64], ul: &[f64], b: &mut KpiBuffers) -> [Kpis; 1 + REGIONS] {
     if b.users != mc.users {
         b.users.clone_from(&mc.users);
         b.order = [mc.users.clone(), mc.users.clone()];
     }
-    let mut out = [[0.0; 6]; 1 + UAVS];
+    let mut out = [[0.0; 6]; 1 + REGIONS];
     for (dir, rates) in [dl, ul].into_iter().enumerate() {
         let k = group_kpis(mc, rates, &mut b.order[dir], &mut b.keys);
         for (r, [drop, p5, p50]) in k.into_iter().enumerate() {
@@ -204,15 +204,15 @@ fn group_kpis(
     rates: &[f64],
     order: &mut [u32],
     keys: &mut Vec<u64>,
-) -> [[f64; 3]; 1 + UAVS] {
+) -> [[f64; 3]; 1 + REGIONS] {
     keys.clear();
     keys.extend(order.iter().map(|&u| key(rates[u as usize])));
     let drop = |users: usize, served: usize| (users - served) as f64 / users.max(1) as f64;
-    let mut out = [[0.0; 3]; 1 + UAVS];
-    let mut parts: [&[u64]; UAVS] = [&[]; UAVS];
+    let mut out = [[0.0; 3]; 1 + REGIONS];
+    let mut parts: [&[u64]; REGIONS] = [&[]; REGIONS];
     let mut rest: &mut [u64] = keys;
     let mut rest_order: &mut [u32] = order;
-    for r in 0..UAVS {
+    for r in 0..REGIONS {
         let users = mc.start[r + 1] - mc.start[r];
         let (seg, tail) = std::mem::take(&mut rest).split_at_mut(users);
         let (seg_order, tail_order) = std::mem::take(&mut rest_order).split_at_mut(users);

@@ -11,12 +11,95 @@ use crate::scenario::schema::Scenario;
 pub const SITES: usize = 7;
 /// Sectors per site, macro and UAV alike (SPEC.md 1).
 pub const SECTORS: usize = 3;
-/// Number of UAV base stations (SPEC.md 1).
-pub const UAVS: usize = 3;
+pub use crate::scenario::schema::{MAX_UAVS, PAPER_UAVS};
+/// MC regions R1..R3 (SPEC.md 1) and their local metrics M1..M3: a property of the MC
+/// area, the same whatever the UAV count (docs/DESIGN.md, "Any number of UAVs").
+pub const REGIONS: usize = 3;
 /// Most macro cells a scenario can have on air: every site, the failed one included.
 pub const MAX_MACRO: usize = SITES * SECTORS;
-/// UAV cells: every UAV's sectors.
-pub const UAV_CELLS: usize = UAVS * SECTORS;
+/// UAV cells: every UAV's sectors, at most.
+pub const UAV_CELLS: usize = MAX_UAVS * SECTORS;
+
+/// One value per UAV of a placement, UAV1 first, in a fixed-capacity array: the first
+/// `len()` entries are the UAVs', the rest stay `T::default()` (so equality compares only
+/// what was set). Serialised as a list of its UAVs' values.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PerUav<T> {
+    v: [T; MAX_UAVS],
+    k: u8,
+}
+
+impl<T: Copy + Default> PerUav<T> {
+    /// `k` UAVs, each `x`.
+    pub fn filled(k: usize, x: T) -> Self {
+        Self::from_fn(k, |_| x)
+    }
+
+    /// `k` UAVs, UAV m's value `f(m)`.
+    pub fn from_fn(k: usize, mut f: impl FnMut(usize) -> T) -> Self {
+        assert!(k <= MAX_UAVS, "{k} UAVs, at most {MAX_UAVS}");
+        let mut v = [T::default(); MAX_UAVS];
+        for (m, x) in v.iter_mut().enumerate().take(k) {
+            *x = f(m);
+        }
+        PerUav { v, k: k as u8 }
+    }
+
+    /// The values of a slice (at most `MAX_UAVS`).
+    pub fn from_slice(s: &[T]) -> Self {
+        Self::from_fn(s.len(), |m| s[m])
+    }
+}
+
+impl<T> std::ops::Deref for PerUav<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.v[..self.k as usize]
+    }
+}
+
+impl<T> std::ops::DerefMut for PerUav<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.v[..self.k as usize]
+    }
+}
+
+impl<T> AsRef<[T]> for PerUav<T> {
+    fn as_ref(&self) -> &[T] {
+        self
+    }
+}
+
+impl<T: Copy> IntoIterator for PerUav<T> {
+    type Item = T;
+    type IntoIter = std::iter::Take<std::array::IntoIter<T, MAX_UAVS>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.v.into_iter().take(self.k as usize)
+    }
+}
+
+impl<T: PartialEq, const N: usize> PartialEq<[T; N]> for PerUav<T> {
+    fn eq(&self, other: &[T; N]) -> bool {
+        **self == other[..]
+    }
+}
+
+impl<T: serde::Serialize> serde::Serialize for PerUav<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.iter())
+    }
+}
+
+impl<'de, T: serde::Deserialize<'de> + Copy + Default> serde::Deserialize<'de> for PerUav<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<T>::deserialize(d)?;
+        if v.len() > MAX_UAVS {
+            let e = format!("{} UAVs, at most {MAX_UAVS}", v.len());
+            return Err(serde::de::Error::custom(e));
+        }
+        Ok(Self::from_slice(&v))
+    }
+}
 
 /// 2-D positions of the seven sites [m]: the centre, then ISD·(cos 60k°, sin 60k°).
 pub fn site_positions(s: &Scenario) -> [DVec2; SITES] {

@@ -10,7 +10,7 @@
 
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
-use crate::layout::{MAX_MACRO, SECTORS, UAVS};
+use crate::layout::{MAX_MACRO, PAPER_UAVS as UAVS, SECTORS};
 use crate::mobility::User;
 use crate::phase::gains::{MACRO_ROW, UAV_ROW};
 use crate::placement::Placements;
@@ -178,7 +178,8 @@ impl Estimate {
 /// Candidates of all UAVs together, without building them when the grids are huge: an upper
 /// bound (every grid point × every height) when the product exceeds `EXACT_UP_TO`.
 pub fn candidates(s: &Scenario) -> u128 {
-    let bound: u128 = (0..UAVS).map(|m| grid_points(s, m)).sum();
+    let k = s.candidates.uavs();
+    let bound: u128 = (0..k).map(|m| grid_points(s, m)).sum();
     if bound <= EXACT_UP_TO {
         Placements::new(s).counts().iter().map(|&n| n as u128).sum()
     } else {
@@ -191,11 +192,13 @@ const EXACT_UP_TO: u128 = 1 << 22;
 
 /// Placements (product of the candidate counts), as `candidates` counts them.
 pub fn placements(s: &Scenario) -> u128 {
-    let bound: u128 = (0..UAVS).map(|m| grid_points(s, m)).sum();
+    let k = s.candidates.uavs();
+    let bound: u128 = (0..k).map(|m| grid_points(s, m)).sum();
     if bound <= EXACT_UP_TO {
-        Placements::new(s).len() as u128
+        let counts = Placements::new(s).counts();
+        counts.iter().map(|&n| n as u128).product()
     } else {
-        (0..UAVS).map(|m| grid_points(s, m)).product()
+        (0..k).map(|m| grid_points(s, m)).product()
     }
 }
 
@@ -459,11 +462,12 @@ mod tests {
         assert_eq!(PER_USER, 56 + 4 + 4 + 48 + 192 + 168);
         // g_au 3 × 8 + g_ua 4 × 8 + best gain 8 + best sector 4 + UL power 8 + RSRP 8.
         assert_eq!(PER_USER_CANDIDATE, 24 + 32 + 8 + 4 + 8 + 8);
-        // 6 · 4 Kpis of f64 (192) + 6 backhaul f64 (48) + 3 donors u32 (12, padded to 16) +
-        // 2 means (16).
-        assert_eq!(KPI_ROW, 192 + 48 + 16 + 16);
-        // index 8 + positions 72 + KPIs 272 + reward 8 + m 24.
-        assert_eq!(TABLE_ROW, 8 + 72 + 272 + 8 + 24);
+        // 6 · 4 Kpis of f64 (192) + two per-UAV rows of `MAX_UAVS` f64 and their count
+        // (2 · 72) + `MAX_UAVS` donors u32 and their count (36) + 2 means (16), padded to 8.
+        assert_eq!(KPI_ROW, 192 + 144 + 36 + 16 + 4);
+        // index 8 + positions (`MAX_UAVS` · 24 and the count, 200) + KPIs 392 + reward 8 +
+        // m 24.
+        assert_eq!(TABLE_ROW, 8 + 200 + 392 + 8 + 24);
     }
 
     #[test]
@@ -478,7 +482,7 @@ mod tests {
         assert_eq!(p[1].bytes, 500 * 80 * 84);
         assert_eq!(p[2].bytes, 80 * 80 * 56);
         let e = table(&s, Output::Full(crate::table::Format::Csv), 1 << 18, true);
-        assert_eq!(e.parts[3].bytes, 18928 * 272);
+        assert_eq!(e.parts[3].bytes, 18928 * 392);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3};
 use rand::Rng;
 
-use crate::layout::{clear_of_sites, mc_region, uniform_in_disc, uniform_user_point, UAVS};
+use crate::layout::{clear_of_sites, mc_region, uniform_in_disc, uniform_user_point, REGIONS};
 use crate::rng::stream;
 use crate::scenario::schema::Scenario;
 
@@ -127,14 +127,14 @@ fn member_point(s: &Scenario, rng: &mut impl Rng, centre: DVec2) -> DVec2 {
 pub struct McGroups {
     pub users: Vec<u32>,
     /// Region r + 1 is `users[start[r]..start[r + 1]]`.
-    pub start: [usize; 1 + UAVS],
+    pub start: [usize; 1 + REGIONS],
 }
 
 impl McGroups {
     /// From each user's MC region (0 = not MC).
     pub fn new(region: &[u32]) -> Self {
         let mut g = McGroups::default();
-        for r in 1..=UAVS as u32 {
+        for r in 1..=REGIONS as u32 {
             g.users
                 .extend((0..region.len() as u32).filter(|&u| region[u as usize] == r));
             g.start[r as usize] = g.users.len();

@@ -2,11 +2,12 @@
 //!
 //! Each UAV has a list of candidates: its surviving ground points × heights, ordered x
 //! slowest, then y, then z fastest. A placement picks one candidate per UAV; its index
-//! enumerates UAV1 slowest and UAV3 fastest. The index is the table's key.
+//! enumerates UAV1 slowest and the last UAV fastest (mixed radix, UAV m's digit its
+//! candidate). The index is the table's key.
 
 use glam::DVec3;
 
-use crate::layout::{ground_points, UAVS};
+use crate::layout::{ground_points, PerUav};
 use crate::scenario::Scenario;
 
 /// One candidate position of one UAV (SPEC.md 3).
@@ -26,15 +27,16 @@ pub struct Candidate {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Placements {
     /// Candidates of each UAV, in index order.
-    pub per_uav: [Vec<Candidate>; UAVS],
+    pub per_uav: Vec<Vec<Candidate>>,
     /// Axis lengths (nx, ny, nz) of each UAV's full grid, before the separation rule.
-    pub grid_dims: [[usize; 3]; UAVS],
+    pub grid_dims: Vec<[usize; 3]>,
 }
 
 impl Placements {
     /// The placements of a scenario.
     pub fn new(s: &Scenario) -> Self {
-        let per_uav = std::array::from_fn(|m| {
+        let k = s.candidates.uavs();
+        let per_uav = (0..k).map(|m| {
             let mut v = Vec::new();
             for (ix, iy, p) in ground_points(s, m) {
                 for (iz, z) in s.candidates.z_m.iter().enumerate() {
@@ -49,21 +51,31 @@ impl Placements {
             }
             v
         });
-        let grid_dims = std::array::from_fn(|m| {
+        let grid_dims = (0..k).map(|m| {
             let g = s.candidates.grid(m);
             [g.x_m.len(), g.y_m.len(), s.candidates.z_m.len()]
         });
+        let (per_uav, grid_dims) = (per_uav.collect(), grid_dims.collect());
         Placements { per_uav, grid_dims }
     }
 
-    /// Number of candidates of each UAV.
-    pub fn counts(&self) -> [usize; UAVS] {
-        std::array::from_fn(|m| self.per_uav[m].len())
+    /// Number of UAVs.
+    pub fn uavs(&self) -> usize {
+        self.per_uav.len()
     }
 
-    /// Total number of placements.
+    /// Number of candidates of each UAV.
+    pub fn counts(&self) -> PerUav<usize> {
+        PerUav::from_fn(self.uavs(), |m| self.per_uav[m].len())
+    }
+
+    /// Total number of placements (`usize::MAX` where the product overflows: more than any
+    /// table can hold, refused by the memory estimate before any work).
     pub fn len(&self) -> usize {
-        self.counts().iter().product()
+        let n = self.counts();
+        n.iter()
+            .try_fold(1usize, |a, &n| a.checked_mul(n))
+            .unwrap_or(usize::MAX)
     }
 
     /// Whether there is no placement (never for a validated scenario).
@@ -72,15 +84,21 @@ impl Placements {
     }
 
     /// Placement index of per-UAV candidate indices.
-    pub fn index(&self, c: [usize; UAVS]) -> usize {
-        let n = self.counts();
-        (c[0] * n[1] + c[1]) * n[2] + c[2]
+    pub fn index(&self, c: impl AsRef<[usize]>) -> usize {
+        let (c, n) = (c.as_ref(), self.counts());
+        c.iter().zip(n.iter()).fold(0, |i, (c, n)| i * n + c)
     }
 
     /// Per-UAV candidate indices of a placement index.
-    pub fn decode(&self, index: usize) -> [usize; UAVS] {
+    pub fn decode(&self, index: usize) -> PerUav<usize> {
         let n = self.counts();
-        [index / (n[1] * n[2]), (index / n[2]) % n[1], index % n[2]]
+        let mut c = PerUav::filled(n.len(), 0);
+        let mut i = index;
+        for m in (0..n.len()).rev() {
+            c[m] = i % n[m];
+            i /= n[m];
+        }
+        c
     }
 
     /// Offset of UAV `m`'s candidates in the concatenated candidate list (UAV1's first).

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::kpi::{Kpis, PlacementKpis};
-use crate::layout::UAVS;
+use crate::layout::REGIONS;
 use crate::scenario::RewardWeights;
 
 /// Per-column minimum and maximum over every placement of a table.
@@ -18,7 +18,7 @@ pub struct Bounds {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalisation {
     pub mc: Bounds,
-    pub region: [Bounds; UAVS],
+    pub region: [Bounds; REGIONS],
 }
 
 impl Bounds {
@@ -70,14 +70,18 @@ pub fn weighted(n: &Kpis, w: &RewardWeights) -> f64 {
 }
 
 /// Global reward R and local metrics M1..M3 of one placement.
-pub fn rewards(k: &PlacementKpis, norm: &Normalisation, w: &RewardWeights) -> (f64, [f64; UAVS]) {
+pub fn rewards(
+    k: &PlacementKpis,
+    norm: &Normalisation,
+    w: &RewardWeights,
+) -> (f64, [f64; REGIONS]) {
     let r = weighted(&norm.mc.normalise(&k.mc), w);
     let m = std::array::from_fn(|i| weighted(&norm.region[i].normalise(&k.region[i]), w));
     (r, m)
 }
 
 /// Eq. 10: the mean of an agent's own local metric and its registered neighbours'.
-pub fn agent_reward(local: &[f64; UAVS], agent: usize, neighbours: &[usize]) -> f64 {
+pub fn agent_reward(local: &[f64; REGIONS], agent: usize, neighbours: &[usize]) -> f64 {
     let sum: f64 = local[agent] + neighbours.iter().map(|c| local[*c]).sum::<f64>();
     sum / (neighbours.len() + 1) as f64
 }

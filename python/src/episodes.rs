@@ -17,7 +17,8 @@ use pyo3::types::PyDict;
 
 use skyhaul::agents::env::{Env, Observation, MOVES};
 use skyhaul::agents::episodes::{Episodes, Start, Step};
-use skyhaul::layout::UAVS;
+// The environments are the paper's three UAVs' (`Env` refuses other counts).
+use skyhaul::layout::PAPER_UAVS as UAVS;
 use skyhaul::reward::agent_reward;
 use skyhaul::table::PhaseTable;
 use skyhaul::Scenario;
@@ -257,7 +258,10 @@ impl PyEpisodes {
         }
         let start = match start {
             None => Start::Random,
-            Some(c) => Start::Fixed(check_candidates(&scenario.placements, &c)?),
+            Some(c) => {
+                let c = check_candidates(&scenario.placements, &c)?;
+                Start::Fixed(std::array::from_fn(|m| c.get(m).copied().unwrap_or(0)))
+            }
         };
         let s = scenario.inner.clone();
         let t = shared_tables(&tables);
@@ -578,7 +582,7 @@ impl PyRustEnv {
     /// Puts the UAVs at `candidates`: (index, R, (M1, M2, M3)) there.
     fn place(&mut self, candidates: Vec<i64>) -> PyResult<(usize, f64, (f64, f64, f64))> {
         let c = check_candidates(self.env.placements(), &candidates)?;
-        Ok(obs_tuple(self.env.place(c)))
+        Ok(obs_tuple(self.env.place(std::array::from_fn(|m| c[m]))))
     }
 
     fn set_phase(&mut self, phase: usize) -> PyResult<()> {

@@ -16,9 +16,10 @@ use std::sync::Arc;
 use numpy::PyArray2;
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
-use skyhaul::layout::UAVS;
+// The learners' environments are the paper's three UAVs'; the placements any count's.
+use skyhaul::layout::{PerUav, PAPER_UAVS as UAVS};
 use skyhaul::placement::Placements;
 use skyhaul::Scenario;
 
@@ -192,32 +193,34 @@ impl PyPlacements {
         (c[0], c[1], c[2])
     }
 
-    /// Per-UAV candidate indices of placement `index`.
-    fn decode(&self, index: i64) -> PyResult<(usize, usize, usize)> {
+    /// Per-UAV candidate indices of placement `index`, a tuple of one per UAV.
+    fn decode<'py>(&self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyTuple>> {
         let c = self.inner.decode(self.check_index(index)?);
-        Ok((c[0], c[1], c[2]))
+        PyTuple::new(py, c.iter())
     }
 
-    /// Placement index of per-UAV candidate indices `candidates` (3 integers).
+    /// Placement index of per-UAV candidate indices `candidates` (one integer per UAV).
     fn encode(&self, candidates: Vec<i64>) -> PyResult<usize> {
         let c = check_candidates(&self.inner, &candidates)?;
         Ok(self.inner.index(c))
     }
 
-    /// UAV positions of placement `index`: a (3, 3) array, row m = UAV m+1's (x, y, z) [m].
+    /// UAV positions of placement `index`: a (K, 3) array for K UAVs, row m = UAV m+1's
+    /// (x, y, z) [m].
     fn positions<'py>(&self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let c = self.inner.decode(self.check_index(index)?);
-        let rows: Vec<Vec<f64>> = (0..UAVS)
+        let rows: Vec<Vec<f64>> = (0..c.len())
             .map(|m| self.inner.per_uav[m][c[m]].pos.to_array().to_vec())
             .collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
-    /// UAV `uav`'s (1-3) candidates: an (n, 3) array of (x, y, z) [m] in candidate order.
+    /// UAV `uav`'s (1..=K) candidates: an (n, 3) array of (x, y, z) [m] in candidate order.
     fn candidates<'py>(&self, py: Python<'py>, uav: i64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if !(1..=UAVS as i64).contains(&uav) {
+        let k = self.inner.uavs();
+        if !(1..=k as i64).contains(&uav) {
             return Err(PyValueError::new_err(format!(
-                "uav {uav} is out of range; valid: 1..={UAVS}"
+                "uav {uav} is out of range; valid: 1..={k}"
             )));
         }
         let rows: Vec<Vec<f64>> = self.inner.per_uav[uav as usize - 1]
@@ -228,28 +231,27 @@ impl PyPlacements {
     }
 
     fn __repr__(&self) -> String {
-        let c = self.inner.counts();
+        let c: Vec<String> = self.inner.counts().iter().map(usize::to_string).collect();
         format!(
-            "Placements(count={}, counts=({}, {}, {}))",
+            "Placements(count={}, counts=({}))",
             self.inner.len(),
-            c[0],
-            c[1],
-            c[2]
+            c.join(", ")
         )
     }
 }
 
-/// Three candidate indices, each within its UAV's candidates.
-pub(crate) fn check_candidates(p: &Placements, c: &[i64]) -> PyResult<[usize; UAVS]> {
-    if c.len() != UAVS {
+/// One candidate index per UAV, each within its UAV's candidates.
+pub(crate) fn check_candidates(p: &Placements, c: &[i64]) -> PyResult<PerUav<usize>> {
+    if c.len() != p.uavs() {
         return Err(PyValueError::new_err(format!(
-            "candidates: {} values given, one per UAV ({UAVS}) expected",
-            c.len()
+            "candidates: {} values given, one per UAV ({}) expected",
+            c.len(),
+            p.uavs()
         )));
     }
     let n = p.counts();
-    let mut out = [0usize; UAVS];
-    for m in 0..UAVS {
+    let mut out = PerUav::filled(p.uavs(), 0);
+    for m in 0..p.uavs() {
         if c[m] < 0 || c[m] as u64 >= n[m] as u64 {
             return Err(PyValueError::new_err(format!(
                 "candidates: UAV{} candidate {} is out of range; valid: 0..={}",

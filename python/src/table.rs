@@ -26,7 +26,7 @@ use skyhaul::phase::Phase;
 use skyhaul::reward::rewards;
 use skyhaul::scenario::RewardWeights;
 use skyhaul::table::shard::{check_shard as check_shard_files, merge};
-use skyhaul::table::{header, kpis::values, Format, Output, PhaseTable, TableRow};
+use skyhaul::table::{header_for, kpis::values, Format, Output, PhaseTable, TableRow};
 
 use crate::errors::{guard, to_py};
 use crate::{indices, json_loads, PyScenario};
@@ -54,22 +54,26 @@ impl PyTable {
         let d = self
             .columns
             .get_or_try_init(py, || -> PyResult<Py<PyDict>> {
-                Ok(column_dict(py, &self.inner.rows)?.unbind())
+                Ok(column_dict(py, self.inner.uavs(), &self.inner.rows)?.unbind())
             })?;
         Ok(d.bind(py))
     }
 }
 
-/// The columns of `rows`, in `header()` order: `index` and the donors as int64, the rest
-/// as float64, each array read-only.
-fn column_dict<'py>(py: Python<'py>, rows: &[TableRow]) -> PyResult<Bound<'py, PyDict>> {
-    let names = header();
+/// The columns of `rows` (of `uavs` UAVs), in `header_for` order: `index` and the donors as
+/// int64, the rest as float64, each array read-only.
+fn column_dict<'py>(
+    py: Python<'py>,
+    uavs: usize,
+    rows: &[TableRow],
+) -> PyResult<Bound<'py, PyDict>> {
+    let names = header_for(uavs);
     let n = rows.len();
-    // Gathered in header order: index, 9 positions, the KPI values with the donors after
-    // bh_ul, mean_dl_all, mean_ul_all, reward, m1..m3.
+    // Gathered in header order: index, 3·uavs positions, the KPI values with the donors
+    // after bh_ul, mean_dl_all, mean_ul_all, reward, m1..m3.
     let mut index = Vec::with_capacity(n);
     let mut f: Vec<Vec<f64>> = (0..names.len()).map(|_| Vec::with_capacity(n)).collect();
-    let mut donors: Vec<Vec<i64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
+    let mut donors: Vec<Vec<i64>> = (0..uavs).map(|_| Vec::with_capacity(n)).collect();
     for r in rows {
         index.push(r.index as i64);
         let mut c = 1;
@@ -78,16 +82,17 @@ fn column_dict<'py>(py: Python<'py>, rows: &[TableRow]) -> PyResult<Bound<'py, P
             c += 1;
         }
         let v = values(&r.kpi);
-        // values(): mc 6, regions 18, bh_dl 3, bh_ul 3, mean_dl_all, mean_ul_all.
-        for x in &v[..30] {
+        // values(): mc 6, regions 18, bh_dl, bh_ul (one per UAV), mean_dl_all, mean_ul_all.
+        let split = v.len() - 2;
+        for x in &v[..split] {
             f[c].push(*x);
             c += 1;
         }
         for (m, d) in r.kpi.donor.iter().enumerate() {
             donors[m].push(*d as i64);
         }
-        c += 3;
-        for x in [v[30], v[31], r.reward].iter().chain(r.m.iter()) {
+        c += uavs;
+        for x in [v[split], v[split + 1], r.reward].iter().chain(r.m.iter()) {
             f[c].push(*x);
             c += 1;
         }
@@ -137,11 +142,11 @@ impl PyTable {
     /// The column names, in the CSV's order.
     #[getter]
     fn column_names(&self) -> Vec<String> {
-        header()
+        header_for(self.inner.uavs())
     }
 
     /// Every column as a read-only NumPy array, name → array, in the CSV's order: `index`
-    /// and `donor_1..3` int64, the rest float64 (positions [m], drop rates [fraction],
+    /// and `donor_1..K` int64, the rest float64 (positions [m], drop rates [fraction],
     /// throughputs and backhaul rates [Mbps], rewards [-]).
     #[getter]
     fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -153,13 +158,13 @@ impl PyTable {
         self.columns_dict(py)?.get_item(name)?.ok_or_else(|| {
             PyKeyError::new_err(format!(
                 "no column {name:?}; the columns are {}",
-                header().join(", ")
+                header_for(self.inner.uavs()).join(", ")
             ))
         })
     }
 
     fn __contains__(&self, name: &str) -> bool {
-        header().iter().any(|h| h == name)
+        header_for(self.inner.uavs()).iter().any(|h| h == name)
     }
 
     /// Opt, the exhaustive-search optimum (the row of highest global reward, the first on
@@ -214,7 +219,7 @@ impl PyTable {
         })?;
         let cols = self.columns_dict(py)?;
         let kw = PyDict::new(py);
-        kw.set_item("columns", PyList::new(py, header())?)?;
+        kw.set_item("columns", PyList::new(py, header_for(self.inner.uavs()))?)?;
         pd.getattr("DataFrame")?.call((cols,), Some(&kw))
     }
 
@@ -342,7 +347,9 @@ pub fn evaluate<'py>(
                     };
                     TableRow {
                         index: i,
-                        pos: std::array::from_fn(|u| pl.per_uav[u][c[u]].pos.to_array()),
+                        pos: skyhaul::layout::PerUav::from_fn(c.len(), |u| {
+                            pl.per_uav[u][c[u]].pos.to_array()
+                        }),
                         kpi: k,
                         reward,
                         m,
@@ -351,7 +358,7 @@ pub fn evaluate<'py>(
                 .collect())
         })
     })?;
-    let d = column_dict(py, &rows)?;
+    let d = column_dict(py, pl.uavs(), &rows)?;
     if table.is_none() {
         for k in ["reward", "m1", "m2", "m3"] {
             d.del_item(k)?;

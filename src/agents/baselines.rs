@@ -21,7 +21,8 @@ use super::env::{Env, Observation, MOVES, STAY};
 use super::rewards::{lookups_per_step, objective};
 use super::runner::{Record, Runner};
 use super::AgentSettings;
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::scenario::agents::RewardSource;
 
 /// IRL: independent agents with their own local reward, no exchange, no AE/VAS.

@@ -17,7 +17,8 @@ use super::env::{move_vector, Env, MOVES, STAY};
 use super::rewards::{step_rewards, StepRewards};
 use super::runner::{Record, Runner};
 use super::AgentSettings;
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::scenario::agents::AeReference;
 
 /// Which parts of DecRL a runner uses.

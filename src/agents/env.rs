@@ -14,7 +14,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::placement::Placements;
 use crate::scenario::Scenario;
 use crate::table::PhaseTable;
@@ -64,6 +65,19 @@ impl std::ops::Deref for Tables<'_> {
     }
 }
 
+/// The learners' state and action spaces are the paper's three UAVs': a scenario or table of
+/// another UAV count is refused, naming both counts.
+fn refuse_other_uav_counts(scenario_uavs: usize, tables: &[PhaseTable]) -> Result<()> {
+    let tables_uavs = tables.iter().map(PhaseTable::uavs).find(|&k| k != UAVS);
+    match (scenario_uavs, tables_uavs) {
+        (UAVS, None) => Ok(()),
+        (k, t) => Err(Error::Invalid(format!(
+            "the learners are for {UAVS} UAVs; this scenario has {k} (candidates.uavs) and its tables {}",
+            t.unwrap_or(k)
+        ))),
+    }
+}
+
 /// The environment: phase tables, the move graph and the UAVs' current candidates.
 #[derive(Debug, Clone)]
 pub struct Env<'t> {
@@ -98,6 +112,7 @@ impl<'t> Env<'t> {
             ));
         }
         let placements = Placements::new(scenario);
+        refuse_other_uav_counts(placements.uavs(), &tables)?;
         let hash = scenario.model_hash();
         for (p, t) in tables.iter().enumerate() {
             check_table(t, p, &hash, placements.len())?;
@@ -148,7 +163,8 @@ impl<'t> Env<'t> {
 
     /// Number of candidates of each UAV.
     pub fn counts(&self) -> [usize; UAVS] {
-        self.placements.counts()
+        let n = self.placements.counts();
+        std::array::from_fn(|m| n[m])
     }
 
     /// Current per-UAV candidate indices.
@@ -325,10 +341,11 @@ pub(crate) mod tests {
         let p = Placements::new(scenario);
         let rows: Vec<TableRow> = (0..p.len())
             .map(|index| {
-                let (reward, m) = f(p.decode(index));
+                let c = p.decode(index);
+                let (reward, m) = f(std::array::from_fn(|m| c[m]));
                 TableRow {
                     index,
-                    pos: [[0.0; 3]; UAVS],
+                    pos: crate::layout::PerUav::filled(UAVS, [0.0; 3]),
                     kpi: PlacementKpis::default(),
                     reward,
                     m,

@@ -14,7 +14,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::env::{Env, Observation, MOVES};
 use crate::error::{Error, Result};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 
 /// Where an episode starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

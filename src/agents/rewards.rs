@@ -3,7 +3,8 @@
 //! training observes the same objective, so a comparison is about the method.
 
 use super::env::{Env, Observation, STAY};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::reward::agent_reward;
 use crate::scenario::agents::RewardSource;
 

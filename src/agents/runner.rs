@@ -2,7 +2,8 @@
 //! `Runner` a method implements and the `Record` it reports after each iteration.
 
 use super::env::{Env, Observation};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 
 /// What a method reports after one iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]

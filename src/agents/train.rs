@@ -26,7 +26,8 @@ use super::rewards::{objective, team_reward};
 use super::runner::Runner;
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::rng::stream;
 use crate::scenario::Scenario;
 use crate::stats::{interval, mean};

@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use super::{Evaluator, PhaseEvaluator};
 use crate::error::Result;
 use crate::kpi::PlacementKpis;
-use crate::layout::UAVS;
+use crate::layout::PerUav;
 use crate::link::Sweep;
 use crate::phase::Phase;
 use crate::placement::Placements;
@@ -24,9 +24,14 @@ const CHUNK: usize = 448;
 pub struct CpuEvaluator;
 
 /// Global candidate indices of placement `i`.
-pub fn global_candidates(p: &Placements, i: usize) -> [usize; UAVS] {
-    let c = p.decode(i);
-    std::array::from_fn(|m| p.offset(m) + c[m])
+pub fn global_candidates(p: &Placements, i: usize) -> PerUav<usize> {
+    let mut c = p.decode(i);
+    let mut offset = 0;
+    for (c, cands) in c.iter_mut().zip(&p.per_uav) {
+        *c += offset;
+        offset += cands.len();
+    }
+    c
 }
 
 impl Evaluator for CpuEvaluator {

@@ -42,12 +42,13 @@ pub(super) struct Best {
 /// from and keeps for the next placement.
 #[derive(Debug, Default, Clone)]
 pub(super) struct Association {
-    /// The association after the macro cells and the first UAV, then the first two.
+    /// The association after the macro cells and the first UAVs (`associate_prefix`),
+    /// then after all but the last.
     first: Best,
     pub(super) pair: Best,
     /// [u] the serving cell, the UL power towards it and the gain to it.
     pub(super) now: Best,
-    /// The users the third UAV took over from `pair`, ascending (see `Best::take_over`).
+    /// The users the last UAV took over from `pair`, ascending (see `Best::take_over`).
     taken: Vec<u32>,
 }
 
@@ -185,31 +186,41 @@ fn prefer_rows(
     }
 }
 
-/// `associate` of every user into `a.now` (SPEC.md 6). The best of the macro cells and the
-/// first two UAVs is kept in `a.pair`: with `reuse` (the same phase and first two candidates
-/// as the call before) only the third UAV is compared. The same comparisons in the same
-/// order either way.
+/// `associate` of every user into `a.now` (SPEC.md 6). The best of the macro cells and all
+/// UAVs but the last is kept in `a.pair`: with `reuse` (the same phase and the same
+/// candidates of those UAVs as the call before) only the last UAV is compared. The same
+/// comparisons in the same order either way.
 #[inline(always)]
 pub(super) fn associate_all(g: &PhaseGains, cand: &[usize], a: &mut Association, reuse: bool) {
+    let Some((&last, prefix)) = cand.split_last() else {
+        a.pair.assign(macro_rows(g));
+        a.now.assign(a.pair.rows());
+        return;
+    };
     if !reuse {
-        match *cand {
-            [] => a.pair.assign(macro_rows(g)),
-            [k0] => a.pair.prefer(g, macro_rows(g), 0, k0),
-            [k0, k1, ..] => {
-                a.first.prefer(g, macro_rows(g), 0, k0);
-                a.pair.prefer(g, a.first.rows(), 1, k1);
-            }
-        }
+        associate_prefix(g, prefix, a);
+        a.now.assign(a.pair.rows());
+        a.taken.clear();
     }
-    match cand.get(2) {
-        Some(&k) => {
-            if !reuse {
-                a.now.assign(a.pair.rows());
-                a.taken.clear();
-            }
-            a.now.take_over(g, &a.pair, (2, k), &mut a.taken);
+    a.now
+        .take_over(g, &a.pair, (prefix.len(), last), &mut a.taken);
+}
+
+/// The best of the macro cells and the UAVs at `prefix` into `a.pair`, one UAV at a time
+/// (`a.first` holds the partial result between them).
+#[inline(always)]
+fn associate_prefix(g: &PhaseGains, prefix: &[usize], a: &mut Association) {
+    if prefix.is_empty() {
+        a.pair.assign(macro_rows(g));
+    }
+    for (m, &k) in prefix.iter().enumerate() {
+        match m {
+            0 => a.pair.prefer(g, macro_rows(g), 0, k),
+            _ => a.pair.prefer(g, a.first.rows(), m, k),
         }
-        None => a.now.assign(a.pair.rows()),
+        if m + 1 < prefix.len() {
+            std::mem::swap(&mut a.first, &mut a.pair);
+        }
     }
 }
 

@@ -2,7 +2,7 @@
 //! donor, the shares of the band that follow from those counts, and which cells are on air
 //! in which slots (a cell transmits iff it has users; a donor also in the backhaul slots).
 
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::phase::gains::PhaseGains;
 
 /// Users per cell (SPEC.md 6-7), counted at attachment (before drops).
@@ -13,7 +13,7 @@ pub struct Load {
     /// n(m, s) of each UAV sector.
     pub n_uav: [u32; UAV_CELLS],
     /// Users attached to each UAV, all sectors (b_m).
-    pub b: [u32; UAVS],
+    pub b: [u32; MAX_UAVS],
     /// b(d): users attached to the UAVs whose donor is macro d.
     pub b_donor: [u32; MAX_MACRO],
     /// A macro user's share of the band in the backhaul slots, 1/(n(c) + b(c)), and in the
@@ -65,7 +65,8 @@ pub(super) fn book_on_donors(g: &PhaseGains, cand: &[usize], l: &mut Load) {
         l.share_bh[c] = inv(l.n_macro[c] + l.b_donor[c]);
         l.share_acc[c] = inv(l.n_macro[c]);
     }
-    for j in 0..UAV_CELLS {
+    // The cells of absent UAVs keep share 0.
+    for j in 0..SECTORS * cand.len() {
         l.share_uav[j] = inv(l.n_uav[j]);
     }
 }
@@ -76,7 +77,7 @@ pub(super) fn empty_load() -> Load {
     Load {
         n_macro: [0; MAX_MACRO],
         n_uav: [0; UAV_CELLS],
-        b: [0; UAVS],
+        b: [0; MAX_UAVS],
         b_donor: [0; MAX_MACRO],
         share_bh: [0.0; MAX_MACRO],
         share_acc: [0.0; MAX_MACRO],

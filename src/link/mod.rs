@@ -30,7 +30,7 @@ pub use sinr::{dl_sinr, macro_dl_power, uav_dl_power};
 pub use ul::{ul_interference, ul_interference_per_user, UlInterference};
 
 use crate::kpi::{mc_kpis, served_sum, PlacementKpis};
-use crate::layout::UAVS;
+use crate::layout::{PerUav, MAX_UAVS};
 use crate::phase::gains::PhaseGains;
 use crate::phase::Phase;
 use crate::simd::Simd;
@@ -49,7 +49,7 @@ pub fn evaluate(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
 }
 
 /// Placements of one phase evaluated one after another. Consecutive table indices differ
-/// in the third UAV only, so the association of the first two is kept while they stay put;
+/// in the last UAV only, so the association of the others is kept while they stay put;
 /// holding the phase borrowed is what makes that safe.
 #[derive(Debug)]
 pub struct Sweep<'g> {
@@ -102,16 +102,18 @@ unsafe fn evaluate_avx2(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> Placeme
 #[inline(always)]
 fn evaluate_passes(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
     let g = &ph.gains;
-    let pair = (cand.len() == UAVS).then(|| [cand[0], cand[1]]);
+    let pair = cand
+        .split_last()
+        .map(|(_, prefix)| PerUav::from_slice(prefix));
     let reuse = pair.is_some() && sc.pair_of == pair;
     if !reuse {
-        // The DL sums kept over the first two UAVs' sectors belong to the pair.
+        // The DL sums kept over all but the last UAV's sectors belong to those candidates.
         sc.pair_dl_of = None;
     }
     associate_all(g, cand, &mut sc.assoc, reuse);
     sc.pair_of = pair;
     let (load, q, ui) = cells_and_ul(ph, cand, sc);
-    let mut bh = [Backhaul::default(); UAVS];
+    let mut bh = [Backhaul::default(); MAX_UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
     }
@@ -144,25 +146,21 @@ fn cells_and_ul(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> (Load, Silent, 
 fn placement_kpis(
     g: &PhaseGains,
     cand: &[usize],
-    bh: &[Backhaul; UAVS],
+    bh: &[Backhaul; MAX_UAVS],
     sc: &mut Scratch,
 ) -> PlacementKpis {
     let n = g.n_users;
     let (dl, ul) = sc.rate.split_at(n);
     let [mc, r1, r2, r3] = mc_kpis(&g.mc, dl, ul, &mut sc.kpi);
-    let mut k = PlacementKpis {
+    PlacementKpis {
         mc,
         region: [r1, r2, r3],
         mean_dl_all: served_sum(dl) / n as f64,
         mean_ul_all: served_sum(ul) / n as f64,
-        ..Default::default()
-    };
-    for (m, &kk) in cand.iter().enumerate() {
-        k.bh_dl[m] = bh[m].rate_dl / 1e6;
-        k.bh_ul[m] = bh[m].rate_ul / 1e6;
-        k.donor[m] = g.macro_ids[g.donor[kk] as usize];
+        bh_dl: PerUav::from_fn(cand.len(), |m| bh[m].rate_dl / 1e6),
+        bh_ul: PerUav::from_fn(cand.len(), |m| bh[m].rate_ul / 1e6),
+        donor: PerUav::from_fn(cand.len(), |m| g.macro_ids[g.donor[cand[m]] as usize]),
     }
-    k
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use super::scratch::Scratch;
 use super::sinr::dl1_cached;
 use super::ul::UlInterference;
 use crate::kpi::DROPPED;
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::log2::log2_1p;
 use crate::phase::gains::{LinkConsts, PhaseGains};
 
@@ -146,7 +146,7 @@ pub(super) fn user_rates(
     g: &PhaseGains,
     q: &Silent,
     load: &Load,
-    bh: &[Backhaul; UAVS],
+    bh: &[Backhaul; MAX_UAVS],
     sc: &mut Scratch,
 ) {
     let (n, nc, kc) = (g.n_users, g.n_macro() as u32, &g.consts);

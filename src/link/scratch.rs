@@ -3,7 +3,7 @@
 
 use super::associate::Association;
 use crate::kpi::KpiBuffers;
-use crate::layout::SECTORS;
+use crate::layout::{PerUav, MAX_UAVS, SECTORS};
 
 /// Per-thread buffers, reused across placements. Rows are [u]-indexed so that the passes
 /// over the users are straight loops the compiler vectorises.
@@ -11,18 +11,18 @@ use crate::layout::SECTORS;
 pub struct Scratch {
     /// The association and the partial ones it is built from (see `associate_all`).
     pub(super) assoc: Association,
-    /// The first two candidates `assoc.pair` holds, if it holds any.
-    pub(super) pair_of: Option<[usize; 2]>,
+    /// The candidates of all UAVs but the last that `assoc.pair` holds, if it holds any.
+    pub(super) pair_of: Option<PerUav<usize>>,
     /// The users attached to a UAV, ascending, listed only where a step needs them
     /// (`uav_users_of`): `ul_interference` does not.
     pub(super) uav_users: Vec<u32>,
     /// [u] `uav_dl_power` [linear].
     pub(super) uav_dl: Vec<f64>,
-    /// [u] its partial sum over the first two UAVs' sectors, for users on `assoc.pair`'s
-    /// cell and for users on the third UAV, kept while that pair and those sectors' activity
-    /// stay (`pair_dl_of`; see `uav_dl_power_all`).
+    /// [u] its partial sum over the sectors of all UAVs but the last, for users on
+    /// `assoc.pair`'s cell and for users on the last UAV, kept while those candidates and
+    /// their sectors' activity stay (`pair_dl_of`; see `uav_dl_power_all`).
     pub(super) pair_dl: [Vec<f64>; 2],
-    pub(super) pair_dl_of: Option<[bool; 2 * SECTORS]>,
+    pub(super) pair_dl_of: Option<[bool; (MAX_UAVS - 1) * SECTORS]>,
     /// [u] 0.0, the gain row of a sector off air; 0, a cell row that puts everyone on a
     /// macro cell.
     pub(super) zeros: Vec<f64>,

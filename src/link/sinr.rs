@@ -7,7 +7,7 @@ use super::associate::uav_users_of;
 use super::cells::{Load, Silent};
 use super::scratch::Scratch;
 use super::ul::UlInterference;
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::log2::log2_1p_into;
 use crate::phase::gains::{LinkConsts, PhaseGains};
 
@@ -48,12 +48,13 @@ pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: u
     p
 }
 
-/// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows (the sectors off
+/// `uav_dl_power` of every user into `sc.uav_dl`: the UAVs' sector rows (the sectors off
 /// air read a row of zeros, and adding 0.0 changes no sum), in the order `uav_dl_power`
 /// adds them. A macro user has no UAV cell to leave out and gets every sector on air.
-/// With three UAVs the sums over the first two are kept across placements (`pair_dl`): a
-/// user's partial sum depends only on which of their sectors are on air and on its own
-/// cell, which is `assoc.pair`'s unless the third UAV took the user — then it is none of theirs.
+/// With two UAVs or more the sums over all but the last are kept across placements
+/// (`pair_dl`): a user's partial sum depends only on which of their sectors are on air and
+/// on its own cell, which is `assoc.pair`'s unless the last UAV took the user — then it is
+/// none of theirs.
 #[inline(always)]
 fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
     let (n, nc) = (g.n_users, g.n_macro() as u32);
@@ -63,26 +64,27 @@ fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch
         rows[j] = &g.g_au[row..row + n];
     }
     sc.uav_dl.resize(n, 0.0);
-    if cand.len() < UAVS {
+    let Some(last) = cand.len().checked_sub(1).filter(|&l| l > 0) else {
         sc.uav_dl.fill(0.0);
-        uav_dl_rows(nc, &rows, 0..UAVS, &sc.assoc.now.cell, &mut sc.uav_dl);
+        uav_dl_rows(nc, &rows, 0..cand.len(), &sc.assoc.now.cell, &mut sc.uav_dl);
         return;
-    }
-    let on: [bool; 2 * SECTORS] = q.on[..2 * SECTORS].try_into().unwrap();
+    };
+    let mut on = [false; (MAX_UAVS - 1) * SECTORS];
+    on[..SECTORS * last].copy_from_slice(&q.on[..SECTORS * last]);
     if sc.pair_dl_of != Some(on) {
         sc.zero_cells.resize(n, 0);
         let own = [&sc.assoc.pair.cell, &sc.zero_cells];
         for (sum, cell) in sc.pair_dl.iter_mut().zip(own) {
             sum.clear();
             sum.resize(n, 0.0);
-            uav_dl_rows(nc, &rows, 0..UAVS - 1, cell, sum);
+            uav_dl_rows(nc, &rows, 0..last, cell, sum);
         }
         sc.pair_dl_of = Some(on);
     }
-    let third: [&[f64]; SECTORS] = rows[2 * SECTORS..].try_into().unwrap();
+    let third: [&[f64]; SECTORS] = rows[SECTORS * last..][..SECTORS].try_into().unwrap();
     let [kept, taken] = &sc.pair_dl;
     let from = (&sc.assoc.pair.cell[..], &kept[..], &taken[..]);
-    third_uav_dl_rows(nc, third, from, &sc.assoc.now.cell, &mut sc.uav_dl);
+    last_uav_dl_rows(nc, (last, third), from, &sc.assoc.now.cell, &mut sc.uav_dl);
 }
 
 /// The loop of `uav_dl_power_all`: UAVs `ms`' three sector rows per pass, added to `out` in
@@ -118,18 +120,19 @@ fn add_sectors(mut x: f64, own: u32, j: u32, g: [f64; SECTORS]) -> f64 {
     x
 }
 
-/// The third UAV's pass of `uav_dl_rows`, starting each user from its kept partial sum: the
-/// one with `assoc.pair`'s own cell (`kept`) if the user is still on it, else `taken`.
+/// The last UAV's (`m`'s) pass of `uav_dl_rows`, starting each user from its kept partial
+/// sum: the one with `assoc.pair`'s own cell (`kept`) if the user is still on it, else
+/// `taken`.
 #[inline(always)]
-fn third_uav_dl_rows(
+fn last_uav_dl_rows(
     nc: u32,
-    [a, b, c]: [&[f64]; SECTORS],
+    (m, [a, b, c]): (usize, [&[f64]; SECTORS]),
     (pair_cell, kept, taken): (&[u32], &[f64], &[f64]),
     cell: &[u32],
     out: &mut [f64],
 ) {
     let n = out.len();
-    let j = nc + (2 * SECTORS) as u32;
+    let j = nc + (SECTORS * m) as u32;
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
     let (pair_cell, kept, taken, cell) = (&pair_cell[..n], &kept[..n], &taken[..n], &cell[..n]);
     for u in 0..n {
@@ -212,7 +215,7 @@ pub(super) fn user_sinrs(
     for (c, inv) in inv2[..nc].iter_mut().enumerate() {
         *inv = ul_inverse(kc, load.share_acc[c], ui.i2[c]);
     }
-    for j in 0..UAV_CELLS {
+    for j in 0..SECTORS * cand.len() {
         inv2[nc + j] = ul_inverse(kc, load.share_uav[j], ui.i2_uav[j]);
     }
     sc.sinr.resize(4 * n, 0.0);

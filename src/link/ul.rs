@@ -4,7 +4,7 @@
 //! differ (`ul_interference`), else user by user (`ul_interference_per_user`).
 
 use super::cells::{book_on_donors, empty_load, Load, Silent};
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, PAPER_UAVS, SECTORS, UAV_CELLS};
 use crate::phase::gains::{PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::phase::CandidateSums;
 
@@ -94,16 +94,12 @@ pub fn ul_interference(
     cell: &[u32],
 ) -> (Load, UlInterference) {
     let mut acc = candidates_alone(g, cs, cand);
-    let slots = uav_slots(cand);
-    for a in 0..cand.len() {
-        for b in a + 1..cand.len() {
-            // A user all three can take is in all three lists; the first one undoes it.
-            let third = (a, b) != (0, 1) && cand.len() == UAVS;
-            let third = third.then(|| UAVS - a - b);
-            for &u in cs.overlap(cand[a], cand[b]) {
-                undo_losers(g, (cand, &slots), cell, (u as usize, third), &mut acc);
-            }
-        }
+    // Up to the paper's three UAVs the sector lanes fit a row of 12, the loop the
+    // compiler unrolls; more UAVs take the full width.
+    if cand.len() <= PAPER_UAVS {
+        undo_overlaps::<{ PAPER_UAVS * UAV_ROW }>(g, cs, cand, cell, &mut acc);
+    } else {
+        undo_overlaps::<UAV_LANES>(g, cs, cand, cell, &mut acc);
     }
     let mut load = acc.load;
     book_on_donors(g, cand, &mut load);
@@ -176,32 +172,53 @@ struct UlSums {
 }
 
 /// The UAV sectors in `UAV_ROW`-padded rows, UAV after UAV.
-const UAV_LANES: usize = UAVS * UAV_ROW;
+const UAV_LANES: usize = MAX_UAVS * UAV_ROW;
+
+/// `undo_losers` of every user in the overlap lists of the candidates' pairs, over the
+/// first `L` sector lanes. A user several candidates can take is in the list of each pair
+/// of them; the first pair of them (in pair order) undoes it, the others skip it.
+#[inline(always)]
+fn undo_overlaps<const L: usize>(
+    g: &PhaseGains,
+    cs: &CandidateSums,
+    cand: &[usize],
+    cell: &[u32],
+    acc: &mut UlSums,
+) {
+    let slots = uav_slots(cand);
+    for a in 0..cand.len() {
+        for b in a + 1..cand.len() {
+            for &u in cs.overlap(cand[a], cand[b]) {
+                undo_losers::<L>(g, (cand, &slots), cell, (u as usize, (a, b)), acc);
+            }
+        }
+    }
+}
 
 /// User u of the overlap list of two of the candidates: every candidate that can take it
 /// booked it in its sums, but it is on the one `associate` picked (its `cell`). Takes it back
 /// out of the others' (the losers'): their sector counts, the count of its best macro cell,
 /// the UL moves at the macro cells and the UL2 changes at every UAV sector. `slots`: the
-/// placement's `uav_slots`; `skip_if`: the third UAV, whose taking the user means another
-/// list undoes it.
+/// placement's `uav_slots`; `(a, b)`: the pair whose list holds u, which undoes it unless
+/// an earlier pair's list holds it too (a UAV before b other than a takes it).
 #[inline(always)]
-fn undo_losers(
+fn undo_losers<const L: usize>(
     g: &PhaseGains,
-    (cand, slots): (&[usize], &[usize; UAVS]),
+    (cand, slots): (&[usize], &[usize; MAX_UAVS]),
     cell: &[u32],
-    (u, skip_if): (usize, Option<usize>),
+    (u, (a, b)): (usize, (usize, usize)),
     acc: &mut UlSums,
 ) {
     let n = g.n_users;
     let takes = |m: usize| g.rsrp_uav_mw[cand[m] * n + u] > g.rsrp_macro_mw[u];
-    if skip_if.is_some_and(takes) {
+    if (0..b).any(|m| m != a && takes(m)) {
         return;
     }
     let won = (cell[u] as usize - g.n_macro()) / SECTORS;
     let (b, pm) = (g.best_macro[u] as usize, g.p_ul_macro_mw[u]);
-    // The nine sector gains as twelve lanes, the padding's gains 0, so that the loop over
-    // them vectorises.
-    let sector_gains: [f64; UAV_LANES] =
+    // The sector gains as `L` lanes, the padding's gains 0, so that the loop over them
+    // vectorises.
+    let sector_gains: [f64; L] =
         std::array::from_fn(|l| g.g_ua_row(u, slots[l / UAV_ROW])[l % UAV_ROW]);
     let (mut n_lost, mut p_lost) = (0.0, 0.0);
     for m in (0..cand.len()).filter(|&m| m != won && takes(m)) {
@@ -232,10 +249,10 @@ pub(super) fn distinct(cand: &[usize]) -> bool {
     (0..cand.len()).all(|a| (a + 1..cand.len()).all(|b| cand[a] != cand[b]))
 }
 
-/// The candidate of each UAV slot; fewer than three UAVs (hand-made cases) borrow a real
-/// candidate for the missing ones, whose sectors are never on air.
+/// The candidate of each UAV slot; the slots beyond the placement's UAVs borrow a real
+/// candidate, whose sectors are never on air.
 #[inline(always)]
-fn uav_slots(cand: &[usize]) -> [usize; UAVS] {
+fn uav_slots(cand: &[usize]) -> [usize; MAX_UAVS] {
     std::array::from_fn(|m| cand.get(m).copied().unwrap_or(0))
 }
 
@@ -252,7 +269,7 @@ fn ul_uav_sectors(
     cell: &[u32],
     p_ul: &[f64],
 ) -> [f64; UAV_CELLS] {
-    const LANES: usize = UAVS * UAV_ROW;
+    const LANES: usize = UAV_LANES;
     let nc = g.n_macro() as u32;
     let k = uav_slots(cand);
     // Lane l is UAV l / 4's sector l % 4: its UAV cell index, and none for the padding.
@@ -391,7 +408,7 @@ mod tests {
                     &format!("{at} per user i1"),
                 );
                 for u in 0..g.n_users {
-                    let n = (0..UAVS)
+                    let n = (0..cand.len())
                         .filter(|&m| g.rsrp_uav_mw[cand[m] * g.n_users + u] > g.rsrp_macro_mw[u])
                         .count();
                     twice += (n == 2) as usize;

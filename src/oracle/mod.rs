@@ -12,6 +12,7 @@ use std::time::Instant;
 use crate::backend::{cpu::CpuEvaluator, Evaluator};
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
+use crate::layout::PerUav;
 use crate::link::{evaluate, Scratch};
 use crate::mobility::{phase_users, User};
 use crate::phase::Phase;
@@ -106,7 +107,7 @@ pub fn rows_from_kpis(
         .enumerate()
         .map(|(index, k)| {
             let c = p.decode(index);
-            let pos = std::array::from_fn(|m| p.per_uav[m][c[m]].pos.to_array());
+            let pos = PerUav::from_fn(c.len(), |m| p.per_uav[m][c[m]].pos.to_array());
             let (reward, m) = rewards(k, &norm, &s.reward);
             TableRow {
                 index,

@@ -23,7 +23,7 @@ use crate::mobility::phase_users;
 use crate::phase::Phase;
 use crate::placement::Placements;
 use crate::scenario::Scenario;
-use crate::table::kpis::{encode, ColumnBounds, KpiStore, RECORD};
+use crate::table::kpis::{encode, record_len, ColumnBounds, KpiStore};
 use crate::table::shard::{shard_name, slice, ShardMeta, SHARD_KIND};
 use crate::table::sink::{write_hashed, write_rows, HistogramSpec, Output};
 use crate::table::{peak_rss_bytes, row_of, write_meta, FileMeta, Positions, TableJson};
@@ -111,8 +111,8 @@ pub fn stream_phase(
     let t0 = Instant::now();
     let ph = Phase::new(s, phase, &users, false, Some(&placements));
     let mut attempt = |b: &dyn Evaluator| -> Result<(KpiStore, ColumnBounds)> {
-        let mut store = KpiStore::new(n, opts.keep_bytes, dir)?;
-        let mut bounds = ColumnBounds::default();
+        let mut store = KpiStore::new(n, placements.uavs(), opts.keep_bytes, dir)?;
+        let mut bounds = ColumnBounds::new(placements.uavs());
         pass1(b, &ph, &placements, 0..n, opts.chunk, progress, &mut |k| {
             bounds.update(&k);
             store.push(k)
@@ -141,9 +141,10 @@ pub fn stream_phase(
         bounds: &bounds,
         weights: &s.reward,
     };
-    let w = write_rows(dir, phase, opts.output, Some(hist), &mut rows)?;
+    let uavs = placements.uavs();
+    let w = write_rows(dir, phase, opts.output, Some(hist), uavs, &mut rows)?;
     let reference = references(s, phase, &users);
-    let mut file = FileMeta::new(&s.reward, kpi_store);
+    let mut file = FileMeta::new(uavs, &s.reward, kpi_store);
     file.data = Some(w.data);
     file.histograms = w.histograms;
     file.peak_rss_bytes = peak_rss_bytes();
@@ -206,7 +207,7 @@ pub fn shard_phase(
     let rows_path = dir.join(format!("{name}.kpis"));
     let mut attempt = |b: &dyn Evaluator| -> Result<(ColumnBounds, String)> {
         let (bounds, sha) = write_hashed(&rows_path, |w| {
-            let mut bounds = ColumnBounds::default();
+            let mut bounds = ColumnBounds::new(placements.uavs());
             let mut buf = Vec::new();
             let r = range.clone();
             pass1(b, &ph, &placements, r, chunk, progress, &mut |k| {
@@ -241,8 +242,8 @@ pub fn shard_phase(
         shards,
         start: range.start,
         end: range.end,
-        uavs: crate::layout::UAVS,
-        record_bytes: RECORD,
+        uavs: placements.uavs(),
+        record_bytes: record_len(placements.uavs()),
         bounds,
         positions: Positions::of(&placements),
         reward_weights: s.reward.clone(),

@@ -5,7 +5,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{font, tick, DrawResult, Figure, UAV_COLOURS};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 
 /// One candidate ground point of Fig. 5: the range over every placement that puts `uav` there.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{font, tick, DrawResult, Figure, UAV_COLOURS};
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 
 /// Colours of the first-responder teams, in order.
 const TEAM_COLOURS: [RGBColor; 4] = [

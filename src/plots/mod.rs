@@ -21,7 +21,8 @@ use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 
 pub mod backhaul;
 pub mod bars;

@@ -9,6 +9,7 @@
 
 use toml::Value;
 
+use super::schema::MAX_UAVS;
 use crate::error::{Error, Result};
 
 /// Lowest UT height of the UMa model [m] (TR 38.901 Table 7.4.1-1: 1.5 ≤ h_UT ≤ 22.5 m).
@@ -623,46 +624,25 @@ pub const MODEL_KEYS: &[Key] = &[
         meaning: "A ground point closer than this (2-D) to a surviving macro site is no candidate; 0 turns the rule off.",
     },
     Key {
-        path: "candidates.uav1.x_m",
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV1's candidate x values.",
+        path: "candidates.uavs",
+        unit: "",
+        kind: Kind::Int(closed(1.0, MAX_UAVS as f64)),
+        why: "one grid per UAV, `[candidates.uav1]` to `[candidates.uav8]`",
+        meaning: "Number of UAVs; UAV N's grid is `[candidates.uavN]`.",
     },
     Key {
-        path: "candidates.uav1.y_m",
+        path: UAV_X,
         unit: "m",
         kind: Kind::Ascending(ANY),
         why: "every point inside the layout",
-        meaning: "UAV1's candidate y values.",
+        meaning: "UAV N's candidate x values (N = 1..`uavs`); UAV1..UAV3 default to the paper's grids, UAV4..UAV8 have none.",
     },
     Key {
-        path: "candidates.uav2.x_m",
+        path: UAV_Y,
         unit: "m",
         kind: Kind::Ascending(ANY),
         why: "every point inside the layout",
-        meaning: "UAV2's candidate x values.",
-    },
-    Key {
-        path: "candidates.uav2.y_m",
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV2's candidate y values.",
-    },
-    Key {
-        path: "candidates.uav3.x_m",
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV3's candidate x values.",
-    },
-    Key {
-        path: "candidates.uav3.y_m",
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV3's candidate y values.",
+        meaning: "UAV N's candidate y values.",
     },
     Key {
         path: "propagation.profile",
@@ -854,8 +834,26 @@ pub fn rule(field: &str) -> &'static str {
         .map_or("", |r| r.rule)
 }
 
-/// The key at `path` in `keys`.
+/// The keys of every UAV's grid: `candidates.uav1.x_m` and the others are this key with
+/// `N` replaced (`uav_key`).
+pub const UAV_X: &str = "candidates.uavN.x_m";
+pub const UAV_Y: &str = "candidates.uavN.y_m";
+
+/// The table's path of a file's path: `candidates.uav<digits>.` read as `candidates.uavN.`.
+pub fn uav_key(path: &str) -> std::borrow::Cow<'_, str> {
+    let Some(rest) = path.strip_prefix("candidates.uav") else {
+        return path.into();
+    };
+    let digits = rest.bytes().take_while(u8::is_ascii_digit).count();
+    match rest[digits..].strip_prefix('.') {
+        Some(tail) if digits > 0 => format!("candidates.uavN.{tail}").into(),
+        _ => path.into(),
+    }
+}
+
+/// The key at `path` in `keys` (a UAV's grid axis by `uav_key`).
 pub fn key<'a>(keys: &'a [Key], path: &str) -> Option<&'a Key> {
+    let path = uav_key(path);
     keys.iter().find(|k| k.path == path)
 }
 

@@ -92,7 +92,18 @@ impl Scenario {
 
     /// The reference part of docs/SCENARIO.md, from the key tables and the `paper` defaults.
     pub fn reference_markdown() -> String {
-        let defaults = toml::Value::try_from(Scenario::paper()).expect("paper serialises");
+        let mut defaults = toml::Value::try_from(Scenario::paper()).expect("paper serialises");
+        // The paper's text leaves out its UAV count (`Candidates`' serialisation); the
+        // reference gives it.
+        if let Some(c) = defaults
+            .get_mut("candidates")
+            .and_then(|c| c.as_table_mut())
+        {
+            c.insert(
+                "uavs".into(),
+                toml::Value::Integer(schema::PAPER_UAVS as i64),
+            );
+        }
         keys::reference_markdown(&all_keys(), &defaults)
     }
 
@@ -156,15 +167,17 @@ mod tests {
 
     #[test]
     fn every_key_has_a_range_and_every_range_a_key() {
+        // `candidates.uavs` is written only where it is not the paper's 3; the grids' keys are
+        // one per axis for every UAV (`keys::uav_key`).
         let mut have = Vec::new();
-        leaves(
-            &toml::Value::try_from(Scenario::paper()).unwrap(),
-            "",
-            &mut have,
-        );
+        for s in [Scenario::paper(), two_uavs()] {
+            leaves(&toml::Value::try_from(s).unwrap(), "", &mut have);
+        }
+        let mut have: Vec<String> = have.iter().map(|k| keys::uav_key(k).into_owned()).collect();
         let mut listed: Vec<String> = all_keys().iter().map(|k| k.path.to_string()).collect();
         let n = listed.len();
         have.sort();
+        have.dedup();
         listed.sort();
         listed.dedup();
         assert_eq!(listed.len(), n, "a key is listed twice");
@@ -209,7 +222,9 @@ mod tests {
         let text = Scenario::paper().to_toml();
         assert_eq!(Scenario::from_toml(&text).unwrap(), Scenario::paper());
         let commented = text.lines().filter(|l| l.contains(" = ")).count();
-        assert!(commented >= all_keys().len(), "{text}");
+        assert!(commented >= all_keys().len() - 1, "{text}");
+        // The UAV count is written where it is not the paper's.
+        let text = format!("{text}{}", two_uavs().to_toml());
         for k in all_keys() {
             let leaf = k.path.rsplit('.').next().unwrap();
             assert!(
@@ -242,12 +257,53 @@ mod tests {
     fn a_partial_candidate_grid_keeps_the_paper_values_it_does_not_give() {
         let s = Scenario::from_toml("[candidates.uav1]\nx_m = [85.0, 257.0]\n").unwrap();
         let paper = Candidates::default();
-        assert_eq!(s.candidates.uav1.x_m, vec![85.0, 257.0]);
-        assert_eq!(s.candidates.uav1.y_m, paper.uav1.y_m);
-        assert_eq!(s.candidates.uav2, paper.uav2);
+        assert_eq!(s.candidates.grid(0).x_m, vec![85.0, 257.0]);
+        assert_eq!(s.candidates.grid(0).y_m, paper.grid(0).y_m);
+        assert_eq!(s.candidates.grid(1), paper.grid(1));
+        assert_eq!(s.candidates.uavs(), 3);
         assert_eq!(s.candidates.z_m, paper.z_m);
         let e = Scenario::from_toml("[candidates.uav1]\nx = [1.0]\n").unwrap_err();
         assert!(e.to_string().contains("unknown field `x`"), "{e}");
+    }
+
+    fn two_uavs() -> Scenario {
+        Scenario::from_toml("[candidates]\nuavs = 2\n").unwrap()
+    }
+
+    #[test]
+    fn the_uav_count_takes_its_grids_and_round_trips() {
+        let four = "[candidates]\nuavs = 4\n[candidates.uav4]\nx_m = [0.0]\ny_m = [-300.0]\n";
+        let s = Scenario::from_toml(four).unwrap();
+        assert_eq!(s.candidates.uavs(), 4);
+        assert_eq!(s.candidates.grid(2), Candidates::default().grid(2));
+        assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+        let one = Scenario::from_toml("[candidates]\nuavs = 1\n").unwrap();
+        assert_eq!(one.candidates.grids, Candidates::default().grids[..1]);
+        assert_eq!(Scenario::from_toml(&one.to_toml()).unwrap(), one);
+        // The paper's text has no `uavs` key: its model hash is the one of its tables.
+        assert!(!Scenario::paper().to_toml().contains("uavs"));
+    }
+
+    #[test]
+    fn a_uav_count_outside_one_to_eight_is_refused_naming_the_field() {
+        for (toml, field) in [
+            ("[candidates]\nuavs = 0\n", "candidates.uavs"),
+            ("[candidates]\nuavs = 9\n", "candidates.uavs"),
+            (
+                "[candidates]\nuavs = 2\n[candidates.uav3]\nx_m = [0.0]\n",
+                "candidates.uav3",
+            ),
+            ("[candidates]\nuavs = 4\n", "candidates.uav4.x_m"),
+        ] {
+            let e = Scenario::from_toml(toml).unwrap_err().to_string();
+            assert!(e.contains(field), "{toml:?}: {e}");
+        }
+        let e = Scenario::from_toml("[candidates]\nuavs = 9\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1") && e.contains("8"), "{e}");
+        let e = Scenario::from_toml("[candidates.uav9]\nx_m = [0.0]\n").unwrap_err();
+        assert!(e.to_string().contains("uav9"), "{e}");
     }
 
     #[test]

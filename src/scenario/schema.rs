@@ -7,6 +7,13 @@ use serde::{de::Error as _, Deserialize, Deserializer, Serialize};
 
 use super::agents::AgentSettings;
 
+/// Most UAV base stations a scenario can have (`candidates.uavs`). Per-UAV rows of a
+/// placement are fixed-capacity arrays of this length (`layout::PerUav`), so that a
+/// placement allocates nothing whatever its UAV count.
+pub const MAX_UAVS: usize = 8;
+/// The paper's UAV count (SPEC.md 1), the default of `candidates.uavs`.
+pub const PAPER_UAVS: usize = 3;
+
 /// A fixed-length list as a file gives it: exactly `N` values, else an error naming the
 /// expected length (serde's own arrays would drop extra items without a word).
 fn exactly<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
@@ -159,14 +166,17 @@ pub struct CandidateGrid {
     pub y_m: Vec<f64>,
 }
 
-/// UAV candidate positions (SPEC.md 3). A file may give any part of it: each UAV's axes
-/// default one by one to the `paper` grid of that UAV.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// UAV candidate positions (SPEC.md 3): `uavs` UAVs (1..=8, the paper's 3 by default),
+/// UAV N's grid in `[candidates.uavN]`. A file may give any part of it: UAV1..UAV3's axes
+/// default one by one to the `paper` grid of that UAV; UAV4..UAV8 have no default.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, from = "PartialCandidates")]
 pub struct Candidates {
-    pub uav1: CandidateGrid,
-    pub uav2: CandidateGrid,
-    pub uav3: CandidateGrid,
+    /// The UAV count as the file gives it (`validate` checks it against 1..=8 and `grids`).
+    pub count: usize,
+    /// Each UAV's grid, UAV1 first: one per UAV the file sets up (`count`, or more when the
+    /// file names a UAV beyond it, which `validate` refuses).
+    pub grids: Vec<CandidateGrid>,
     /// Candidate heights of every UAV [m], ascending.
     pub z_m: Vec<f64>,
     /// A ground point closer than this (2-D) to a surviving macro site is excluded [m];
@@ -174,13 +184,39 @@ pub struct Candidates {
     pub min_site_separation_m: f64,
 }
 
-/// `Candidates` as a file gives it: every key optional.
+/// `[candidates]` as written: `uavs` only when it is not the paper's count, so that the
+/// paper's serialised text (and the model hash of every three-UAV scenario) does not depend
+/// on the key's existence; then `uav1..uavN`, the heights and the separation.
+impl Serialize for Candidates {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(None)?;
+        if self.count != PAPER_UAVS {
+            map.serialize_entry("uavs", &self.count)?;
+        }
+        for (m, g) in self.grids.iter().enumerate() {
+            map.serialize_entry(&format!("uav{}", m + 1), g)?;
+        }
+        map.serialize_entry("z_m", &self.z_m)?;
+        map.serialize_entry("min_site_separation_m", &self.min_site_separation_m)?;
+        map.end()
+    }
+}
+
+/// `Candidates` as a file gives it: every key optional; `uav1..uav8` are the keys a file
+/// may name (`uav9` is an unknown field).
 #[derive(Debug, Default, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct PartialCandidates {
-    uav1: PartialGrid,
-    uav2: PartialGrid,
-    uav3: PartialGrid,
+    uavs: Option<usize>,
+    uav1: Option<PartialGrid>,
+    uav2: Option<PartialGrid>,
+    uav3: Option<PartialGrid>,
+    uav4: Option<PartialGrid>,
+    uav5: Option<PartialGrid>,
+    uav6: Option<PartialGrid>,
+    uav7: Option<PartialGrid>,
+    uav8: Option<PartialGrid>,
     z_m: Option<Vec<f64>>,
     min_site_separation_m: Option<f64>,
 }
@@ -196,14 +232,33 @@ struct PartialGrid {
 impl From<PartialCandidates> for Candidates {
     fn from(p: PartialCandidates) -> Self {
         let d = Candidates::default();
-        let grid = |g: PartialGrid, d: CandidateGrid| CandidateGrid {
-            x_m: g.x_m.unwrap_or(d.x_m),
-            y_m: g.y_m.unwrap_or(d.y_m),
-        };
+        let given = [
+            p.uav1, p.uav2, p.uav3, p.uav4, p.uav5, p.uav6, p.uav7, p.uav8,
+        ];
+        let count = p.uavs.unwrap_or(PAPER_UAVS);
+        // Every UAV up to the count and any the file names beyond it (refused by
+        // `validate`, naming it); a count beyond the eight keys is refused there too.
+        let last_given = given.iter().rposition(Option::is_some).map_or(0, |m| m + 1);
+        let n = count.min(given.len()).max(last_given);
+        let grids = given
+            .into_iter()
+            .take(n)
+            .enumerate()
+            .map(|(m, g)| {
+                let g = g.unwrap_or_default();
+                let d = d.grids.get(m).cloned().unwrap_or(CandidateGrid {
+                    x_m: Vec::new(),
+                    y_m: Vec::new(),
+                });
+                CandidateGrid {
+                    x_m: g.x_m.unwrap_or(d.x_m),
+                    y_m: g.y_m.unwrap_or(d.y_m),
+                }
+            })
+            .collect();
         Candidates {
-            uav1: grid(p.uav1, d.uav1),
-            uav2: grid(p.uav2, d.uav2),
-            uav3: grid(p.uav3, d.uav3),
+            count,
+            grids,
             z_m: p.z_m.unwrap_or(d.z_m),
             min_site_separation_m: p.min_site_separation_m.unwrap_or(d.min_site_separation_m),
         }
@@ -403,19 +458,23 @@ impl Default for Phases {
 
 impl Default for Candidates {
     fn default() -> Self {
+        let grid = |x_m: &[f64], y_m: &[f64]| CandidateGrid {
+            x_m: x_m.to_vec(),
+            y_m: y_m.to_vec(),
+        };
         Candidates {
-            uav1: CandidateGrid {
-                x_m: vec![85.0, 257.0, 428.0, 600.0],
-                y_m: vec![-514.0, -342.0, -171.0, 0.0],
-            },
-            uav2: CandidateGrid {
-                x_m: vec![-600.0, -428.0, -257.0, -85.0],
-                y_m: vec![-514.0, -342.0, -171.0, 0.0],
-            },
-            uav3: CandidateGrid {
-                x_m: vec![-428.0, -257.0, -85.0, 85.0, 257.0, 428.0],
-                y_m: vec![171.0, 342.0, 514.0],
-            },
+            count: PAPER_UAVS,
+            grids: vec![
+                grid(&[85.0, 257.0, 428.0, 600.0], &[-514.0, -342.0, -171.0, 0.0]),
+                grid(
+                    &[-600.0, -428.0, -257.0, -85.0],
+                    &[-514.0, -342.0, -171.0, 0.0],
+                ),
+                grid(
+                    &[-428.0, -257.0, -85.0, 85.0, 257.0, 428.0],
+                    &[171.0, 342.0, 514.0],
+                ),
+            ],
             z_m: vec![10.0, 20.0],
             min_site_separation_m: 200.0,
         }
@@ -478,6 +537,11 @@ impl Default for RewardWeights {
 impl Candidates {
     /// The grid of UAV `m` (0-based).
     pub fn grid(&self, m: usize) -> &CandidateGrid {
-        [&self.uav1, &self.uav2, &self.uav3][m]
+        &self.grids[m]
+    }
+
+    /// Number of UAVs (validated: 1..=`MAX_UAVS`, one grid each).
+    pub fn uavs(&self) -> usize {
+        self.grids.len()
     }
 }

@@ -6,7 +6,7 @@ use glam::DVec2;
 use toml::Value;
 
 use super::agents_ranges::check_agent_ranges;
-use super::keys::{check_all, fmt_num, rule, MAX_WALK_RADII, MODEL_KEYS};
+use super::keys::{check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_X, UAV_Y};
 use super::schema::{Profile, Scenario};
 use crate::error::{Error, Result};
 use crate::layout::{ground_points, in_layout};
@@ -78,26 +78,55 @@ impl Scenario {
                 return Err(broken("candidates.z_m", &got));
             }
         }
-        for m in 0..3 {
-            let g = c.grid(m);
-            for x in &g.x_m {
-                for y in &g.y_m {
-                    if !in_layout(self, DVec2::new(*x, *y)) {
-                        let got = format!(
-                            "point ({}, {}) m lies outside the layout",
-                            fmt_num(*x),
-                            fmt_num(*y)
-                        );
-                        let e = broken("candidates.uavN", &got);
-                        return Err(renamed(e, &format!("candidates.uav{}", m + 1)));
-                    }
-                }
-            }
+        self.validate_uav_count()?;
+        for m in 0..c.uavs() {
+            self.validate_grid(m)?;
         }
-        for m in 0..3 {
+        for m in 0..c.uavs() {
             if ground_points(self, m).is_empty() {
                 let got = format!("it leaves UAV{} no candidate", m + 1);
                 return Err(broken("candidates.min_site_separation_m", &got));
+            }
+        }
+        Ok(())
+    }
+
+    /// A grid for each UAV up to `candidates.uavs` (its range is checked with the keys),
+    /// none beyond.
+    fn validate_uav_count(&self) -> Result<()> {
+        let c = &self.candidates;
+        if c.uavs() > c.count {
+            let got = format!(
+                "[candidates.uav{}] is given but candidates.uavs = {}",
+                c.uavs(),
+                c.count
+            );
+            return Err(field(&format!("candidates.uav{}", c.uavs()), &got));
+        }
+        Ok(())
+    }
+
+    /// UAV m's axes against the grid keys, and every point of its grid inside the layout.
+    fn validate_grid(&self, m: usize) -> Result<()> {
+        let g = self.candidates.grid(m);
+        let root = Value::try_from(self).map_err(|e| field("seed", &e.to_string()))?;
+        for (axis, v, path) in [("x_m", &g.x_m, UAV_X), ("y_m", &g.y_m, UAV_Y)] {
+            let name = format!("candidates.uav{}.{axis}", m + 1);
+            let k = key(MODEL_KEYS, path).expect("the grid keys are in the table");
+            let v = Value::try_from(v).map_err(|e| field(&name, &e.to_string()))?;
+            k.check(&v, &root).map_err(|e| renamed(e, &name))?;
+        }
+        for x in &g.x_m {
+            for y in &g.y_m {
+                if !in_layout(self, DVec2::new(*x, *y)) {
+                    let got = format!(
+                        "point ({}, {}) m lies outside the layout",
+                        fmt_num(*x),
+                        fmt_num(*y)
+                    );
+                    let e = broken("candidates.uavN", &got);
+                    return Err(renamed(e, &format!("candidates.uav{}", m + 1)));
+                }
             }
         }
         Ok(())

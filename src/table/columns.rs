@@ -2,7 +2,7 @@
 //! file order, the CSV text of a row, and the CSV reader that finds each field by name.
 
 use crate::kpi::{Kpis, PlacementKpis};
-use crate::layout::UAVS;
+use crate::layout::{PerUav, MAX_UAVS, REGIONS};
 
 use super::TableRow;
 
@@ -30,30 +30,33 @@ fn uav_column(kind: &str, m: usize) -> String {
 
 /// The columns of a table of `uavs` UAVs, in file order: index, positions, the KPI columns
 /// with the donors among them (`kpi_columns` without the donors, in the same order), reward,
-/// local metrics.
+/// local metrics. The region columns and the local metrics are the MC area's three regions'
+/// whatever the UAV count.
 pub fn header_for(uavs: usize) -> Vec<String> {
     let mut h = vec!["index".to_string()];
     h.extend((0..uavs).flat_map(|m| (0..3).map(move |a| pos_column(m, a))));
     h.extend((0..6).map(|k| kpi_column(None, k)));
-    h.extend((0..uavs).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
+    h.extend((0..REGIONS).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
     for kind in ["bh_dl", "bh_ul", "donor"] {
         h.extend((0..uavs).map(|m| uav_column(kind, m)));
     }
     h.extend(["mean_dl_all", "mean_ul_all", "reward"].map(String::from));
-    h.extend((0..uavs).map(|m| uav_column("m", m)));
+    h.extend((0..REGIONS).map(|m| uav_column("m", m)));
     h
 }
 
-/// The columns of today's tables (`layout::UAVS` UAVs).
-pub fn header() -> Vec<String> {
-    header_for(UAVS)
+/// The UAV count of a table header: the UAVs whose `uav{N}_x` column it has, from UAV1 on.
+pub fn uavs_of(hdr: &csv::StringRecord) -> usize {
+    (0..MAX_UAVS)
+        .take_while(|&m| hdr.iter().any(|c| c == pos_column(m, 0)))
+        .count()
 }
 
 /// The f64 KPI columns of a table of `uavs` UAVs (every KPI but the donors), in file order:
 /// the order of `kpis::values` and of the column bounds.
 pub fn kpi_columns(uavs: usize) -> Vec<String> {
     let mut h: Vec<String> = (0..6).map(|k| kpi_column(None, k)).collect();
-    h.extend((0..uavs).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
+    h.extend((0..REGIONS).flat_map(|r| (0..6).map(move |k| kpi_column(Some(r), k))));
     for kind in ["bh_dl", "bh_ul"] {
         h.extend((0..uavs).map(|m| uav_column(kind, m)));
     }
@@ -66,9 +69,9 @@ pub fn donor_columns(uavs: usize) -> Vec<String> {
     (0..uavs).map(|m| uav_column("donor", m)).collect()
 }
 
-/// The local-metric columns.
-pub fn m_columns(uavs: usize) -> Vec<String> {
-    (0..uavs).map(|m| uav_column("m", m)).collect()
+/// The local-metric columns (one per region).
+pub fn m_columns() -> Vec<String> {
+    (0..REGIONS).map(|m| uav_column("m", m)).collect()
 }
 
 /// The position columns, UAV by UAV, x, y, z.
@@ -78,7 +81,7 @@ pub fn pos_columns(uavs: usize) -> Vec<String> {
         .collect()
 }
 
-/// The CSV fields of a row, in `header()` order.
+/// The CSV fields of a row, in `header_for` order.
 pub fn record(r: &TableRow) -> Vec<String> {
     // `{}` on f64 prints the shortest string that parses back to the same value.
     let mut v = vec![r.index.to_string()];
@@ -104,21 +107,21 @@ pub fn record(r: &TableRow) -> Vec<String> {
 #[derive(Debug, Clone)]
 pub(super) struct Columns {
     index: usize,
-    pos: [[usize; 3]; UAVS],
+    pos: Vec<[usize; 3]>,
     mc: [usize; 6],
-    region: [[usize; 6]; UAVS],
-    bh_dl: [usize; UAVS],
-    bh_ul: [usize; UAVS],
-    donor: [usize; UAVS],
+    region: [[usize; 6]; REGIONS],
+    bh_dl: Vec<usize>,
+    bh_ul: Vec<usize>,
+    donor: Vec<usize>,
     mean_dl_all: usize,
     mean_ul_all: usize,
     reward: usize,
-    m: [usize; UAVS],
+    m: Vec<usize>,
 }
 
 impl Columns {
-    /// Positions of every column of `header()` in `hdr`; an error names a missing or
-    /// repeated column. Columns beyond `header()` are ignored.
+    /// Positions of every column of `header_for(uavs_of(hdr))` in `hdr`; an error names a
+    /// missing or repeated column. Columns beyond those are ignored.
     pub(super) fn from_header(hdr: &csv::StringRecord) -> std::result::Result<Self, String> {
         let mut at = std::collections::HashMap::new();
         for (i, name) in hdr.iter().enumerate() {
@@ -131,11 +134,9 @@ impl Columns {
                 .copied()
                 .ok_or_else(|| format!("no column `{name}`"))
         };
-        let per_uav = |kind: &str| -> std::result::Result<[usize; UAVS], String> {
-            let v: Vec<usize> = (0..UAVS)
-                .map(|m| col(&uav_column(kind, m)))
-                .collect::<std::result::Result<_, _>>()?;
-            Ok(std::array::from_fn(|m| v[m]))
+        let uavs = uavs_of(hdr);
+        let per_uav = |kind: &str, n: usize| -> std::result::Result<Vec<usize>, String> {
+            (0..n).map(|m| col(&uav_column(kind, m))).collect()
         };
         let kpis = |r: Option<usize>| -> std::result::Result<[usize; 6], String> {
             let v: Vec<usize> = (0..6)
@@ -143,7 +144,7 @@ impl Columns {
                 .collect::<std::result::Result<_, _>>()?;
             Ok(std::array::from_fn(|k| v[k]))
         };
-        let mut pos = [[0; 3]; UAVS];
+        let mut pos = vec![[0; 3]; uavs];
         for (m, p) in pos.iter_mut().enumerate() {
             for (a, c) in p.iter_mut().enumerate() {
                 *c = col(&pos_column(m, a))?;
@@ -154,13 +155,13 @@ impl Columns {
             pos,
             mc: kpis(None)?,
             region: [kpis(Some(0))?, kpis(Some(1))?, kpis(Some(2))?],
-            bh_dl: per_uav("bh_dl")?,
-            bh_ul: per_uav("bh_ul")?,
-            donor: per_uav("donor")?,
+            bh_dl: per_uav("bh_dl", uavs)?,
+            bh_ul: per_uav("bh_ul", uavs)?,
+            donor: per_uav("donor", uavs)?,
             mean_dl_all: col("mean_dl_all")?,
             mean_ul_all: col("mean_ul_all")?,
             reward: col("reward")?,
-            m: per_uav("m")?,
+            m: per_uav("m", REGIONS)?,
         })
     }
 
@@ -186,9 +187,8 @@ impl Columns {
         let all = |cols: &[usize]| -> std::result::Result<Vec<f64>, String> {
             cols.iter().map(|&i| f(i)).collect()
         };
-        let arr3 = |cols: &[usize; UAVS]| -> std::result::Result<[f64; UAVS], String> {
-            let v = all(cols)?;
-            Ok(std::array::from_fn(|m| v[m]))
+        let per_uav = |cols: &[usize]| -> std::result::Result<PerUav<f64>, String> {
+            Ok(PerUav::from_slice(&all(cols)?))
         };
         let kpis = |cols: &[usize; 6]| -> std::result::Result<Kpis, String> {
             let v = all(cols)?;
@@ -198,11 +198,12 @@ impl Columns {
         let index = s
             .parse::<usize>()
             .map_err(|_| format!("column `index` is not a placement index: {s:?}"))?;
-        let mut pos = [[0.0; 3]; UAVS];
+        let mut pos = PerUav::filled(self.pos.len(), [0.0; 3]);
         for (p, cols) in pos.iter_mut().zip(&self.pos) {
             let v = all(cols)?;
             *p = [v[0], v[1], v[2]];
         }
+        let donors: Vec<u32> = all(&self.donor)?.iter().map(|&d| d as u32).collect();
         let kpi = PlacementKpis {
             mc: kpis(&self.mc)?,
             region: [
@@ -210,9 +211,9 @@ impl Columns {
                 kpis(&self.region[1])?,
                 kpis(&self.region[2])?,
             ],
-            bh_dl: arr3(&self.bh_dl)?,
-            bh_ul: arr3(&self.bh_ul)?,
-            donor: arr3(&self.donor)?.map(|d| d as u32),
+            bh_dl: per_uav(&self.bh_dl)?,
+            bh_ul: per_uav(&self.bh_ul)?,
+            donor: PerUav::from_slice(&donors),
             mean_dl_all: f(self.mean_dl_all)?,
             mean_ul_all: f(self.mean_ul_all)?,
         };
@@ -221,7 +222,7 @@ impl Columns {
             pos,
             kpi,
             reward: f(self.reward)?,
-            m: arr3(&self.m)?,
+            m: all(&self.m)?.try_into().expect("one per region"),
         })
     }
 }
@@ -258,16 +259,16 @@ mod tests {
                     n.get() + 0.25
                 };
                 let kpis = || Kpis::from_array(std::array::from_fn(|_| next()));
-                let three = || std::array::from_fn(|_| next());
+                let three = || -> [f64; 3] { std::array::from_fn(|_| next()) };
                 TableRow {
                     index,
-                    pos: std::array::from_fn(|_| three()),
+                    pos: PerUav::from_fn(3, |_| three()),
                     kpi: PlacementKpis {
                         mc: kpis(),
                         region: [kpis(), kpis(), kpis()],
-                        bh_dl: three(),
-                        bh_ul: three(),
-                        donor: [index as u32 + 3, index as u32 + 7, index as u32 + 11],
+                        bh_dl: PerUav::from_slice(&three()),
+                        bh_ul: PerUav::from_slice(&three()),
+                        donor: PerUav::from_slice(&[3, 7, 11].map(|d| index as u32 + d)),
                         mean_dl_all: next(),
                         mean_ul_all: next(),
                     },
@@ -278,10 +279,10 @@ mod tests {
             .collect()
     }
 
-    /// The CSV of `rows` with its columns in the order `order` (positions into `header()`).
+    /// The CSV of `rows` with its columns in the order `order` (positions into `header_for(3)`).
     fn csv_text(rows: &[TableRow], order: &[usize]) -> String {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let h = header();
+        let h = header_for(3);
         w.write_record(order.iter().map(|&i| &h[i])).unwrap();
         for r in rows {
             let rec = record(r);
@@ -296,7 +297,7 @@ mod tests {
 
     #[test]
     fn header_has_the_promised_columns() {
-        let h = header();
+        let h = header_for(3);
         assert_eq!(h.len(), 49);
         assert_eq!(h[1], "uav1_x");
         assert_eq!(h[10], "drop_dl");
@@ -313,13 +314,13 @@ mod tests {
 
     #[test]
     fn rows_read_back_as_written() {
-        let order: Vec<usize> = (0..header().len()).collect();
+        let order: Vec<usize> = (0..header_for(3).len()).collect();
         assert_eq!(read(&csv_text(&rows(), &order)).unwrap(), rows());
     }
 
     #[test]
     fn reordered_columns_read_back_the_same_rows() {
-        let n = header().len();
+        let n = header_for(3).len();
         // Reversed, and every 5th column (5 and 49 are coprime, so each column once).
         let reversed: Vec<usize> = (0..n).rev().collect();
         let shuffled: Vec<usize> = (0..n).map(|i| (i * 5 + 3) % n).collect();
@@ -334,7 +335,7 @@ mod tests {
 
     #[test]
     fn a_missing_column_is_named() {
-        let h = header();
+        let h = header_for(3);
         for gone in ["r2_ul_p5", "donor_3", "m1", "index"] {
             let order: Vec<usize> = (0..h.len()).filter(|&i| h[i] != gone).collect();
             let err = read(&csv_text(&rows(), &order)).unwrap_err();
@@ -344,7 +345,7 @@ mod tests {
 
     #[test]
     fn a_repeated_column_is_refused() {
-        let mut order: Vec<usize> = (0..header().len()).collect();
+        let mut order: Vec<usize> = (0..header_for(3).len()).collect();
         order.push(45);
         let err = read(&csv_text(&rows(), &order)).unwrap_err();
         assert!(err.contains("`reward` appears twice"), "{err}");

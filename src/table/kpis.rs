@@ -17,28 +17,39 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::kpi::{Kpis, PlacementKpis};
-use crate::layout::UAVS;
+use crate::layout::{PerUav, MAX_UAVS, REGIONS};
 use crate::reward::{Bounds, Normalisation};
 
 /// f64 KPI columns of a table of `uavs` UAVs: six over all MC users, six per region, two
 /// backhaul rates per UAV, two all-user means.
 pub const fn value_count(uavs: usize) -> usize {
-    6 * (1 + uavs) + 2 * uavs + 2
+    6 * (1 + REGIONS) + 2 * uavs + 2
 }
 
-/// f64 KPI columns of today's tables.
-pub const VALUES: usize = value_count(UAVS);
+/// f64 KPI columns of a table of the most UAVs: the capacity of `Values`.
+pub const VALUES: usize = value_count(MAX_UAVS);
 
 /// Bytes of one compact KPI row of `uavs` UAVs.
 pub const fn record_len(uavs: usize) -> usize {
     8 * value_count(uavs) + 4 * uavs
 }
 
-/// Bytes of one compact KPI row of today's tables.
-pub const RECORD: usize = record_len(UAVS);
+/// The f64 KPIs of one row (`values`), the first `value_count(uavs)` of a fixed array.
+#[derive(Debug, Clone, Copy)]
+pub struct Values {
+    v: [f64; VALUES],
+    n: usize,
+}
+
+impl std::ops::Deref for Values {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.v[..self.n]
+    }
+}
 
 /// The f64 KPIs of `k` in `columns::kpi_columns` order.
-pub fn values(k: &PlacementKpis) -> [f64; VALUES] {
+pub fn values(k: &PlacementKpis) -> Values {
     let mut v = [0.0; VALUES];
     let mut at = 0;
     let mut put = |x: f64| {
@@ -51,27 +62,28 @@ pub fn values(k: &PlacementKpis) -> [f64; VALUES] {
     k.bh_dl.into_iter().chain(k.bh_ul).for_each(&mut put);
     put(k.mean_dl_all);
     put(k.mean_ul_all);
-    v
+    Values { v, n: at }
 }
 
-/// The KPIs of `values` (in `values` order) and `donor`.
-pub fn from_values(v: &[f64; VALUES], donor: [u32; UAVS]) -> PlacementKpis {
+/// The KPIs of `values` (in `values` order) and `donor`, one per UAV.
+pub fn from_values(v: &[f64], donor: &[u32]) -> PlacementKpis {
+    let uavs = donor.len();
     let kpis = |g: usize| Kpis::from_array(std::array::from_fn(|i| v[6 * g + i]));
-    let b = 6 * (1 + UAVS);
+    let b = 6 * (1 + REGIONS);
     PlacementKpis {
         mc: kpis(0),
         region: std::array::from_fn(|r| kpis(1 + r)),
-        bh_dl: std::array::from_fn(|m| v[b + m]),
-        bh_ul: std::array::from_fn(|m| v[b + UAVS + m]),
-        donor,
-        mean_dl_all: v[b + 2 * UAVS],
-        mean_ul_all: v[b + 2 * UAVS + 1],
+        bh_dl: PerUav::from_fn(uavs, |m| v[b + m]),
+        bh_ul: PerUav::from_fn(uavs, |m| v[b + uavs + m]),
+        donor: PerUav::from_slice(donor),
+        mean_dl_all: v[b + 2 * uavs],
+        mean_ul_all: v[b + 2 * uavs + 1],
     }
 }
 
 /// Appends the compact row of `k` to `out`.
 pub fn encode(k: &PlacementKpis, out: &mut Vec<u8>) {
-    for x in values(k) {
+    for x in values(k).iter() {
         out.extend_from_slice(&x.to_le_bytes());
     }
     for d in k.donor {
@@ -79,15 +91,17 @@ pub fn encode(k: &PlacementKpis, out: &mut Vec<u8>) {
     }
 }
 
-/// The KPIs of one compact row (`RECORD` bytes).
-pub fn decode(b: &[u8]) -> PlacementKpis {
+/// The KPIs of one compact row of `uavs` UAVs (`record_len(uavs)` bytes).
+pub fn decode(b: &[u8], uavs: usize) -> PlacementKpis {
     let f = |i: usize| f64::from_le_bytes(b[8 * i..8 * i + 8].try_into().expect("8 bytes"));
-    let v = std::array::from_fn(f);
-    let d0 = 8 * VALUES;
-    let donor = std::array::from_fn(|m| {
-        u32::from_le_bytes(b[d0 + 4 * m..d0 + 4 * m + 4].try_into().expect("4 bytes"))
+    let n = value_count(uavs);
+    let v: [f64; VALUES] = std::array::from_fn(|i| if i < n { f(i) } else { 0.0 });
+    let d0 = 8 * n;
+    let donor: [u32; MAX_UAVS] = std::array::from_fn(|m| match m < uavs {
+        true => u32::from_le_bytes(b[d0 + 4 * m..d0 + 4 * m + 4].try_into().expect("4 bytes")),
+        false => 0,
     });
-    from_values(&v, donor)
+    from_values(&v[..n], &donor[..uavs])
 }
 
 /// Running minimum and maximum of every f64 KPI column (`columns::kpi_columns` order), folded
@@ -99,20 +113,19 @@ pub struct ColumnBounds {
     pub max: Vec<f64>,
 }
 
-impl Default for ColumnBounds {
-    fn default() -> Self {
+impl ColumnBounds {
+    /// The bounds of no row of a table of `uavs` UAVs.
+    pub fn new(uavs: usize) -> Self {
         ColumnBounds {
-            min: vec![f64::INFINITY; VALUES],
-            max: vec![f64::NEG_INFINITY; VALUES],
+            min: vec![f64::INFINITY; value_count(uavs)],
+            max: vec![f64::NEG_INFINITY; value_count(uavs)],
         }
     }
-}
 
-impl ColumnBounds {
     /// Folds in `rows`, in order.
     pub fn update(&mut self, rows: &[PlacementKpis]) {
         for k in rows {
-            for (i, v) in values(k).into_iter().enumerate() {
+            for (i, &v) in values(k).iter().enumerate() {
                 self.min[i] = self.min[i].min(v);
                 self.max[i] = self.max[i].max(v);
             }
@@ -121,7 +134,7 @@ impl ColumnBounds {
 
     /// Folds in the bounds of the rows that follow this one's (a later shard's).
     pub fn merge(&mut self, later: &ColumnBounds) {
-        for i in 0..VALUES.min(later.min.len()) {
+        for i in 0..self.min.len().min(later.min.len()) {
             self.min[i] = self.min[i].min(later.min[i]);
             self.max[i] = self.max[i].max(later.max[i]);
         }
@@ -139,9 +152,10 @@ impl ColumnBounds {
         }
     }
 
-    /// Whether these are bounds of today's column count.
-    pub fn well_formed(&self) -> bool {
-        self.min.len() == VALUES && self.max.len() == VALUES
+    /// Whether these are bounds of a table of `uavs` UAVs.
+    pub fn well_formed(&self, uavs: usize) -> bool {
+        let n = value_count(uavs);
+        self.min.len() == n && self.max.len() == n
     }
 }
 
@@ -161,13 +175,14 @@ pub struct Spill {
     file: tempfile::NamedTempFile,
     writer: Option<BufWriter<File>>,
     rows: usize,
+    uavs: usize,
     buf: Vec<u8>,
 }
 
 impl KpiStore {
-    /// A store for `rows` rows: in memory when they take at most `budget` bytes, else a spill
-    /// file in `dir`.
-    pub fn new(rows: usize, budget: u64, dir: &Path) -> Result<Self> {
+    /// A store for `rows` rows of `uavs` UAVs: in memory when they take at most `budget`
+    /// bytes, else a spill file in `dir`.
+    pub fn new(rows: usize, uavs: usize, budget: u64, dir: &Path) -> Result<Self> {
         let bytes = (rows as u128) * size_of::<PlacementKpis>() as u128;
         if bytes <= budget as u128 {
             return Ok(KpiStore::Memory(Vec::new()));
@@ -184,6 +199,7 @@ impl KpiStore {
             file,
             writer: Some(writer),
             rows: 0,
+            uavs,
             buf: Vec::new(),
         }))
     }
@@ -228,8 +244,8 @@ impl KpiStore {
                 drop(w);
                 let mut f = s.file.reopen().map_err(|e| s.error(e))?;
                 f.seek(SeekFrom::Start(0)).map_err(|e| s.error(e))?;
-                let rows = s.rows;
-                let reader = RecordReader::new(BufReader::with_capacity(1 << 20, f), rows);
+                let (rows, uavs) = (s.rows, s.uavs);
+                let reader = RecordReader::new(BufReader::with_capacity(1 << 20, f), rows, uavs);
                 // The temporary file lives as long as the iterator.
                 Ok(Box::new(reader.map(move |r| {
                     let _keep = &s.file;
@@ -250,15 +266,18 @@ impl Spill {
 pub struct RecordReader<R: Read> {
     r: R,
     left: usize,
-    buf: [u8; RECORD],
+    uavs: usize,
+    buf: Vec<u8>,
 }
 
 impl<R: Read> RecordReader<R> {
-    pub fn new(r: R, rows: usize) -> Self {
+    /// `rows` rows of `uavs` UAVs.
+    pub fn new(r: R, rows: usize, uavs: usize) -> Self {
         RecordReader {
             r,
             left: rows,
-            buf: [0; RECORD],
+            uavs,
+            buf: vec![0; record_len(uavs)],
         }
     }
 
@@ -275,7 +294,12 @@ impl<R: Read> Iterator for RecordReader<R> {
             return None;
         }
         self.left -= 1;
-        Some(self.r.read_exact(&mut self.buf).map(|()| decode(&self.buf)))
+        let uavs = self.uavs;
+        Some(
+            self.r
+                .read_exact(&mut self.buf)
+                .map(|()| decode(&self.buf, uavs)),
+        )
     }
 }
 
@@ -284,28 +308,34 @@ mod tests {
     use super::*;
 
     fn sample(seed: f64) -> PlacementKpis {
-        let mut v = [0.0; VALUES];
-        for (i, x) in v.iter_mut().enumerate() {
-            *x = seed + i as f64 * 1.25;
-        }
-        from_values(&v, [3, 11, 20])
+        let v: Vec<f64> = (0..value_count(3))
+            .map(|i| seed + i as f64 * 1.25)
+            .collect();
+        from_values(&v, &[3, 11, 20])
     }
 
     #[test]
     fn a_record_is_268_bytes_for_three_uavs() {
         // 6 MC + 3·6 region KPIs + 3 + 3 backhaul rates + 2 means = 32 f64, 3 u32 donors.
-        assert_eq!(VALUES, 32);
-        assert_eq!(RECORD, 32 * 8 + 3 * 4);
+        assert_eq!(value_count(3), 32);
+        assert_eq!(record_len(3), 32 * 8 + 3 * 4);
         let mut b = Vec::new();
         encode(&sample(0.5), &mut b);
-        assert_eq!(b.len(), RECORD);
-        assert_eq!(decode(&b), sample(0.5));
+        assert_eq!(b.len(), record_len(3));
+        assert_eq!(decode(&b, 3), sample(0.5));
+        // Five UAVs: two more backhaul rates each way and two more donors.
+        let v: Vec<f64> = (0..value_count(5)).map(|i| i as f64).collect();
+        let five = from_values(&v, &[1, 2, 3, 4, 5]);
+        let mut b = Vec::new();
+        encode(&five, &mut b);
+        assert_eq!(b.len(), 36 * 8 + 5 * 4);
+        assert_eq!(decode(&b, 5), five);
     }
 
     #[test]
     fn values_follow_the_kpi_columns() {
         let k = sample(1.0);
-        let names = super::super::columns::kpi_columns(UAVS);
+        let names = super::super::columns::kpi_columns(3);
         let v = values(&k);
         assert_eq!(names.len(), v.len());
         assert_eq!(
@@ -325,9 +355,9 @@ mod tests {
     #[test]
     fn running_bounds_are_the_whole_table_bounds() {
         let rows: Vec<PlacementKpis> = [3.0, -1.0, 7.5, 2.0].map(sample).to_vec();
-        let mut b = ColumnBounds::default();
+        let mut b = ColumnBounds::new(3);
         b.update(&rows[..1]);
-        let mut later = ColumnBounds::default();
+        let mut later = ColumnBounds::new(3);
         later.update(&rows[1..]);
         b.merge(&later);
         assert_eq!(b.normalisation(), Normalisation::over(&rows));
@@ -337,7 +367,7 @@ mod tests {
     fn a_spilled_store_gives_back_its_rows() {
         let dir = tempfile::tempdir().unwrap();
         let rows: Vec<PlacementKpis> = (0..5).map(|i| sample(i as f64)).collect();
-        let mut s = KpiStore::new(rows.len(), 0, dir.path()).unwrap();
+        let mut s = KpiStore::new(rows.len(), 3, 0, dir.path()).unwrap();
         assert_eq!(s.kind(), "spill");
         s.push(rows[..2].to_vec()).unwrap();
         s.push(rows[2..].to_vec()).unwrap();

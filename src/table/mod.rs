@@ -30,11 +30,11 @@ use sha2::{Digest, Sha256};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use crate::kpi::{Kpis, PlacementKpis};
-use crate::layout::UAVS;
+use crate::layout::{PerUav, MAX_UAVS, REGIONS};
 use crate::placement::Placements;
 use crate::reward::{rewards, Normalisation};
 use crate::scenario::RewardWeights;
-pub use columns::header;
+pub use columns::header_for;
 pub use sink::{Histogram, Output};
 
 /// One placement's row.
@@ -43,19 +43,19 @@ pub struct TableRow {
     /// Placement index (SPEC.md 3).
     pub index: usize,
     /// UAV positions (x, y, z) [m].
-    pub pos: [[f64; 3]; UAVS],
+    pub pos: PerUav<[f64; 3]>,
     pub kpi: PlacementKpis,
     /// Global reward R (eq. 9) [-].
     pub reward: f64,
     /// Local metrics M1..M3 of regions R1..R3 [-].
-    pub m: [f64; UAVS],
+    pub m: [f64; REGIONS],
 }
 
 /// KPIs of a case without UAVs (SPEC.md 9).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceKpis {
     pub mc: Kpis,
-    pub region: [Kpis; UAVS],
+    pub region: [Kpis; REGIONS],
     /// [Mbps]
     pub mean_dl_all: f64,
     pub mean_ul_all: f64,
@@ -158,10 +158,11 @@ pub struct FileMeta {
 }
 
 impl FileMeta {
-    /// For a table of scenario weights `w` whose rows pass 1 held in `kpi_store`.
-    pub fn new(w: &RewardWeights, kpi_store: &str) -> Self {
+    /// For a table of `uavs` UAVs, scenario weights `w`, whose rows pass 1 held in
+    /// `kpi_store`.
+    pub fn new(uavs: usize, w: &RewardWeights, kpi_store: &str) -> Self {
         FileMeta {
-            uavs: UAVS,
+            uavs,
             reward_weights: w.clone(),
             data: None,
             histograms: None,
@@ -246,10 +247,10 @@ impl Positions {
     }
 
     /// The UAV positions of placement `index`.
-    pub fn at(&self, index: usize) -> [[f64; 3]; UAVS] {
-        let mut out = [[0.0; 3]; UAVS];
+    pub fn at(&self, index: usize) -> PerUav<[f64; 3]> {
+        let mut out = PerUav::filled(self.per_uav.len(), [0.0; 3]);
         let mut i = index;
-        for m in (0..UAVS).rev() {
+        for m in (0..self.per_uav.len()).rev() {
             let n = self.per_uav[m].len();
             out[m] = self.per_uav[m][i % n];
             i /= n;
@@ -302,6 +303,11 @@ pub fn file_sha256(path: &Path) -> Result<String> {
 }
 
 impl PhaseTable {
+    /// UAVs per placement.
+    pub fn uavs(&self) -> usize {
+        self.meta.opt.pos.len()
+    }
+
     /// Writes the CSV of every row and `phase{P}.json` into `dir`, each atomically; returns
     /// the JSON written (with its data file).
     pub fn write(&self, dir: &Path, w: &RewardWeights) -> Result<TableJson> {
@@ -311,9 +317,10 @@ impl PhaseTable {
             self.meta.phase,
             Output::Full(Format::Csv),
             None,
+            self.uavs(),
             &mut rows,
         )?;
-        let mut file = FileMeta::new(w, "memory");
+        let mut file = FileMeta::new(self.uavs(), w, "memory");
         file.data = Some(done.data);
         file.peak_rss_bytes = peak_rss_bytes();
         let json = TableJson {
@@ -362,11 +369,11 @@ impl PhaseTable {
                 ));
             }
         }
-        if file.uavs != UAVS || meta.phase != p {
+        if !(1..=MAX_UAVS).contains(&file.uavs) || meta.phase != p {
             return Err(Error::table(
                 &jp,
                 format!(
-                    "holds phase {} of {} UAVs, expected phase {p} of {UAVS}",
+                    "holds phase {} of {} UAVs, expected phase {p} of 1 to {MAX_UAVS}",
                     meta.phase, file.uavs
                 ),
             ));

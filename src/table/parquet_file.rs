@@ -14,9 +14,9 @@ use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 
 use super::columns::{donor_columns, header_for, kpi_columns, m_columns, pos_columns};
-use super::kpis::{from_values, values, VALUES};
+use super::kpis::{from_values, value_count, values};
 use super::TableRow;
-use crate::layout::UAVS;
+use crate::layout::{PerUav, MAX_UAVS, REGIONS};
 
 /// Rows per row group: large enough for good compression and fast scans, small enough that
 /// the writer's buffers stay near 25 MB.
@@ -52,14 +52,14 @@ struct Columns {
 }
 
 impl Columns {
-    fn new() -> Self {
+    fn new(uavs: usize) -> Self {
         Columns {
             index: Vec::with_capacity(ROW_GROUP),
-            pos: vec![Vec::new(); 3 * UAVS],
-            kpi: vec![Vec::new(); VALUES],
-            donor: vec![Vec::new(); UAVS],
+            pos: vec![Vec::new(); 3 * uavs],
+            kpi: vec![Vec::new(); value_count(uavs)],
+            donor: vec![Vec::new(); uavs],
             reward: Vec::with_capacity(ROW_GROUP),
-            m: vec![Vec::new(); UAVS],
+            m: vec![Vec::new(); REGIONS],
         }
     }
 
@@ -68,8 +68,8 @@ impl Columns {
         for (c, x) in self.pos.iter_mut().zip(r.pos.iter().flatten()) {
             c.push(*x);
         }
-        for (c, x) in self.kpi.iter_mut().zip(values(&r.kpi)) {
-            c.push(x);
+        for (c, x) in self.kpi.iter_mut().zip(values(&r.kpi).iter()) {
+            c.push(*x);
         }
         for (c, d) in self.donor.iter_mut().zip(r.kpi.donor) {
             c.push(d);
@@ -88,9 +88,9 @@ impl Columns {
     fn take(&mut self, schema: &SchemaRef) -> parquet::errors::Result<RecordBatch> {
         let f = |v: &mut Vec<f64>| Arc::new(Float64Array::from(std::mem::take(v))) as ArrayRef;
         let kpi: Vec<ArrayRef> = self.kpi.iter_mut().map(f).collect();
-        // File order: index, positions, the 6 + 6·UAVS region KPIs, bh_dl, bh_ul, donors,
+        // File order: index, positions, the 6 + 6·3 region KPIs, bh_dl, bh_ul, donors,
         // the two means, reward, m (`columns::header_for`).
-        let split = 6 * (1 + UAVS) + 2 * UAVS;
+        let split = 6 * (1 + REGIONS) + 2 * self.donor.len();
         let mut cols: Vec<ArrayRef> =
             vec![Arc::new(UInt64Array::from(std::mem::take(&mut self.index)))];
         cols.extend(self.pos.iter_mut().map(f));
@@ -120,8 +120,9 @@ fn to_io(e: parquet::errors::ParquetError) -> std::io::Error {
 }
 
 impl<'w> ParquetSink<'w> {
-    pub fn new(out: &'w mut dyn Write) -> std::io::Result<Self> {
-        let schema = schema(UAVS);
+    /// A sink of rows of `uavs` UAVs.
+    pub fn new(out: &'w mut dyn Write, uavs: usize) -> std::io::Result<Self> {
+        let schema = schema(uavs);
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .set_max_row_group_row_count(Some(ROW_GROUP))
@@ -134,7 +135,7 @@ impl<'w> ParquetSink<'w> {
             out,
             schema,
             writer,
-            cols: Columns::new(),
+            cols: Columns::new(uavs),
         })
     }
 
@@ -171,8 +172,11 @@ impl<'w> ParquetSink<'w> {
 /// Every row of a table's Parquet file, in file order; an error names the column or row.
 pub fn read_rows(file: std::fs::File) -> Result<Vec<TableRow>, String> {
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| e.to_string())?;
-    let want = schema(UAVS);
     let got = builder.schema().clone();
+    let uavs = (0..MAX_UAVS)
+        .take_while(|m| got.field_with_name(&format!("uav{}_x", m + 1)).is_ok())
+        .count();
+    let want = schema(uavs);
     for f in want.fields() {
         match got.field_with_name(f.name()) {
             Err(_) => return Err(format!("no column `{}`", f.name())),
@@ -194,7 +198,7 @@ pub fn read_rows(file: std::fs::File) -> Result<Vec<TableRow>, String> {
     let mut rows = Vec::new();
     for batch in reader {
         let batch = batch.map_err(|e| e.to_string())?;
-        read_batch(&batch, &mut rows)?;
+        read_batch(&batch, uavs, &mut rows)?;
     }
     Ok(rows)
 }
@@ -211,7 +215,7 @@ fn column<'b, T: 'static>(batch: &'b RecordBatch, name: &str) -> Result<&'b T, S
         .ok_or_else(|| format!("column `{name}` has the wrong type"))
 }
 
-fn read_batch(batch: &RecordBatch, rows: &mut Vec<TableRow>) -> Result<(), String> {
+fn read_batch(batch: &RecordBatch, uavs: usize, rows: &mut Vec<TableRow>) -> Result<(), String> {
     let f64s = |names: Vec<String>| -> Result<Vec<&Float64Array>, String> {
         names
             .iter()
@@ -219,20 +223,21 @@ fn read_batch(batch: &RecordBatch, rows: &mut Vec<TableRow>) -> Result<(), Strin
             .collect()
     };
     let index = column::<UInt64Array>(batch, "index")?;
-    let pos = f64s(pos_columns(UAVS))?;
-    let kpi = f64s(kpi_columns(UAVS))?;
-    let m = f64s(m_columns(UAVS))?;
+    let pos = f64s(pos_columns(uavs))?;
+    let kpi = f64s(kpi_columns(uavs))?;
+    let m = f64s(m_columns())?;
     let reward = column::<Float64Array>(batch, "reward")?;
-    let donor: Vec<&UInt32Array> = donor_columns(UAVS)
+    let donor: Vec<&UInt32Array> = donor_columns(uavs)
         .iter()
         .map(|n| column::<UInt32Array>(batch, n))
         .collect::<Result<_, _>>()?;
     for i in 0..batch.num_rows() {
-        let v: [f64; VALUES] = std::array::from_fn(|c| kpi[c].value(i));
+        let v: Vec<f64> = kpi.iter().map(|c| c.value(i)).collect();
+        let d: Vec<u32> = donor.iter().map(|c| c.value(i)).collect();
         rows.push(TableRow {
             index: index.value(i) as usize,
-            pos: std::array::from_fn(|u| std::array::from_fn(|a| pos[3 * u + a].value(i))),
-            kpi: from_values(&v, std::array::from_fn(|u| donor[u].value(i))),
+            pos: PerUav::from_fn(uavs, |u| std::array::from_fn(|a| pos[3 * u + a].value(i))),
+            kpi: from_values(&v, &d),
             reward: reward.value(i),
             m: std::array::from_fn(|u| m[u].value(i)),
         });

@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::kpis::{ColumnBounds, RecordReader, RECORD};
+use super::kpis::{record_len, ColumnBounds, RecordReader};
 use super::sink::{hex, write_rows, HistogramSpec, Output};
 use super::{row_of, write_meta, FileMeta, Positions, References, TableJson, TableMeta};
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
-use crate::layout::UAVS;
+use crate::layout::MAX_UAVS;
 use crate::scenario::RewardWeights;
 
 /// What a shard file records; `kind` is always `SHARD_KIND`.
@@ -136,10 +136,13 @@ fn read_shard(json: &Path) -> Result<Shard> {
         return Err(Error::table(json, "not a skyhaul table shard"));
     }
     let bad = |p: String| Err(Error::table(json, p));
-    if meta.uavs != UAVS || meta.record_bytes != RECORD || !meta.bounds.well_formed() {
+    let uavs = meta.uavs;
+    let known = (1..=MAX_UAVS).contains(&uavs) && meta.positions.per_uav.len() == uavs;
+    if !known || meta.record_bytes != record_len(uavs) || !meta.bounds.well_formed(uavs) {
         return bad(format!(
-            "rows of {} UAVs, {} bytes each; this skyhaul reads {UAVS} UAVs, {RECORD} bytes",
-            meta.uavs, meta.record_bytes
+            "rows of {uavs} UAVs, {} bytes each; this skyhaul reads 1 to {MAX_UAVS} UAVs, {} bytes each for {uavs}",
+            meta.record_bytes,
+            record_len(uavs.min(MAX_UAVS))
         ));
     }
     if meta.shards == 0 || meta.shard >= meta.shards {
@@ -202,10 +205,11 @@ pub fn check_shard(
     let f = File::open(&path).map_err(|e| Error::io(what(), e))?;
     let rows = m.end - m.start;
     let len = f.metadata().map_err(|e| Error::io(what(), e))?.len();
-    if len != (rows * RECORD) as u64 {
+    let record = m.record_bytes;
+    if len != (rows * record) as u64 {
         return Err(Error::table(
             &path,
-            format!("{len} bytes, expected {rows} rows of {RECORD} bytes"),
+            format!("{len} bytes, expected {rows} rows of {record} bytes"),
         ));
     }
     let mut r = HashingReader {
@@ -328,17 +332,18 @@ impl ShardRows<'_> {
         let f = File::open(&path).map_err(|e| Error::io(what(), e))?;
         let rows = s.meta.end - s.meta.start;
         let len = f.metadata().map_err(|e| Error::io(what(), e))?.len();
-        if len != (rows * RECORD) as u64 {
+        let record = s.meta.record_bytes;
+        if len != (rows * record) as u64 {
             return Err(Error::table(
                 &path,
-                format!("{len} bytes, expected {rows} rows of {RECORD} bytes"),
+                format!("{len} bytes, expected {rows} rows of {record} bytes"),
             ));
         }
         let r = HashingReader {
             r: BufReader::with_capacity(1 << 20, f),
             hash: Sha256::new(),
         };
-        self.reader = Some(RecordReader::new(r, rows));
+        self.reader = Some(RecordReader::new(r, rows, s.meta.uavs));
         Ok(())
     }
 
@@ -451,7 +456,7 @@ pub fn merge(
 
 fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Result<TableJson> {
     let m0 = &list[0].meta;
-    let mut bounds = ColumnBounds::default();
+    let mut bounds = ColumnBounds::new(m0.uavs);
     for s in list {
         bounds.merge(&s.meta.bounds);
     }
@@ -460,7 +465,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         shards: list,
         at: 0,
         reader: None,
-        bounds: ColumnBounds::default(),
+        bounds: ColumnBounds::new(m0.uavs),
         recorded: bounds.clone(),
         index: 0,
         failed: false,
@@ -477,7 +482,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         bounds: &bounds,
         weights: w,
     };
-    let done = write_rows(out, phase, output, Some(hist), &mut rows)?;
+    let done = write_rows(out, phase, output, Some(hist), m0.uavs, &mut rows)?;
     let join = |f: &dyn Fn(&ShardMeta) -> &str| {
         let mut v: Vec<&str> = list.iter().map(|s| f(&s.meta)).collect();
         v.dedup();
@@ -508,7 +513,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         fallback: (!fallbacks.is_empty()).then(|| fallbacks.join("; ")),
         degenerate,
     };
-    let mut file = FileMeta::new(w, "shards");
+    let mut file = FileMeta::new(m0.uavs, w, "shards");
     file.data = Some(done.data);
     file.histograms = done.histograms;
     file.shards = Some(list.len());

@@ -11,12 +11,11 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::columns::{kpi_columns, m_columns, record};
-use super::kpis::{values, ColumnBounds};
+use super::kpis::{value_count, values, ColumnBounds};
 use super::parquet_file::ParquetSink;
 use super::{data_name, DataFile, Format, TableRow};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::layout::UAVS;
 use crate::scenario::RewardWeights;
 
 /// Tables of more placements than this are written as Parquet under `--format auto`: a CSV
@@ -92,24 +91,21 @@ impl Histogram {
 /// local metrics over [0, ω1 + ω2 + ω3] (eq. 9 of KPIs normalised to [0, 1]).
 fn histograms(bounds: &ColumnBounds, w: &RewardWeights) -> Vec<Histogram> {
     let top = w.drop + w.p5 + w.p50;
-    let mut h: Vec<Histogram> = kpi_columns(UAVS)
+    let uavs = (bounds.min.len() - value_count(0)) / 2;
+    let mut h: Vec<Histogram> = kpi_columns(uavs)
         .into_iter()
         .enumerate()
         .map(|(i, c)| Histogram::new(c, bounds.min[i], bounds.max[i]))
         .collect();
     h.push(Histogram::new("reward".into(), 0.0, top));
-    h.extend(
-        m_columns(UAVS)
-            .into_iter()
-            .map(|c| Histogram::new(c, 0.0, top)),
-    );
+    h.extend(m_columns().into_iter().map(|c| Histogram::new(c, 0.0, top)));
     h
 }
 
 fn add_to(h: &mut [Histogram], r: &TableRow) {
     let v = values(&r.kpi);
     let rest = std::iter::once(r.reward).chain(r.m);
-    for (h, x) in h.iter_mut().zip(v.into_iter().chain(rest)) {
+    for (h, x) in h.iter_mut().zip(v.iter().copied().chain(rest)) {
         h.add(x);
     }
 }
@@ -131,14 +127,14 @@ enum RowWriter<'w> {
 }
 
 impl<'w> RowWriter<'w> {
-    fn new(format: Format, w: &'w mut dyn Write) -> std::io::Result<Self> {
+    fn new(format: Format, uavs: usize, w: &'w mut dyn Write) -> std::io::Result<Self> {
         Ok(match format {
             Format::Csv => {
                 let mut c = csv::Writer::from_writer(w);
-                c.write_record(super::columns::header())?;
+                c.write_record(super::columns::header_for(uavs))?;
                 RowWriter::Csv(c)
             }
-            Format::Parquet => RowWriter::Parquet(ParquetSink::new(w)?),
+            Format::Parquet => RowWriter::Parquet(ParquetSink::new(w, uavs)?),
         })
     }
 
@@ -248,6 +244,7 @@ pub fn write_rows(
     phase: usize,
     out: Output,
     hist: Option<HistogramSpec>,
+    uavs: usize,
     rows: &mut dyn Iterator<Item = Result<TableRow>>,
 ) -> Result<Written> {
     let name = data_name(phase, out);
@@ -261,7 +258,7 @@ pub fn write_rows(
     };
     let ((count, histograms), sha256) = match out {
         Output::Full(format) => write_hashed(&path, |w| {
-            let mut rw = RowWriter::new(format, w).map_err(io)?;
+            let mut rw = RowWriter::new(format, uavs, w).map_err(io)?;
             let mut n = 0;
             for r in rows {
                 let r = r?;
@@ -288,7 +285,7 @@ pub fn write_rows(
             // Ascending `Reverse` order is descending rank: best first.
             let best: Vec<TableRow> = heap.into_sorted_vec().into_iter().map(|r| r.0 .0).collect();
             write_hashed(&path, |w| {
-                let mut rw = RowWriter::new(format, w).map_err(io)?;
+                let mut rw = RowWriter::new(format, uavs, w).map_err(io)?;
                 for r in &best {
                     rw.push(r).map_err(io)?;
                 }

@@ -11,7 +11,7 @@ use crate::reward::{rewards, Normalisation};
 use super::columns::kpi_columns;
 use super::kpis::{values, ColumnBounds};
 use super::{DataFile, FileMeta, TableMeta, TableRow};
-use crate::layout::UAVS;
+use crate::layout::REGIONS;
 use crate::scenario::RewardWeights;
 
 /// Checks the values of one group's six KPIs: drop rates in [0, 1], throughputs ≥ 0 and
@@ -42,9 +42,9 @@ pub fn check_kpis(k: &PlacementKpis) -> Result<(), String> {
     for (r, g) in k.region.iter().enumerate() {
         check_group(g, &format!("r{}_", r + 1))?;
     }
-    let names = kpi_columns(UAVS);
+    let names = kpi_columns(k.donor.len());
     let v = values(k);
-    for (i, x) in v.iter().enumerate().skip(6 * (1 + UAVS)) {
+    for (i, x) in v.iter().enumerate().skip(6 * (1 + REGIONS)) {
         if !(x.is_finite() && *x >= 0.0) {
             return Err(format!(
                 "`{}` holds {x:?}, expected a finite rate ≥ 0 Mbps",
@@ -119,6 +119,13 @@ pub fn check_table(
     }
     for (i, r) in rows.iter().enumerate() {
         let at = || format!("row {} (placement {})", i + 1, r.index);
+        if r.pos.len() != file.uavs || r.kpi.donor.len() != file.uavs {
+            return Err(format!(
+                "{}: not {} UAVs, as the JSON records",
+                at(),
+                file.uavs
+            ));
+        }
         if full && r.index != i {
             return Err(format!("row {} has index {}, expected {i}", i + 1, r.index));
         }
@@ -134,7 +141,7 @@ pub fn check_table(
     check_references(meta)?;
     check_opt(meta, rows, full)?;
     if full {
-        let mut b = ColumnBounds::default();
+        let mut b = ColumnBounds::new(file.uavs);
         let kpis: Vec<PlacementKpis> = rows.iter().map(|r| r.kpi).collect();
         b.update(&kpis);
         if b.normalisation() != *norm {

@@ -2,7 +2,7 @@
 //! tables: no MC user, a drop threshold no one reaches, the paper's users on a small grid.
 use skyhaul::backend::cpu::CpuEvaluator;
 use skyhaul::degenerate::{degeneracy, Degeneracy};
-use skyhaul::layout::UAVS;
+use skyhaul::layout::REGIONS;
 use skyhaul::oracle::build_phase;
 use skyhaul::scenario::RewardWeights;
 use skyhaul::scenario::Scenario;
@@ -16,7 +16,7 @@ fn table(toml: &str) -> (Scenario, PhaseTable) {
 
 /// The definitions on the rows themselves: R the same everywhere, every MC user dropped
 /// in DL everywhere, M_r the same everywhere.
-fn by_rows(t: &PhaseTable) -> (bool, bool, [bool; UAVS]) {
+fn by_rows(t: &PhaseTable) -> (bool, bool, [bool; REGIONS]) {
     let same =
         |f: &dyn Fn(&skyhaul::table::TableRow) -> f64| t.rows.iter().all(|r| f(r) == f(&t.rows[0]));
     (

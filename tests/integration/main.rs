@@ -14,3 +14,4 @@ mod ranges;
 mod readme;
 mod reproduce;
 mod tables;
+mod uavs;

@@ -257,6 +257,12 @@ fn inside_value(r: &Range) -> f64 {
     }
 }
 
+/// The path a file writes for key `path`: the grid keys of every UAV (`candidates.uavN.*`)
+/// as UAV2's.
+fn concrete(path: &str) -> String {
+    path.replace("candidates.uavN.", "candidates.uav2.")
+}
+
 /// `value` under `path` as a TOML document: `[section]` then `key = value`.
 fn document(path: &str, value: &str) -> String {
     match path.rsplit_once('.') {
@@ -274,12 +280,13 @@ proptest! {
         step in prop_oneof![1e-9f64..1e-3, 1e-3f64..10.0, 10.0f64..1e12],
     ) {
         let k = all_keys()[key];
-        let toml = document(k.path, &invalid_value(&k, how, step));
+        let path = concrete(k.path);
+        let toml = document(&path, &invalid_value(&k, how, step));
         match Scenario::from_toml(&toml) {
             Ok(_) => panic!("accepted: {toml}"),
             Err(e) => {
                 let e = e.to_string();
-                prop_assert!(e.contains(k.path), "{toml}: error does not name {}: {e}", k.path);
+                prop_assert!(e.contains(&path), "{toml}: error does not name {path}: {e}");
             }
         }
     }
@@ -310,10 +317,11 @@ fn every_key_has_an_invalid_value_the_generator_can_make() {
     // The property above covers every key only if every key has values to refuse: each
     // kind of key, pushed out in each way, is refused here once.
     for k in all_keys() {
+        let path = concrete(k.path);
         for how in 0..8u8 {
-            let toml = document(k.path, &invalid_value(&k, how, 2.5));
+            let toml = document(&path, &invalid_value(&k, how, 2.5));
             let e = Scenario::from_toml(&toml).expect_err(&toml).to_string();
-            assert!(e.contains(k.path), "{toml}: {e}");
+            assert!(e.contains(&path), "{toml}: {e}");
         }
     }
 }

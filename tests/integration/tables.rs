@@ -291,7 +291,7 @@ fn parquet_holds_the_csv_values_in_typed_columns() {
         .schema()
         .clone();
     let names: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
-    assert_eq!(names, table::header());
+    assert_eq!(names, table::header_for(3));
     for f in schema.fields() {
         let want = match f.name().as_str() {
             "index" => "UInt64",
@@ -326,7 +326,7 @@ fn top_k_is_the_k_best_rows_and_its_histograms_count_every_row() {
     );
     // Each histogram, binned again by hand from the full table.
     let h = j.file.histograms.unwrap();
-    let header = table::header();
+    let header = table::header_for(3);
     let col = |r: &TableRow, name: &str| -> f64 {
         let rec = table::columns::record(r);
         rec[header.iter().position(|h| h == name).unwrap()]
@@ -379,7 +379,10 @@ fn with_reward(d: &Path, v: &str) {
     let p = d.join("tables/phase0.csv");
     let text = String::from_utf8(read(&p)).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let at = table::header().iter().position(|h| h == "reward").unwrap();
+    let at = table::header_for(3)
+        .iter()
+        .position(|h| h == "reward")
+        .unwrap();
     let mut f: Vec<String> = lines[6].split(',').map(String::from).collect();
     f[at] = v.into();
     lines[6] = f.join(",");

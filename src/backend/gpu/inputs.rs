@@ -9,7 +9,7 @@ use bytemuck::Zeroable;
 use super::shaders;
 use super::types::{GpuCand, GpuCandUser, GpuPair, GpuUser, Params, MACRO_ROWS};
 use crate::error::{Error, Result};
-use crate::layout::{MAX_MACRO, SECTORS, UAVS};
+use crate::layout::{MAX_MACRO, SECTORS};
 use crate::phase::cand_sums::{takes_by, CandidateSums};
 use crate::phase::gains::{PhaseGains, MACRO_ROW};
 use crate::phase::Phase;
@@ -219,7 +219,7 @@ fn gpu_pairs(
 ) -> (Vec<GpuPair>, Vec<u32>) {
     let nk = g.n_cand;
     let uav: Vec<usize> = (0..nk)
-        .map(|k| (0..UAVS).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
+        .map(|k| (0..p.uavs()).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
         .collect();
     let mut position = vec![0u32; g.n_users];
     for (i, &u) in order.users.iter().enumerate() {

@@ -13,6 +13,7 @@ use std::ops::Range;
 use super::{Evaluator, PhaseEvaluator};
 use crate::error::{Error, Result};
 use crate::kpi::{Kpis, PlacementKpis};
+use crate::layout::PerUav;
 use crate::phase::Phase;
 use crate::placement::Placements;
 use crate::scenario::Scenario;
@@ -241,9 +242,9 @@ fn to_kpis(k: &GpuKpis) -> PlacementKpis {
     PlacementKpis {
         mc: kpis(&k.mc),
         region: std::array::from_fn(|r| kpis(&k.region[r])),
-        bh_dl: k.bh_dl.map(f64::from),
-        bh_ul: k.bh_ul.map(f64::from),
-        donor: k.donor,
+        bh_dl: PerUav::from_slice(&k.bh_dl.map(f64::from)),
+        bh_ul: PerUav::from_slice(&k.bh_ul.map(f64::from)),
+        donor: PerUav::from_slice(&k.donor),
         mean_dl_all: k.mean_dl_all as f64,
         mean_ul_all: k.mean_ul_all as f64,
     }
@@ -265,6 +266,13 @@ impl Evaluator for GpuEvaluator {
         ph: &'a Phase,
         p: &'a Placements,
     ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
+        if p.uavs() != types::GPU_UAVS {
+            return Err(Error::Gpu(format!(
+                "the GPU kernel evaluates {} UAVs, the scenario has {}; use --backend cpu",
+                types::GPU_UAVS,
+                p.uavs()
+            )));
+        }
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
         let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;

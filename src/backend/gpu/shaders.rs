@@ -8,9 +8,10 @@
 
 use std::fmt::Write;
 
+use super::types::GPU_UAVS;
 use super::types::{KPIS, MACRO_ROWS};
 use crate::kpi::DROPPED;
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, SECTORS};
 use crate::propagation::{LOS_DISTANCE_M, MIN_D3D_M, SPEED_OF_LIGHT, UMA_MIN_D2D_M};
 
 pub const TYPES: &str = include_str!("../../../shaders/types.wgsl");
@@ -67,8 +68,8 @@ pub const PROFILE_38901: u32 = 1;
 /// The u32 constants every module starts with: (WGSL name, value).
 pub const U32_CONSTANTS: [(&str, usize); 10] = [
     ("SECTORS", SECTORS),
-    ("UAVS", UAVS),
-    ("UAV_CELLS", UAV_CELLS),
+    ("UAVS", GPU_UAVS),
+    ("UAV_CELLS", GPU_UAVS * SECTORS),
     ("MAX_MACRO", MAX_MACRO),
     // vec4 rows of a user's gains to the macro cells (`PhaseGains::g_um`, MACRO_ROW wide)
     // and of the per-macro-cell rows of `Params` and `GpuCand`.

@@ -8,7 +8,11 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::kpi::Kpis;
-use crate::layout::UAVS;
+use crate::layout::REGIONS;
+
+/// The kernel's UAV count: it evaluates the paper's three UAVs (`GpuEvaluator::prepare`
+/// refuses other counts).
+pub const GPU_UAVS: usize = crate::layout::PAPER_UAVS;
 use crate::phase::gains::MACRO_ROW;
 
 /// vec4 rows of the per-macro-cell arrays (`MACRO_ROW` lanes, MAX_MACRO of them used).
@@ -140,10 +144,10 @@ pub struct GpuPair {
 pub struct GpuKpis {
     pub mc: [f32; KPIS],
     /// One MC region per UAV.
-    pub region: [[f32; KPIS]; UAVS],
-    pub bh_dl: [f32; UAVS],
-    pub bh_ul: [f32; UAVS],
-    pub donor: [u32; UAVS],
+    pub region: [[f32; KPIS]; REGIONS],
+    pub bh_dl: [f32; GPU_UAVS],
+    pub bh_ul: [f32; GPU_UAVS],
+    pub donor: [u32; GPU_UAVS],
     pub mean_dl_all: f32,
     pub mean_ul_all: f32,
     /// 1 when every loop of the invocation ran to its end.

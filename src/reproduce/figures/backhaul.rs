@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 
 use super::output::{Csv, FigureOutput};
 use crate::error::Result;
-use crate::layout::UAVS;
+// The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
+use crate::layout::PAPER_UAVS as UAVS;
 use crate::placement::Placements;
 use crate::plots::backhaul::{BackhaulPoint, BackhaulRange};
 use crate::reproduce::context::Context;

@@ -3,7 +3,7 @@
 
 use super::output::{Csv, FigureOutput};
 use crate::error::Result;
-use crate::layout::{ground_points, site_positions, SECTORS, UAVS};
+use crate::layout::{ground_points, site_positions, PAPER_UAVS as UAVS, SECTORS};
 use crate::mobility::phase_users;
 use crate::plots::map::{MapData, UserKind};
 use crate::reproduce::context::Context;
@@ -63,7 +63,7 @@ pub fn map_at(s: &Scenario, phase: usize, row: &TableRow, title: String) -> MapD
         candidates: std::array::from_fn(|m| {
             ground_points(s, m).iter().map(|g| [g.2.x, g.2.y]).collect()
         }),
-        opt: row.pos,
+        opt: std::array::from_fn(|m| row.pos[m]),
         donors,
         title,
     }

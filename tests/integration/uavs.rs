@@ -1,0 +1,433 @@
+//! Any number of UAVs (1..=8): placements of K UAVs evaluated by `link::evaluate` and by a
+//! `Sweep` against one placement evaluated straight from SPEC.md 6-8 (`by_definition`), every
+//! sum taken user by user from the phase's gain matrices with none of `link`'s shortcuts.
+
+use skyhaul::backend::cpu::global_candidates;
+use skyhaul::kpi::{Kpis, PlacementKpis};
+use skyhaul::link::{evaluate, Scratch, Sweep};
+use skyhaul::mobility::phase_users;
+use skyhaul::phase::gains::PhaseGains;
+use skyhaul::phase::Phase;
+use skyhaul::placement::Placements;
+use skyhaul::Scenario;
+
+/// Four UAVs, one per quadrant of the MC area, two or three candidates each (a few of them
+/// close enough that three or four UAVs compete for the same users), 80 users.
+pub const FOUR: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
+    [candidates]\nuavs = 4\nz_m = [10.0, 20.0]\n\
+    uav1 = { x_m = [171.0, 257.0], y_m = [-171.0] }\n\
+    uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
+    uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
+    uav4 = { x_m = [85.0, 171.0], y_m = [171.0] }\n";
+
+/// A UAV's serving cell in the definitions: a macro index, or (UAV, sector).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cell {
+    Macro(usize),
+    Uav(usize, usize),
+}
+
+/// Serving cell, UL power [mW] and gain of user u: the best macro, unless a UAV sector's
+/// biased RSRP is strictly higher (the first such UAV on ties), SPEC.md 6.
+fn attach(g: &PhaseGains, cand: &[usize], u: usize) -> (Cell, f64, f64) {
+    let n = g.n_users;
+    let b = g.best_macro[u] as usize;
+    let (mut best, mut on) = (
+        g.rsrp_macro_mw[u],
+        (Cell::Macro(b), g.p_ul_macro_mw[u], g.g_mu(b, u)),
+    );
+    for (m, &k) in cand.iter().enumerate() {
+        let ku = k * n + u;
+        if g.rsrp_uav_mw[ku] > best {
+            best = g.rsrp_uav_mw[ku];
+            let s = g.best_sector[ku] as usize;
+            on = (Cell::Uav(m, s), g.p_ul_uav_mw[ku], g.g_au(k, s, u));
+        }
+    }
+    on
+}
+
+/// numpy's default percentile (linear between ranks) of `v`; 0 when empty.
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let r = p / 100.0 * (v.len() - 1) as f64;
+    let (lo, hi) = (r.floor() as usize, r.ceil() as usize);
+    v[lo] + (v[hi] - v[lo]) * (r - lo as f64)
+}
+
+/// The six KPIs of a group of users from their DL and UL rates (None = dropped).
+fn group_kpis(users: &[usize], dl: &[Option<f64>], ul: &[Option<f64>]) -> Kpis {
+    let served = |r: &[Option<f64>]| -> Vec<f64> { users.iter().filter_map(|&u| r[u]).collect() };
+    let drop = |s: usize| (users.len() - s) as f64 / users.len().max(1) as f64;
+    let (mut sd, mut su) = (served(dl), served(ul));
+    Kpis {
+        drop_dl: drop(sd.len()),
+        drop_ul: drop(su.len()),
+        dl_p5: percentile(&mut sd, 5.0),
+        ul_p5: percentile(&mut su, 5.0),
+        dl_p50: percentile(&mut sd, 50.0),
+        ul_p50: percentile(&mut su, 50.0),
+    }
+}
+
+/// One placement from the definitions (SPEC.md 6-8): the KPIs, and the backhaul rates and
+/// donors per UAV.
+fn by_definition(g: &PhaseGains, cand: &[usize]) -> PlacementKpis {
+    let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
+    let on: Vec<(Cell, f64, f64)> = (0..n).map(|u| attach(g, cand, u)).collect();
+    let count = |c: Cell| on.iter().filter(|o| o.0 == c).count() as f64;
+    let n_macro: Vec<f64> = (0..nc).map(|c| count(Cell::Macro(c))).collect();
+    let b: Vec<f64> = (0..cand.len())
+        .map(|m| (0..3).map(|s| count(Cell::Uav(m, s))).sum())
+        .collect();
+    let donor = |m: usize| g.donor[cand[m]] as usize;
+    let b_donor: Vec<f64> = (0..nc)
+        .map(|d| {
+            (0..cand.len())
+                .filter(|&m| donor(m) == d)
+                .map(|m| b[m])
+                .sum()
+        })
+        .collect();
+    let on_bh = |c: usize| n_macro[c] + b_donor[c] > 0.0;
+    let uav_on = |m: usize, s: usize| count(Cell::Uav(m, s)) > 0.0;
+    let p = kc.p_macro_mw;
+    // UL1 at macro c: users of other macro cells, and the backhaul of the UAVs with users
+    // whose donor is another cell.
+    let i1 = |c: usize| -> f64 {
+        let users: f64 = (0..n)
+            .filter(|&u| matches!(on[u].0, Cell::Macro(x) if x != c))
+            .map(|u| on[u].1 * g.g_mu(c, u))
+            .sum();
+        let bh: f64 = (0..cand.len())
+            .filter(|&m| b[m] > 0.0 && donor(m) != c)
+            .map(|m| g.p_bh_ul_mw[cand[m]] * g.g_bh(cand[m], c))
+            .sum();
+        users + bh
+    };
+    // UL2 at a cell: every user outside it, at its power, through `gain`.
+    let i2 = |cell: Cell, gain: &dyn Fn(usize) -> f64| -> f64 {
+        (0..n)
+            .filter(|&u| on[u].0 != cell)
+            .map(|u| on[u].1 * gain(u))
+            .sum()
+    };
+    // DL2 at user u from every transmitting cell but `own`: the macro cells with users and
+    // the UAV sectors with users.
+    let dl2_i = |u: usize, own: Cell| -> f64 {
+        let macros: f64 = (0..nc)
+            .filter(|&c| n_macro[c] > 0.0 && own != Cell::Macro(c))
+            .map(|c| p * g.g_mu(c, u))
+            .sum();
+        let uavs: f64 = (0..cand.len())
+            .flat_map(|m| (0..3).map(move |s| (m, s)))
+            .filter(|&(m, s)| uav_on(m, s) && own != Cell::Uav(m, s))
+            .map(|(m, s)| kc.p_uav_mw * g.g_au(cand[m], s, u))
+            .sum();
+        macros + uavs
+    };
+    let w = kc.bandwidth_hz;
+    let se = |x: f64| (1.0 + x).log2();
+    // Backhaul (SINR, rate) DL and UL of each UAV; zero for a UAV without users.
+    let bh: Vec<[f64; 4]> = (0..cand.len())
+        .map(|m| {
+            if b[m] == 0.0 {
+                return [0.0; 4];
+            }
+            let (k, d) = (cand[m], donor(m));
+            let i: f64 = (0..nc)
+                .filter(|&j| j != d && on_bh(j))
+                .map(|j| p * g.g_bh(k, j))
+                .sum();
+            let dl = p * g.g_bh(k, d) / (i + kc.noise_mw);
+            let share = b[m] / (n_macro[d] + b_donor[d]);
+            let ul = g.p_bh_ul_mw[k] * g.g_bh(k, d) / (share * (i1(d) + kc.noise_mw));
+            [
+                dl,
+                kc.tdd[0] * w * share * se(dl),
+                ul,
+                kc.tdd[2] * w * share * se(ul),
+            ]
+        })
+        .collect();
+    let ok = |x: f64| x >= kc.drop_sinr;
+    let mut dl = vec![None; n];
+    let mut ul = vec![None; n];
+    for u in 0..n {
+        let (cell, pu, gain) = on[u];
+        match cell {
+            Cell::Macro(c) => {
+                let dl1_i: f64 = (0..nc)
+                    .filter(|&j| j != c && on_bh(j))
+                    .map(|j| p * g.g_mu(j, u))
+                    .sum();
+                let s = p * gain;
+                let (d1, d2) = (
+                    s / (dl1_i + kc.noise_mw),
+                    s / (dl2_i(u, cell) + kc.noise_mw),
+                );
+                let (sh_bh, sh_acc) = (1.0 / (n_macro[c] + b_donor[c]), 1.0 / n_macro[c]);
+                let u1 = pu * gain / (sh_bh * (i1(c) + kc.noise_mw));
+                let u2 = pu * gain / (sh_acc * (i2(cell, &|v| g.g_mu(c, v)) + kc.noise_mw));
+                let rate = |a: f64, b: f64, f: [f64; 2]| {
+                    w / 1e6 * (f[0] * sh_bh * se(a) + f[1] * sh_acc * se(b))
+                };
+                dl[u] = (ok(d1) && ok(d2)).then(|| rate(d1, d2, [kc.tdd[0], kc.tdd[1]]));
+                ul[u] = (ok(u1) && ok(u2)).then(|| rate(u1, u2, [kc.tdd[2], kc.tdd[3]]));
+            }
+            Cell::Uav(m, s) => {
+                let k = cand[m];
+                let share = 1.0 / count(cell);
+                let d2 = kc.p_uav_mw * gain / (dl2_i(u, cell) + kc.noise_mw);
+                let u2 = pu * gain / (share * (i2(cell, &|v| g.g_au(k, s, v)) + kc.noise_mw));
+                let access = |x: f64, f: f64| f * w / 1e6 * share * se(x);
+                let [bd, rd, bu, ru] = bh[m];
+                dl[u] = (ok(d2) && ok(bd)).then(|| access(d2, kc.tdd[1]).min(rd / 1e6 / b[m]));
+                ul[u] = (ok(u2) && ok(bu)).then(|| access(u2, kc.tdd[3]).min(ru / 1e6 / b[m]));
+            }
+        }
+    }
+    let mc: Vec<usize> = (0..n).filter(|&u| g.region[u] > 0).collect();
+    let region = |r: u32| -> Vec<usize> { (0..n).filter(|&u| g.region[u] == r).collect() };
+    let mean = |v: &[Option<f64>]| v.iter().flatten().sum::<f64>() / n as f64;
+    PlacementKpis {
+        mc: group_kpis(&mc, &dl, &ul),
+        region: [1, 2, 3].map(|r| group_kpis(&region(r), &dl, &ul)),
+        bh_dl: skyhaul::layout::PerUav::from_fn(cand.len(), |m| bh[m][1] / 1e6),
+        bh_ul: skyhaul::layout::PerUav::from_fn(cand.len(), |m| bh[m][3] / 1e6),
+        donor: skyhaul::layout::PerUav::from_fn(cand.len(), |m| g.macro_ids[donor(m)]),
+        mean_dl_all: mean(&dl),
+        mean_ul_all: mean(&ul),
+    }
+}
+
+/// Every f64 of `a` within 1e-9 (relative, or absolute near 0) of `b`'s, the donors equal.
+fn assert_close(a: &PlacementKpis, b: &PlacementKpis, at: &str) {
+    let va = skyhaul::table::kpis::values(a);
+    let vb = skyhaul::table::kpis::values(b);
+    assert_eq!(va.len(), vb.len(), "{at}");
+    for (i, (x, y)) in va.iter().zip(vb.iter()).enumerate() {
+        let tol = 1e-9 * x.abs().max(y.abs()).max(1.0);
+        assert!(
+            (x - y).abs() <= tol,
+            "{at}: value {i}: {x} against {y}\n{a:?}\n{b:?}"
+        );
+    }
+    assert_eq!(a.donor, b.donor, "{at}");
+}
+
+/// Every placement of phase `p` of `toml`: `evaluate` and a `Sweep` against the definitions.
+/// Returns the placement count and how many placements have users that three or more of
+/// their UAVs can take (what the candidate sums' overlap lists are hardest on).
+fn check_against_definitions(toml: &str, p: usize) -> (usize, usize) {
+    let s = Scenario::from_toml(toml).unwrap();
+    let pl = Placements::new(&s);
+    let ph = Phase::new(&s, p, &phase_users(&s, p), false, Some(&pl));
+    let g = &ph.gains;
+    let mut sweep = Sweep::new(&ph);
+    let mut crowded = 0;
+    for i in 0..pl.len() {
+        let cand = global_candidates(&pl, i);
+        let want = by_definition(g, &cand);
+        let at = format!("{} UAVs, placement {i}", cand.len());
+        assert_close(&evaluate(&ph, &cand, &mut Scratch::default()), &want, &at);
+        assert_close(&sweep.evaluate(&cand), &want, &format!("{at} (sweep)"));
+        let takers = |u: usize| {
+            cand.iter()
+                .filter(|&&k| g.rsrp_uav_mw[k * g.n_users + u] > g.rsrp_macro_mw[u])
+                .count()
+        };
+        crowded += (0..g.n_users).any(|u| takers(u) >= 3) as usize;
+    }
+    (pl.len(), crowded)
+}
+
+#[test]
+fn four_uavs_match_the_definitions_placement_by_placement() {
+    let (n, crowded) = check_against_definitions(FOUR, 0);
+    // 2·2 · 1·2 · 1·2 · 2·2 candidates.
+    assert_eq!(n, 4 * 2 * 2 * 4);
+    assert!(crowded > 0, "no user three of the four UAVs can take");
+}
+
+#[test]
+fn one_and_two_uavs_match_the_definitions() {
+    let one = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n[candidates]\nuavs = 1\n";
+    let two = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n[candidates]\nuavs = 2\n\
+        uav1 = { x_m = [85.0, 257.0], y_m = [-171.0, 0.0] }\n\
+        uav2 = { x_m = [-85.0, 85.0], y_m = [-171.0] }\n";
+    // UAV1's 13 ground points of the paper's grid at two heights.
+    assert_eq!(check_against_definitions(one, 1).0, 26);
+    assert_eq!(check_against_definitions(two, 0).0, 8 * 4);
+}
+
+#[test]
+fn the_paper_scenario_matches_the_definitions_on_a_sample() {
+    // The three-UAV path the paper's tables come from, against the same definitions.
+    let s = Scenario::paper();
+    let pl = Placements::new(&s);
+    let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&pl));
+    for i in (0..pl.len()).step_by(997) {
+        let cand = global_candidates(&pl, i);
+        let want = by_definition(&ph.gains, &cand);
+        assert_close(
+            &evaluate(&ph, &cand, &mut Scratch::default()),
+            &want,
+            &format!("placement {i}"),
+        );
+    }
+}
+
+#[test]
+fn the_index_is_mixed_radix_with_the_last_uav_fastest() {
+    let s = Scenario::from_toml(FOUR).unwrap();
+    let pl = Placements::new(&s);
+    let n = pl.counts();
+    assert_eq!(n, [4, 2, 2, 4]);
+    for i in 0..pl.len() {
+        let c = pl.decode(i);
+        assert_eq!(((c[0] * n[1] + c[1]) * n[2] + c[2]) * n[3] + c[3], i);
+        assert_eq!(pl.index(c), i);
+    }
+}
+
+/// `FOUR` with two phases, for the binary.
+fn four_file(dir: &std::path::Path) -> std::path::PathBuf {
+    let p = dir.join("four.toml");
+    std::fs::write(&p, format!("[phases]\ncount = 2\n{FOUR}")).unwrap();
+    p
+}
+
+fn ok(out: &std::process::Output) -> String {
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    text(&out.stdout)
+}
+
+#[test]
+fn a_four_uav_table_has_four_uavs_columns_and_reads_back_in_every_form() {
+    use crate::cli::skyhaul;
+    let t = tempfile::tempdir().unwrap();
+    let sc = four_file(t.path());
+    let sc = sc.to_str().unwrap();
+    ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            sc,
+            "--all-phases",
+            "--backend",
+            "cpu",
+            "--out",
+            "csv",
+        ],
+        t.path(),
+    ));
+    let csv = std::fs::read_to_string(t.path().join("csv/phase0.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for c in [
+        "uav4_x",
+        "uav4_z",
+        "bh_dl_4",
+        "bh_ul_4",
+        "donor_4",
+        "r3_ul_p50",
+        "m3",
+    ] {
+        assert!(header.contains(&c), "no column {c}: {header:?}");
+    }
+    assert!(!header
+        .iter()
+        .any(|c| c.starts_with("uav5") || *c == "m4" || c.starts_with("r4_")));
+    assert_eq!(csv.lines().count(), 1 + 64);
+    let s = Scenario::from_toml(&std::fs::read_to_string(sc).unwrap()).unwrap();
+    let back =
+        skyhaul::table::PhaseTable::read(&t.path().join("csv"), 0, Some(&s.model_hash())).unwrap();
+    assert_eq!((back.uavs(), back.rows.len()), (4, 64));
+    // The same rows as Parquet, and through four shards and a merge.
+    ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            sc,
+            "--all-phases",
+            "--backend",
+            "cpu",
+            "--format",
+            "parquet",
+            "--out",
+            "pq",
+        ],
+        t.path(),
+    ));
+    let pq = skyhaul::table::PhaseTable::read(&t.path().join("pq"), 0, None).unwrap();
+    assert_eq!(pq.rows, back.rows);
+    for i in 0..4 {
+        let shard = format!("{i}/4");
+        ok(&skyhaul(
+            &[
+                "table",
+                "--scenario",
+                sc,
+                "--all-phases",
+                "--backend",
+                "cpu",
+                "--shard",
+                &shard,
+                "--out",
+                "shards",
+            ],
+            t.path(),
+        ));
+    }
+    ok(&skyhaul(&["merge", "shards", "--out", "merged"], t.path()));
+    let merged = std::fs::read(t.path().join("merged/phase1.csv")).unwrap();
+    assert_eq!(
+        merged,
+        std::fs::read(t.path().join("csv/phase1.csv")).unwrap()
+    );
+    // The learners are for three UAVs: refused with the reason, exit 1.
+    let train = skyhaul(
+        &[
+            "train",
+            "--scenario",
+            sc,
+            "--tables",
+            "csv",
+            "--seeds",
+            "1",
+            "--method",
+            "irl",
+            "--out",
+            "runs",
+        ],
+        t.path(),
+    );
+    let err = String::from_utf8_lossy(&train.stderr);
+    assert_eq!(train.status.code(), Some(1), "{err}");
+    assert!(err.contains("3 UAVs") && err.contains('4'), "{err}");
+}
+
+#[test]
+fn a_uav_count_outside_one_to_eight_exits_1_naming_the_field_and_range() {
+    let t = tempfile::tempdir().unwrap();
+    for count in ["0", "9"] {
+        let p = t.path().join(format!("k{count}.toml"));
+        std::fs::write(&p, format!("[candidates]\nuavs = {count}\n")).unwrap();
+        let out = crate::cli::skyhaul(&["scenario", "check", p.to_str().unwrap()], t.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("candidates.uavs") && err.contains("[1, 8]"),
+            "{err}"
+        );
+    }
+}
