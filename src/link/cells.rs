@@ -5,13 +5,14 @@
 use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::phase::gains::PhaseGains;
 
-/// Users per cell (SPEC.md 6-7), counted at attachment (before drops).
+/// Users per cell (SPEC.md 6-7), counted at attachment (before drops), for up to `J` UAV
+/// cells (`UAV_CELLS`, or the paper's 9 on the three-UAV path, `link::evaluate`).
 #[derive(Debug, Clone, Copy)]
-pub struct Load {
+pub struct Load<const J: usize = UAV_CELLS> {
     /// n(c) of each macro cell.
     pub n_macro: [u32; MAX_MACRO],
     /// n(m, s) of each UAV sector.
-    pub n_uav: [u32; UAV_CELLS],
+    pub n_uav: [u32; J],
     /// Users attached to each UAV, all sectors (b_m).
     pub b: [u32; MAX_UAVS],
     /// b(d): users attached to the UAVs whose donor is macro d.
@@ -20,10 +21,10 @@ pub struct Load {
     /// access slots, 1/n(c); a UAV user's, 1/n(m, s) (SPEC.md 7). Once per cell, not per user.
     pub share_bh: [f64; MAX_MACRO],
     pub share_acc: [f64; MAX_MACRO],
-    pub share_uav: [f64; UAV_CELLS],
+    pub share_uav: [f64; J],
 }
 
-impl Load {
+impl<const J: usize> Load<J> {
     /// A macro cell transmits in the access slots iff it has users (SPEC.md 6).
     #[inline]
     pub fn active_access(&self, c: usize) -> bool {
@@ -40,14 +41,19 @@ impl Load {
 /// Cell loads from the association (`cell`, and `uav_users` its users on UAV cells), with
 /// each UAV's users booked on its donor: the phase's macro loads, less the UAV users.
 #[inline(always)]
-pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32], uav_users: &[u32]) -> Load {
+pub fn cell_load<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    cell: &[u32],
+    uav_users: &[u32],
+) -> Load<J> {
     let nc = g.n_macro();
     let mut l = empty_load();
     l.n_macro[..nc].copy_from_slice(&g.n_best_macro);
     for &u in uav_users {
         let u = u as usize;
         l.n_macro[(g.best_macro[u] as usize).min(MAX_MACRO - 1)] -= 1;
-        l.n_uav[(cell[u] as usize - nc).min(UAV_CELLS - 1)] += 1;
+        l.n_uav[(cell[u] as usize - nc).min(J - 1)] += 1;
     }
     book_on_donors(g, cand, &mut l);
     l
@@ -55,7 +61,7 @@ pub fn cell_load(g: &PhaseGains, cand: &[usize], cell: &[u32], uav_users: &[u32]
 
 /// `Load` from its cell counts: each UAV's users booked on its donor, and the shares.
 #[inline(always)]
-pub(super) fn book_on_donors(g: &PhaseGains, cand: &[usize], l: &mut Load) {
+pub(super) fn book_on_donors<const J: usize>(g: &PhaseGains, cand: &[usize], l: &mut Load<J>) {
     for (m, &k) in cand.iter().enumerate() {
         l.b[m] = l.n_uav[SECTORS * m..SECTORS * (m + 1)].iter().sum();
         l.b_donor[g.donor[k] as usize] += l.b[m];
@@ -65,30 +71,30 @@ pub(super) fn book_on_donors(g: &PhaseGains, cand: &[usize], l: &mut Load) {
         l.share_bh[c] = inv(l.n_macro[c] + l.b_donor[c]);
         l.share_acc[c] = inv(l.n_macro[c]);
     }
-    // The cells of absent UAVs keep share 0.
-    for j in 0..SECTORS * cand.len() {
+    // Every cell, those of absent UAVs too (no users, share 0): a fixed trip count.
+    for j in 0..J {
         l.share_uav[j] = inv(l.n_uav[j]);
     }
 }
 
 /// A `Load` with no user counted anywhere.
 #[inline]
-pub(super) fn empty_load() -> Load {
+pub(super) fn empty_load<const J: usize>() -> Load<J> {
     Load {
         n_macro: [0; MAX_MACRO],
-        n_uav: [0; UAV_CELLS],
+        n_uav: [0; J],
         b: [0; MAX_UAVS],
         b_donor: [0; MAX_MACRO],
         share_bh: [0.0; MAX_MACRO],
         share_acc: [0.0; MAX_MACRO],
-        share_uav: [0.0; UAV_CELLS],
+        share_uav: [0.0; J],
     }
 }
 
 /// Cells that are silent in a slot of one placement, listed once so that the per-user sums
 /// touch only them (usually none).
 #[derive(Debug, Clone, Copy)]
-pub struct Silent {
+pub struct Silent<const J: usize = UAV_CELLS> {
     /// Macro cells without users and without backhaul load (silent in DL1).
     pub backhaul: [u32; MAX_MACRO],
     pub n_backhaul: usize,
@@ -96,23 +102,23 @@ pub struct Silent {
     pub access: [u32; MAX_MACRO],
     pub n_access: usize,
     /// UAV sectors with users, as (offset of the sector's row in `g_au`, UAV cell j).
-    pub uav_on: [(usize, usize); UAV_CELLS],
+    pub uav_on: [(usize, usize); J],
     pub n_uav_on: usize,
     /// [j] whether UAV cell j has users.
-    pub on: [bool; UAV_CELLS],
+    pub on: [bool; J],
 }
 
 /// The silent macro cells and the UAV sectors on air of a placement.
 #[inline(always)]
-pub fn silent_cells(g: &PhaseGains, cand: &[usize], load: &Load) -> Silent {
+pub fn silent_cells<const J: usize>(g: &PhaseGains, cand: &[usize], load: &Load<J>) -> Silent<J> {
     let mut q = Silent {
         backhaul: [0; MAX_MACRO],
         n_backhaul: 0,
         access: [0; MAX_MACRO],
         n_access: 0,
-        uav_on: [(0, 0); UAV_CELLS],
+        uav_on: [(0, 0); J],
         n_uav_on: 0,
-        on: [false; UAV_CELLS],
+        on: [false; J],
     };
     for c in 0..g.n_macro() {
         if !load.active_backhaul(c) {

@@ -30,14 +30,15 @@ pub use sinr::{dl_sinr, macro_dl_power, uav_dl_power};
 pub use ul::{ul_interference, ul_interference_per_user, UlInterference};
 
 use crate::kpi::{mc_kpis, served_sum, PlacementKpis};
-use crate::layout::{PerUav, MAX_UAVS};
+use crate::layout::{PerUav, MAX_UAVS, PAPER_UAVS, SECTORS, UAV_CELLS};
 use crate::phase::gains::PhaseGains;
+use crate::phase::gains::UAV_ROW;
 use crate::phase::Phase;
 use crate::simd::Simd;
 use associate::{associate_all, uav_users_of};
 use rates::user_rates;
 use sinr::user_sinrs;
-use ul::distinct;
+use ul::{distinct, UAV_LANES};
 
 /// Evaluates one placement: `cand[m]` is UAV m's global candidate index (an empty slice for
 /// the reference cases without UAVs). Each step is one short pass over the users or cells.
@@ -97,10 +98,27 @@ unsafe fn evaluate_avx2(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> Placeme
     evaluate_passes(ph, cand, sc)
 }
 
-/// The steps of SPEC.md 6-8 for one placement, in order: association, cell loads and UL
-/// interference, backhaul, SINR, rates, KPIs.
+/// The steps of SPEC.md 6-8 for one placement. Up to the paper's three UAVs the per-cell
+/// rows are the paper's nine cells and twelve sector lanes, beyond it `MAX_UAVS`' (the
+/// same steps: zeroing and copying rows sized for eight UAVs costs the paper some 4 %).
 #[inline(always)]
 fn evaluate_passes(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    if cand.len() <= PAPER_UAVS {
+        evaluate_sized::<{ PAPER_UAVS * SECTORS }, { PAPER_UAVS * UAV_ROW }>(ph, cand, sc)
+    } else {
+        evaluate_sized::<UAV_CELLS, UAV_LANES>(ph, cand, sc)
+    }
+}
+
+/// The steps of SPEC.md 6-8 for one placement, in order: association, cell loads and UL
+/// interference, backhaul, SINR, rates, KPIs; `J` UAV cells and `L` sector lanes hold the
+/// placement's UAVs.
+#[inline(always)]
+fn evaluate_sized<const J: usize, const L: usize>(
+    ph: &Phase,
+    cand: &[usize],
+    sc: &mut Scratch,
+) -> PlacementKpis {
     let g = &ph.gains;
     let pair = cand
         .split_last()
@@ -112,7 +130,7 @@ fn evaluate_passes(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpi
     }
     associate_all(g, cand, &mut sc.assoc, reuse);
     sc.pair_of = pair;
-    let (load, q, ui) = cells_and_ul(ph, cand, sc);
+    let (load, q, ui) = cells_and_ul::<J, L>(ph, cand, sc);
     let mut bh = [Backhaul::default(); MAX_UAVS];
     for (m, &k) in cand.iter().enumerate() {
         bh[m] = backhaul(g, &load, &ui, m, k);
@@ -125,11 +143,15 @@ fn evaluate_passes(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpi
 /// Cell loads, the cells on air and UL interference of the association in `sc`: from the
 /// candidates' sums where the candidates differ, else user by user.
 #[inline(always)]
-fn cells_and_ul(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> (Load, Silent, UlInterference) {
+fn cells_and_ul<const J: usize, const L: usize>(
+    ph: &Phase,
+    cand: &[usize],
+    sc: &mut Scratch,
+) -> (Load<J>, Silent<J>, UlInterference<J>) {
     let g = &ph.gains;
     let now = &sc.assoc.now;
     if distinct(cand) {
-        let (load, ui) = ul_interference(g, &ph.sums, cand, &now.cell);
+        let (load, ui) = ul_interference::<J, L>(g, &ph.sums, cand, &now.cell);
         (load, silent_cells(g, cand, &load), ui)
     } else {
         uav_users_of(g.n_macro() as u32, &now.cell, &mut sc.uav_users);
@@ -167,7 +189,6 @@ fn placement_kpis(
 mod tests {
     use super::*;
     use crate::backend::cpu::global_candidates;
-    use crate::layout::SECTORS;
     use crate::mobility::phase_users;
     use crate::placement::Placements;
     use crate::Scenario;
@@ -196,6 +217,28 @@ mod tests {
     }
 
     #[test]
+    fn the_eight_uav_rows_give_the_three_uav_rows_bits() {
+        // The paper's placements through the rows sized for `MAX_UAVS` (the path of four
+        // UAVs and more) and through the nine-cell rows `evaluate` takes for them: the same
+        // steps in the same order, so the same bits, also across a run of placements that
+        // keeps the first two UAVs (one scratch each).
+        let s = Scenario::paper();
+        let p = Placements::new(&s);
+        let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+        let (mut wide, mut narrow) = (Scratch::default(), Scratch::default());
+        for i in (0..600).chain((600..p.len()).step_by(211)) {
+            let cand = global_candidates(&p, i);
+            let w = evaluate_sized::<UAV_CELLS, UAV_LANES>(&ph, &cand, &mut wide);
+            let n = evaluate_sized::<{ PAPER_UAVS * SECTORS }, { PAPER_UAVS * UAV_ROW }>(
+                &ph,
+                &cand,
+                &mut narrow,
+            );
+            assert_eq!(w, n, "placement {i}");
+        }
+    }
+
+    #[test]
     fn a_sweep_gives_what_single_evaluations_give() {
         // `Sweep` keeps the first two UAVs' association and DL sums across placements; runs
         // of the third UAV and the jumps between them must give exactly the one-shot numbers. The
@@ -220,7 +263,7 @@ mod tests {
                 assert_eq!(sweep.evaluate(&cand), one, "placement {i}");
                 evaluate(&ph, &cand, &mut sc);
                 uav_users_of(g.n_macro() as u32, &sc.assoc.now.cell, &mut sc.uav_users);
-                let load = cell_load(g, &cand, &sc.assoc.now.cell, &sc.uav_users);
+                let load: Load = cell_load(g, &cand, &sc.assoc.now.cell, &sc.uav_users);
                 let q = silent_cells(g, &cand, &load);
                 fixes += (q.n_access > 0 && !sc.uav_users.is_empty()) as usize;
                 let now = (cand[..2].to_vec(), q.on[..2 * SECTORS].to_vec());

@@ -8,7 +8,7 @@ use super::scratch::Scratch;
 use super::sinr::dl1_cached;
 use super::ul::UlInterference;
 use crate::kpi::DROPPED;
-use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS};
 use crate::log2::log2_1p;
 use crate::phase::gains::{LinkConsts, PhaseGains};
 
@@ -44,7 +44,13 @@ pub struct Backhaul {
 
 /// DL1 and UL1 backhaul of UAV `m` at candidate `k` (SPEC.md 7).
 #[inline(always)]
-pub fn backhaul(g: &PhaseGains, load: &Load, ui: &UlInterference, m: usize, k: usize) -> Backhaul {
+pub fn backhaul<const J: usize>(
+    g: &PhaseGains,
+    load: &Load<J>,
+    ui: &UlInterference<J>,
+    m: usize,
+    k: usize,
+) -> Backhaul {
     if load.b[m] == 0 {
         return Backhaul::default();
     }
@@ -142,24 +148,24 @@ pub fn uav_user_rates(
 /// Every user's DL and UL rate into `sc.rate` [Mbps]: both formulas for everyone and the
 /// serving cell's kept, branch-free so that it vectorises.
 #[inline(always)]
-pub(super) fn user_rates(
+pub(super) fn user_rates<const J: usize>(
     g: &PhaseGains,
-    q: &Silent,
-    load: &Load,
+    q: &Silent<J>,
+    load: &Load<J>,
     bh: &[Backhaul; MAX_UAVS],
     sc: &mut Scratch,
 ) {
     let (n, nc, kc) = (g.n_users, g.n_macro() as u32, &g.consts);
     // Per UAV cell, as plain arrays the loop can gather from (cells without users get
     // finite values nobody reads).
-    let band: [f64; UAV_CELLS] = std::array::from_fn(|j| kc.bandwidth_hz / 1e6 * load.share_uav[j]);
+    let band: [f64; J] = std::array::from_fn(|j| kc.bandwidth_hz / 1e6 * load.share_uav[j]);
     let cap =
         |j: usize, rate: f64, sinr: f64| UavAccess::per_user(kc, rate, sinr, load.b[j / SECTORS]);
-    let cap_dl: [f64; UAV_CELLS] = std::array::from_fn(|j| {
+    let cap_dl: [f64; J] = std::array::from_fn(|j| {
         let b = &bh[j / SECTORS];
         cap(j, b.rate_dl, b.sinr_dl)
     });
-    let cap_ul: [f64; UAV_CELLS] = std::array::from_fn(|j| {
+    let cap_ul: [f64; J] = std::array::from_fn(|j| {
         let b = &bh[j / SECTORS];
         cap(j, b.rate_ul, b.sinr_ul)
     });
@@ -186,22 +192,18 @@ pub(super) fn user_rates(
 
 /// Per UAV cell: band per unit of efficiency, DL and UL backhaul per user (see
 /// `UavAccess`).
-type UavCells<'a> = (
-    &'a [f64; UAV_CELLS],
-    &'a [f64; UAV_CELLS],
-    &'a [f64; UAV_CELLS],
-);
+type UavCells<'a, const J: usize> = (&'a [f64; J], &'a [f64; J], &'a [f64; J]);
 
 /// The rate rows of `user_rates` from the macro cells' shares (backhaul, access slots), the
 /// UAV cells' tables, the [slot][u] SINR and log2 rows and each user's best macro and
 /// serving cell; parameters of their own for the reason `sinr::sinr_rows` gives.
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 #[inline(always)]
-fn rate_rows(
+fn rate_rows<const J: usize>(
     kc: &LinkConsts,
     nc: u32,
     (share_bh, share_acc): (&[f64; MAX_MACRO], &[f64; MAX_MACRO]),
-    (band, cap_dl, cap_ul): UavCells,
+    (band, cap_dl, cap_ul): UavCells<J>,
     (sinr, shannon): ([&[f64]; 4], [&[f64]; 4]),
     (best, cell): (&[u32], &[u32]),
     dl: &mut [f64],
@@ -216,7 +218,7 @@ fn rate_rows(
         let y = [shannon[0][u], shannon[1][u], shannon[2][u], shannon[3][u]];
         let on_macro = macro_user_rates(kc, [share_bh[b], share_acc[b]], x, y);
         // A UAV user's SINRs sit in the DL2 and UL2 rows (`sinr::user_sinrs`).
-        let j = (cell[u].wrapping_sub(nc) as usize).min(UAV_CELLS - 1);
+        let j = (cell[u].wrapping_sub(nc) as usize).min(J - 1);
         let a = UavAccess {
             band_mbps: band[j],
             per_user_mbps: [cap_dl[j], cap_ul[j]],

@@ -34,7 +34,13 @@ pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u3
 /// DL2 gain sum at user `u` of the UAV sectors on air, less UAV cell `own` [linear]: the
 /// sectors in ascending order, from each UAV's row of `g_ua`.
 #[inline(always)]
-pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: usize) -> f64 {
+pub fn uav_dl_power<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent<J>,
+    u: usize,
+    own: usize,
+) -> f64 {
     let mut on = q.on;
     on[own] = false;
     let mut p = 0.0;
@@ -56,10 +62,15 @@ pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: u
 /// on its own cell, which is `assoc.pair`'s unless the last UAV took the user — then it is
 /// none of theirs.
 #[inline(always)]
-fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+fn uav_dl_power_all<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent<J>,
+    sc: &mut Scratch,
+) {
     let (n, nc) = (g.n_users, g.n_macro() as u32);
     sc.zeros.resize(n, 0.0);
-    let mut rows: [&[f64]; UAV_CELLS] = [&sc.zeros; UAV_CELLS];
+    let mut rows: [&[f64]; J] = [&sc.zeros; J];
     for &(row, j) in &q.uav_on[..q.n_uav_on] {
         rows[j] = &g.g_au[row..row + n];
     }
@@ -91,9 +102,9 @@ fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch
 /// ascending sector order. `out` is a parameter of its own for the reason `sinr_rows` gives;
 /// a single pass over all nine rows (and a blocked one) compiles to scalar code.
 #[inline(always)]
-fn uav_dl_rows(
+fn uav_dl_rows<const J: usize>(
     nc: u32,
-    rows: &[&[f64]; UAV_CELLS],
+    rows: &[&[f64]; J],
     ms: std::ops::Range<usize>,
     cell: &[u32],
     out: &mut [f64],
@@ -151,7 +162,12 @@ fn last_uav_dl_rows(
 /// Left empty where that is the phase's total itself, which `user_sinrs` then reads: no cell
 /// silent in the access slots and no DL1 wanted, as in most placements.
 #[inline(always)]
-fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scratch) {
+fn macro_dl_power_all<const J: usize>(
+    g: &PhaseGains,
+    q: &Silent<J>,
+    with_dl1: bool,
+    sc: &mut Scratch,
+) {
     let (n, pm) = (g.n_users, g.consts.p_macro_mw);
     sc.i_dl.clear();
     if q.n_access == 0 && !with_dl1 {
@@ -196,12 +212,12 @@ fn ul_inverse(kc: &LinkConsts, share: f64, i: f64) -> f64 {
 /// access UL in the UL2 row (the slots it is served in); its DL1 and UL1 entries are finite
 /// values nobody reads.
 #[inline(always)]
-pub(super) fn user_sinrs(
+pub(super) fn user_sinrs<const J: usize>(
     g: &PhaseGains,
     cand: &[usize],
-    q: &Silent,
-    load: &Load,
-    ui: &UlInterference,
+    q: &Silent<J>,
+    load: &Load<J>,
+    ui: &UlInterference<J>,
     sc: &mut Scratch,
 ) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
@@ -215,7 +231,7 @@ pub(super) fn user_sinrs(
     for (c, inv) in inv2[..nc].iter_mut().enumerate() {
         *inv = ul_inverse(kc, load.share_acc[c], ui.i2[c]);
     }
-    for j in 0..SECTORS * cand.len() {
+    for j in 0..J {
         inv2[nc + j] = ul_inverse(kc, load.share_uav[j], ui.i2_uav[j]);
     }
     sc.sinr.resize(4 * n, 0.0);
@@ -290,7 +306,7 @@ fn sinr_rows(
 /// The UAV users' DL2 SINR when some macro cell is silent in the access slots (its own
 /// best one included): `user_sinrs` assumed all on air.
 #[cold]
-fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+fn fix_uav_dl<const J: usize>(g: &PhaseGains, cand: &[usize], q: &Silent<J>, sc: &mut Scratch) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
     uav_users_of(nc as u32, &sc.assoc.now.cell, &mut sc.uav_users);
     for &u in &sc.uav_users {
@@ -305,6 +321,6 @@ fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
 /// Whether the macro users' DL1 is the phase's (`PhaseGains::sinr_dl1_macro`): no macro
 /// cell silent in the backhaul slots.
 #[inline(always)]
-pub(super) fn dl1_cached(g: &PhaseGains, q: &Silent) -> bool {
+pub(super) fn dl1_cached<const J: usize>(g: &PhaseGains, q: &Silent<J>) -> bool {
     q.n_backhaul == 0 && g.sinr_dl1_macro.len() == g.n_users
 }

@@ -4,19 +4,19 @@
 //! differ (`ul_interference`), else user by user (`ul_interference_per_user`).
 
 use super::cells::{book_on_donors, empty_load, Load, Silent};
-use crate::layout::{MAX_MACRO, MAX_UAVS, PAPER_UAVS, SECTORS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::phase::gains::{PhaseGains, MACRO_ROW, UAV_ROW};
 use crate::phase::CandidateSums;
 
-/// UL interference at every receiver [mW] (SPEC.md 7).
+/// UL interference at every receiver [mW] (SPEC.md 7), for up to `J` UAV cells (as `Load`).
 #[derive(Debug, Clone, Copy)]
-pub struct UlInterference {
+pub struct UlInterference<const J: usize = UAV_CELLS> {
     /// UL1 at macro c: users of other macro cells and UAVs of other donors.
     pub i1: [f64; MAX_MACRO],
     /// UL2 at macro c: every user outside c.
     pub i2: [f64; MAX_MACRO],
     /// UL2 at UAV sector (m, s): every user outside it.
-    pub i2_uav: [f64; UAV_CELLS],
+    pub i2_uav: [f64; J],
 }
 
 /// UL interference at every receiver, user by user: the reference `ul_interference` is
@@ -26,15 +26,15 @@ pub struct UlInterference {
 /// adds the UAVs' UL1 backhaul. The totals are f64 sums, so taking a sector's own (strong)
 /// users back out of them loses nothing that matters.
 #[inline(always)]
-pub fn ul_interference_per_user(
+pub fn ul_interference_per_user<const J: usize>(
     g: &PhaseGains,
     cand: &[usize],
-    load: &Load,
-    q: &Silent,
+    load: &Load<J>,
+    q: &Silent<J>,
     uav_users: &[u32],
     cell: &[u32],
     p_ul: &[f64],
-) -> UlInterference {
+) -> UlInterference<J> {
     let nc = g.n_macro();
     let [mut i1, mut i2] = [[0.0; MACRO_ROW]; 2];
     i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
@@ -55,7 +55,7 @@ pub fn ul_interference_per_user(
     let mut ui = UlInterference {
         i1: i1[..MAX_MACRO].try_into().unwrap(),
         i2: i2[..MAX_MACRO].try_into().unwrap(),
-        i2_uav: [0.0; UAV_CELLS],
+        i2_uav: [0.0; J],
     };
     if !cand.is_empty() {
         ui.i2_uav = ul_uav_sectors(g, cand, q, uav_users, cell, p_ul);
@@ -67,7 +67,12 @@ pub fn ul_interference_per_user(
 /// The UAVs' UL1 backhaul at the macro cells other than their donor [mW], for the UAVs
 /// with users.
 #[inline(always)]
-fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; MAX_MACRO]) {
+fn add_backhaul_ul1<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    load: &Load<J>,
+    i1: &mut [f64; MAX_MACRO],
+) {
     for (m, &k) in cand.iter().enumerate() {
         if load.b[m] == 0 {
             continue;
@@ -85,22 +90,17 @@ fn add_backhaul_ul1(g: &PhaseGains, cand: &[usize], load: &Load, i1: &mut [f64; 
 /// of them can take, handed back by the candidates that lost them (`undo_losers`). It visits
 /// only those users where `cell_load` and `ul_interference_per_user` visit every UAV user,
 /// and gives their numbers to rounding. Twin of `ul_interference` in shaders/link/ul.wgsl.
-/// The candidates must differ (`distinct`).
+/// The candidates must differ (`distinct`). `J` UAV cells and `L` sector lanes
+/// (`UAV_ROW` per UAV) hold the placement's UAVs.
 #[inline(always)]
-pub fn ul_interference(
+pub fn ul_interference<const J: usize, const L: usize>(
     g: &PhaseGains,
     cs: &CandidateSums,
     cand: &[usize],
     cell: &[u32],
-) -> (Load, UlInterference) {
-    let mut acc = candidates_alone(g, cs, cand);
-    // Up to the paper's three UAVs the sector lanes fit a row of 12, the loop the
-    // compiler unrolls; more UAVs take the full width.
-    if cand.len() <= PAPER_UAVS {
-        undo_overlaps::<{ PAPER_UAVS * UAV_ROW }>(g, cs, cand, cell, &mut acc);
-    } else {
-        undo_overlaps::<UAV_LANES>(g, cs, cand, cell, &mut acc);
-    }
+) -> (Load<J>, UlInterference<J>) {
+    let mut acc = candidates_alone::<J, L>(g, cs, cand);
+    undo_overlaps(g, cs, cand, cell, &mut acc);
     let mut load = acc.load;
     book_on_donors(g, cand, &mut load);
     let mut ui = UlInterference {
@@ -120,13 +120,17 @@ pub fn ul_interference(
 /// The phase's totals plus each candidate's sums as if it were the only UAV, and what each
 /// one's users change at the others' sectors: `ul_interference` before the overlap users.
 #[inline(always)]
-fn candidates_alone(g: &PhaseGains, cs: &CandidateSums, cand: &[usize]) -> UlSums {
+fn candidates_alone<const J: usize, const L: usize>(
+    g: &PhaseGains,
+    cs: &CandidateSums,
+    cand: &[usize],
+) -> UlSums<J, L> {
     let nc = g.n_macro();
     let mut acc = UlSums {
         load: empty_load(),
         i1: [0.0; MACRO_ROW],
         i2: [0.0; MACRO_ROW],
-        i2_uav: [0.0; UAV_LANES],
+        i2_uav: [0.0; L],
     };
     acc.load.n_macro[..nc].copy_from_slice(&g.n_best_macro);
     acc.i1[..nc].copy_from_slice(&g.ul_macro_users_mw);
@@ -163,33 +167,33 @@ fn candidates_alone(g: &PhaseGains, cs: &CandidateSums, cand: &[usize]) -> UlSum
 }
 
 /// What `ul_interference` adds up: the cell counts and the UL sums at the macro cells and
-/// at the UAV sectors, in padded rows (`MACRO_ROW`; `UAV_ROW` per UAV) [mW].
-struct UlSums {
-    load: Load,
+/// at the UAV sectors, in padded rows (`MACRO_ROW`; `UAV_ROW` per UAV, `L` lanes) [mW].
+struct UlSums<const J: usize, const L: usize> {
+    load: Load<J>,
     i1: [f64; MACRO_ROW],
     i2: [f64; MACRO_ROW],
-    i2_uav: [f64; UAV_LANES],
+    i2_uav: [f64; L],
 }
 
 /// The UAV sectors in `UAV_ROW`-padded rows, UAV after UAV.
-const UAV_LANES: usize = MAX_UAVS * UAV_ROW;
+pub(super) const UAV_LANES: usize = MAX_UAVS * UAV_ROW;
 
-/// `undo_losers` of every user in the overlap lists of the candidates' pairs, over the
-/// first `L` sector lanes. A user several candidates can take is in the list of each pair
-/// of them; the first pair of them (in pair order) undoes it, the others skip it.
+/// `undo_losers` of every user in the overlap lists of the candidates' pairs. A user
+/// several candidates can take is in the list of each pair of them; the first pair of them
+/// (in pair order) undoes it, the others skip it.
 #[inline(always)]
-fn undo_overlaps<const L: usize>(
+fn undo_overlaps<const J: usize, const L: usize>(
     g: &PhaseGains,
     cs: &CandidateSums,
     cand: &[usize],
     cell: &[u32],
-    acc: &mut UlSums,
+    acc: &mut UlSums<J, L>,
 ) {
     let slots = uav_slots(cand);
     for a in 0..cand.len() {
         for b in a + 1..cand.len() {
             for &u in cs.overlap(cand[a], cand[b]) {
-                undo_losers::<L>(g, (cand, &slots), cell, (u as usize, (a, b)), acc);
+                undo_losers(g, (cand, &slots), cell, (u as usize, (a, b)), acc);
             }
         }
     }
@@ -202,12 +206,12 @@ fn undo_overlaps<const L: usize>(
 /// placement's `uav_slots`; `(a, b)`: the pair whose list holds u, which undoes it unless
 /// an earlier pair's list holds it too (a UAV before b other than a takes it).
 #[inline(always)]
-fn undo_losers<const L: usize>(
+fn undo_losers<const J: usize, const L: usize>(
     g: &PhaseGains,
     (cand, slots): (&[usize], &[usize; MAX_UAVS]),
     cell: &[u32],
     (u, (a, b)): (usize, (usize, usize)),
-    acc: &mut UlSums,
+    acc: &mut UlSums<J, L>,
 ) {
     let n = g.n_users;
     let takes = |m: usize| g.rsrp_uav_mw[cand[m] * n + u] > g.rsrp_macro_mw[u];
@@ -261,14 +265,14 @@ fn uav_slots(cand: &[usize]) -> [usize; MAX_UAVS] {
 /// sector. All nine sums in one pass over the UAV users, over each UAV's padded row of
 /// sector gains (the sectors without users are computed too and dropped at the end).
 #[inline(always)]
-fn ul_uav_sectors(
+fn ul_uav_sectors<const J: usize>(
     g: &PhaseGains,
     cand: &[usize],
-    q: &Silent,
+    q: &Silent<J>,
     uav_users: &[u32],
     cell: &[u32],
     p_ul: &[f64],
-) -> [f64; UAV_CELLS] {
+) -> [f64; J] {
     const LANES: usize = UAV_LANES;
     let nc = g.n_macro() as u32;
     let k = uav_slots(cand);
@@ -293,7 +297,7 @@ fn ul_uav_sectors(
             i2[l] += w * gains[l];
         }
     }
-    let mut out = [0.0; UAV_CELLS];
+    let mut out = [0.0; J];
     for &(_, j) in &q.uav_on[..q.n_uav_on] {
         out[j] = i2[UAV_ROW * (j / SECTORS) + j % SECTORS];
     }
@@ -361,6 +365,8 @@ mod tests {
             "",
             "[users]\ncount = 60\n",
             "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n",
+            // Four UAVs, the last close to the first and the third: users three can take.
+            "[candidates]\nuavs = 4\nuav4 = { x_m = [0.0, 171.0], y_m = [-85.0, 85.0] }\n",
         ];
         // Relative to interference plus noise, what a SINR divides by: a cell whose true
         // sum is ~0 may keep a residue of the cancelled terms far below the noise.
@@ -381,7 +387,8 @@ mod tests {
             for i in (0..200).chain((200..p.len()).step_by(61)) {
                 let cand = global_candidates(&p, i);
                 associate_all(g, &cand, &mut a, false);
-                let (load, ui) = ul_interference(g, &ph.sums, &cand, &a.now.cell);
+                let (load, ui) =
+                    ul_interference::<UAV_CELLS, UAV_LANES>(g, &ph.sums, &cand, &a.now.cell);
                 let (want, want_ui) = loads_and_ul_by_definition(g, &cand);
                 let at = format!("{toml:?} placement {i}");
                 assert_eq!(load.n_macro, want.n_macro, "{at}");

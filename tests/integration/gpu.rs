@@ -720,7 +720,7 @@ fn parity_donor_without_own_users() {
         }
         let nc = r.ph.gains.n_macro() as u32;
         let uav_users: Vec<u32> = (0..n as u32).filter(|&u| cell[u as usize] >= nc).collect();
-        let load = cell_load(&r.ph.gains, &cand, &cell, &uav_users);
+        let load: skyhaul::link::Load = cell_load(&r.ph.gains, &cand, &cell, &uav_users);
         if cand.iter().any(|k| {
             let d = r.ph.gains.donor[*k] as usize;
             load.n_macro[d] == 0 && load.b_donor[d] > 0
