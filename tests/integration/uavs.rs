@@ -431,3 +431,60 @@ fn a_uav_count_outside_one_to_eight_exits_1_naming_the_field_and_range() {
         );
     }
 }
+
+/// Candidates of a UAV grid by SPEC.md 3 directly: grid points at least the separation from
+/// the six surviving sites (ISD·(cos 60k°, sin 60k°)), times the heights.
+fn candidates_by_hand(s: &Scenario, m: usize) -> usize {
+    let g = s.candidates.grid(m);
+    let isd = s.layout.isd_m;
+    let clear = |x: f64, y: f64| {
+        (0..6).all(|k| {
+            let a = (60.0 * k as f64).to_radians();
+            (x - isd * a.cos()).hypot(y - isd * a.sin()) >= s.candidates.min_site_separation_m
+        })
+    };
+    let points = g
+        .x_m
+        .iter()
+        .flat_map(|&x| g.y_m.iter().map(move |&y| (x, y)));
+    points.filter(|&(x, y)| clear(x, y)).count() * s.candidates.z_m.len()
+}
+
+#[test]
+fn the_example_scenarios_check_and_report_their_placements() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/scenarios");
+    for (file, uavs) in [("four-uav.toml", 4), ("fine-grid.toml", 3)] {
+        let path = format!("{dir}/{file}");
+        let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(s.candidates.uavs(), uavs, "{file}");
+        let n: usize = (0..uavs).map(|m| candidates_by_hand(&s, m)).product();
+        let out = ok(&crate::cli::skyhaul(
+            &["scenario", "check", &path],
+            t.path(),
+        ));
+        assert!(
+            out.contains(&format!("ok ({n} placements")),
+            "{file}: {out}"
+        );
+    }
+    // Four UAVs on 3 × 3 points at two heights, none near a site; the fine grid has three
+    // heights and each axis of the paper's grid with its midpoints.
+    let four =
+        Scenario::from_toml(&std::fs::read_to_string(format!("{dir}/four-uav.toml")).unwrap())
+            .unwrap();
+    assert_eq!(Placements::new(&four).len(), 18usize.pow(4));
+    let fine =
+        Scenario::from_toml(&std::fs::read_to_string(format!("{dir}/fine-grid.toml")).unwrap())
+            .unwrap();
+    let paper = Scenario::paper();
+    for m in 0..3 {
+        let (g, p) = (fine.candidates.grid(m), paper.candidates.grid(m));
+        assert_eq!(
+            (g.x_m.len(), g.y_m.len()),
+            (2 * p.x_m.len() - 1, 2 * p.y_m.len() - 1)
+        );
+        assert!(p.x_m.iter().all(|x| g.x_m.contains(x)) && p.y_m.iter().all(|y| g.y_m.contains(y)));
+    }
+    assert_eq!(fine.candidates.z_m.len(), 3);
+}
