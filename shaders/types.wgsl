@@ -1,6 +1,7 @@
 // Structs shared with the host: the twins of src/backend/gpu/types.rs, same names, same
 // field order (tests/integration/gpu.rs checks naga's sizes and offsets against Rust). WGSL
-// has no #include: the host prepends the generated constants (SECTORS, UAVS, MAX_MACRO,
+// has no #include: the host prepends the generated constants (SECTORS, UAVS — the
+// scenario's UAV count, one module per count —, MAX_UAVS, REGIONS, MAX_MACRO,
 // MACRO_ROWS, KPIS, ...) and this file to every module (src/backend/gpu/shaders.rs).
 
 // Uniform of the `evaluate` kernel.
@@ -19,8 +20,9 @@ struct Params {
     n_takeable: u32,
     _pad1: u32,
     _pad2: u32,
-    counts: vec4<u32>,
-    offsets: vec4<u32>,
+    // Candidates per UAV and the offset of its candidates, UAV m at [m / 4][m % 4].
+    counts: array<vec4<u32>, UAV_ROWS>,
+    offsets: array<vec4<u32>, UAV_ROWS>,
     seg_start: vec4<u32>,
     seg_len: vec4<u32>,
     // p_macro_mw, p_uav_mw, noise_mw, drop_sinr
@@ -91,13 +93,14 @@ struct GpuPair {
 }
 
 // Every KPI of one placement; KPIS in the order drop_dl, drop_ul, dl_p5, ul_p5, dl_p50,
-// ul_p50 (`Kpis::NAMES`), one region per UAV.
+// ul_p50 (`Kpis::NAMES`), for the MC regions R1..R3; the per-UAV values for UAVS UAVs of
+// room for MAX_UAVS (the rest 0), so that the struct is the same for every UAV count.
 struct GpuKpis {
     mc: array<f32, KPIS>,
-    region: array<array<f32, KPIS>, UAVS>,
-    bh_dl: array<f32, UAVS>,
-    bh_ul: array<f32, UAVS>,
-    donor: array<u32, UAVS>,
+    region: array<array<f32, KPIS>, REGIONS>,
+    bh_dl: array<f32, MAX_UAVS>,
+    bh_ul: array<f32, MAX_UAVS>,
+    donor: array<u32, MAX_UAVS>,
     mean_dl_all: f32,
     mean_ul_all: f32,
     // 1 when every loop of the invocation ran to its end (`canary` in link/mod.wgsl).

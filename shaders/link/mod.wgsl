@@ -27,7 +27,7 @@
 //
 // Not a deviation: the cell counts and UL sums (`ul_interference`) start from sums per
 // candidate, as if it were the only UAV (`GpuCand`, `GpuPair`: f32 copies of
-// src/phase/cand_sums.rs), and visit only the users two or three of the placement's
+// src/phase/cand_sums.rs), and visit only the users two or more of the placement's
 // candidates can take, as on the CPU.
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -105,7 +105,8 @@ fn canary() -> u32 {
     return select(0u, 1u, n == P.canary_len);
 }
 
-// The loops inside the per-user passes have constant trip counts (MAX_MACRO, UAVS, SECTORS,
+// The loops inside the per-user passes have constant trip counts (MAX_MACRO, UAVS — the
+// module's UAV count, src/backend/gpu/shaders.rs —, SECTORS,
 // guarded by `< P.n_macro`) so that compilers unroll them and they cost no loop budget; the
 // silent-cell lists are the exception, and they are empty unless a macro cell has no users.
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -114,12 +115,14 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= P.n_placements {
         return;
     }
-    let index = P.first + i;
-    let n1 = P.counts.y;
-    let n2 = P.counts.z;
-    cand[0] = P.offsets.x + index / (n1 * n2);
-    cand[1] = P.offsets.y + (index / n2) % n1;
-    cand[2] = P.offsets.z + index % n2;
+    // The index's digits, the last UAV's fastest (src/placement.rs).
+    var rest = P.first + i;
+    for (var k = UAVS; k > 0u; k--) {
+        let m = k - 1u;
+        let n = P.counts[m / 4u][m % 4u];
+        cand[m] = P.offsets[m / 4u][m % 4u] + rest % n;
+        rest /= n;
+    }
 
     ul_interference();
     for (var m = 0u; m < UAVS; m++) {
@@ -138,8 +141,8 @@ fn evaluate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var dropped = vec2<u32>(0u, 0u);
     var sum_dl = Kahan(0.0, 0.0);
     var sum_ul = Kahan(0.0, 0.0);
-    // One MC region per UAV (R1..R3).
-    for (var r = 0u; r < UAVS; r++) {
+    // The MC regions R1..R3.
+    for (var r = 0u; r < REGIONS; r++) {
         let start = P.seg_start[r];
         let first = vec2<u32>(n_dl, n_ul);
         for (var u = start; u < start + P.seg_len[r]; u++) {

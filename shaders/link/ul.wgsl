@@ -13,21 +13,26 @@ fn undo_moves(r: u32, u: u32, best_macro: u32, pm: f32, n: f32, p: f32) {
     i2[r] -= p * g - n * t;
 }
 
-// User `u` of the overlap list of UAVs a and b (`ab` = a + b): each candidate that can take
-// it booked it in the sums `ul_interference` starts from, but it is on the one `associate`
-// picks. Takes it back out of the others' (the losers'): their sector counts, the count of
-// the macro cell it left, the UL moves at the macro cells and the UL2 changes at every UAV
-// sector.
-fn undo_losers(u: u32, ab: u32) {
+// User `u` of the overlap list of UAVs a and b: each candidate that can take it booked it
+// in the sums `ul_interference` starts from, but it is on the one `associate` picks. Takes
+// it back out of the others' (the losers'): their sector counts, the count of the macro
+// cell it left, the UL moves at the macro cells and the UL2 changes at every UAV sector.
+fn undo_losers(u: u32, a: u32, b: u32) {
     let row = users[u].on_macro;
     let usr = bitcast<vec4<f32>>(row);
     let best_macro = row.z;
     let pm = usr.y;
     load_cand_users(u);
-    let takes = vec3<bool>(cu[0].w > usr.x, cu[1].w > usr.x, cu[2].w > usr.x);
-    // A user all three can take is in all three lists; the list of UAVs 0 and 1 undoes it.
-    if ab != 1u && takes[3u - ab] {
-        return;
+    var takes: array<bool, UAVS>;
+    for (var m = 0u; m < UAVS; m++) {
+        takes[m] = cu[m].w > usr.x;
+    }
+    // A user several UAVs can take is in the list of each pair of them; the first pair in
+    // pair order undoes it: (a, b) skips it when a UAV before b other than a takes it.
+    for (var m = 0u; m < b; m++) {
+        if m != a && takes[m] {
+            return;
+        }
     }
     let won = winning_uav(usr.x);
     var n_lost = 0.0;
@@ -111,7 +116,7 @@ fn ul_interference() {
         for (var b = a + 1u; b < UAVS; b++) {
             let list = pairs[pair_of(a, b)].overlap;
             for (var t = list.x; t < list.x + list.y; t++) {
-                undo_losers(overlap[t], a + b);
+                undo_losers(overlap[t], a, b);
             }
         }
     }

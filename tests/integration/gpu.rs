@@ -157,16 +157,17 @@ fn assert_parity(label: &str, r: &Run) -> usize {
             flipped_rows += 1;
         }
         assert_eq!(c.donor, g.donor, "placement {i}: donors");
-        let cols = [
-            ("bh_dl1", c.bh_dl[0], g.bh_dl[0]),
-            ("bh_dl2", c.bh_dl[1], g.bh_dl[1]),
-            ("bh_dl3", c.bh_dl[2], g.bh_dl[2]),
-            ("bh_ul1", c.bh_ul[0], g.bh_ul[0]),
-            ("bh_ul2", c.bh_ul[1], g.bh_ul[1]),
-            ("bh_ul3", c.bh_ul[2], g.bh_ul[2]),
-            ("mean_dl_all", c.mean_dl_all, g.mean_dl_all),
-            ("mean_ul_all", c.mean_ul_all, g.mean_ul_all),
-        ];
+        assert_eq!(c.bh_dl.len(), r.p.uavs(), "placement {i}: UAVs");
+        let per_uav = |name: &str, a: &[f64], b: &[f64]| -> Vec<(String, f64, f64)> {
+            let pairs = a.iter().zip(b).enumerate();
+            pairs
+                .map(|(m, (x, y))| (format!("{name}{}", m + 1), *x, *y))
+                .collect()
+        };
+        let mut cols = per_uav("bh_dl", &c.bh_dl, &g.bh_dl);
+        cols.extend(per_uav("bh_ul", &c.bh_ul, &g.bh_ul));
+        cols.push(("mean_dl_all".into(), c.mean_dl_all, g.mean_dl_all));
+        cols.push(("mean_ul_all".into(), c.mean_ul_all, g.mean_ul_all));
         for (name, a, b) in cols {
             assert!(close(a, b), "placement {i} {name}: cpu {a} gpu {b}");
             if a.abs() > 1.0 {
@@ -231,19 +232,22 @@ fn wgsl_on_disk(dir: &Path, under: &str, out: &mut Vec<String>) {
 fn every_shader_parses_and_validates_with_naga() {
     let mut modules = vec![
         ("links module".to_string(), shaders::links_module()),
-        ("types.wgsl".into(), shaders::module(&[shaders::TYPES])),
+        ("types.wgsl".into(), shaders::module(&[shaders::TYPES], 3)),
         (
             "propagation.wgsl".into(),
-            shaders::module(&[shaders::TYPES, shaders::PROPAGATION]),
+            shaders::module(&[shaders::TYPES, shaders::PROPAGATION], 3),
         ),
         (
             "antenna.wgsl".into(),
-            shaders::module(&[shaders::TYPES, shaders::ANTENNA]),
+            shaders::module(&[shaders::TYPES, shaders::ANTENNA], 3),
         ),
     ];
-    for private in [false, true] {
-        let name = format!("evaluate module (private rates: {private})");
-        modules.push((name, shaders::evaluate_module(private)));
+    // One module per UAV count, each count from 1 to 8.
+    for uavs in 1..=skyhaul::layout::MAX_UAVS {
+        for private in [false, true] {
+            let name = format!("evaluate module ({uavs} UAVs, private rates: {private})");
+            modules.push((name, shaders::evaluate_module(private, uavs)));
+        }
     }
     for (name, src) in &modules {
         naga_module(name, src);
@@ -266,7 +270,7 @@ fn every_shader_parses_and_validates_with_naga() {
 
 #[test]
 fn generated_constants_are_the_rust_values() {
-    let src = shaders::constants();
+    let src = shaders::constants(5);
     let module = naga_module("constants", &src);
     let value = |name: &str| {
         let c = module
@@ -283,13 +287,16 @@ fn generated_constants_are_the_rust_values() {
     for (name, v) in shaders::U32_CONSTANTS {
         assert_eq!(value(name), naga::Literal::U32(v as u32), "{name}");
     }
+    // The UAV count's two: the count and its sectors.
+    assert_eq!(value("UAVS"), naga::Literal::U32(5));
+    assert_eq!(value("UAV_CELLS"), naga::Literal::U32(15));
     for (name, v) in shaders::F32_CONSTANTS {
         match value(name) {
             naga::Literal::F32(x) => assert_eq!(x.to_bits(), (v as f32).to_bits(), "{name}"),
             l => panic!("{name}: {l:?} is no f32"),
         }
     }
-    let n = shaders::U32_CONSTANTS.len() + shaders::F32_CONSTANTS.len();
+    let n = 2 + shaders::U32_CONSTANTS.len() + shaders::F32_CONSTANTS.len();
     assert_eq!(module.constants.len(), n, "{src}");
 }
 
@@ -389,7 +396,7 @@ fn shared_structs_have_the_rust_sizes_and_offsets() {
             gain_dbi
         }),
     ];
-    let module = naga_module("types.wgsl", &shaders::module(&[shaders::TYPES]));
+    let module = naga_module("types.wgsl", &shaders::module(&[shaders::TYPES], 3));
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).expect("layouts");
     for t in &twins {
@@ -677,6 +684,35 @@ fn parity_paper_phase0() {
     // The module with the MC users' rates in private memory (109 of them).
     assert!(shaders::private_rates(r.ph.gains.mc.users.len()));
     assert_parity("paper phase 0", &r);
+}
+
+#[test]
+fn parity_one_two_and_four_uavs() {
+    let Some(ev) = gpu() else { return };
+    let four = format!("{}[phases]\ncount = 2\n", crate::uavs::FOUR);
+    let cases = [
+        ("one UAV, phase 1", "[candidates]\nuavs = 1\n", 1, 26),
+        (
+            "two UAVs",
+            "[candidates]\nuavs = 2\nuav2 = { x_m = [-257.0, -85.0], y_m = [-342.0, -171.0] }\n",
+            0,
+            26 * 8,
+        ),
+        ("four UAVs, phase 1", four.as_str(), 1, 64),
+    ];
+    for (label, toml, phase, n) in cases {
+        let s = Scenario::from_toml(toml).expect("scenario");
+        let r = run_both(s, phase, &ev);
+        assert_eq!(r.cpu.len(), n, "{label}");
+        assert_parity(label, &r);
+    }
+    // The paper's four quadrants at two heights, 104 976 placements, 500 users.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/four-uav.toml"
+    );
+    let s = Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_parity("examples/scenarios/four-uav.toml", &run_both(s, 0, &ev));
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! reads back. Every wgpu error of a run — validation, out of memory, device lost, a panic
 //! inside wgpu — comes back as `Error::Gpu` ([`guarded`]).
 
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{mpsc, Arc, Mutex, OnceLock};
 
@@ -11,6 +12,7 @@ use wgpu::util::DeviceExt;
 use super::adapter::{no_adapter, probe, AdapterReport};
 use super::shaders::{self, Binding, EVALUATE_BINDINGS, LINKS_BINDINGS, WORKGROUP_SIZE};
 use crate::error::{Error, Result};
+use crate::layout::PAPER_UAVS;
 
 /// A kernel's bind-group layout, built from its ordered binding kinds; [`Bindings::bind`]
 /// binds an ordered list of buffers to it, binding i the i-th.
@@ -78,8 +80,9 @@ pub(super) struct Context {
     pub(super) queue: wgpu::Queue,
     pub(super) eval_bindings: Bindings,
     /// The `evaluate` kernel with the MC users' rates in the scratch buffer, and in private
-    /// memory (`shaders::evaluate_module`).
-    pub(super) eval_pipelines: [wgpu::ComputePipeline; 2],
+    /// memory (`shaders::evaluate_module`), per UAV count: the paper's built with the
+    /// context, others when a phase first needs them (`eval_pipelines`).
+    eval_pipelines: Mutex<HashMap<usize, [wgpu::ComputePipeline; 2]>>,
     pub(super) links_bindings: Bindings,
     pub(super) links_pipeline: wgpu::ComputePipeline,
     /// Errors outside any error scope; wgpu's default handler would panic.
@@ -118,6 +121,22 @@ fn runtime_checks() -> wgpu::ShaderRuntimeChecks {
     let mut checks = wgpu::ShaderRuntimeChecks::checked();
     checks.force_loop_bounding = false;
     checks
+}
+
+/// The `evaluate` kernel's two pipelines (scratch, private rates) for `uavs` UAVs.
+fn eval_pipelines_for(
+    device: &wgpu::Device,
+    bindings: &Bindings,
+    uavs: usize,
+) -> [wgpu::ComputePipeline; 2] {
+    [false, true].map(|p| {
+        pipeline(
+            device,
+            bindings,
+            shaders::evaluate_module(p, uavs),
+            "evaluate",
+        )
+    })
 }
 
 /// The compute pipeline of `entry` in module `source` over `bindings`.
@@ -176,14 +195,8 @@ impl Context {
         let scopes = push_scopes(&device);
         let eval_bindings = Bindings::new(&device, "evaluate", &EVALUATE_BINDINGS);
         let links_bindings = Bindings::new(&device, "links", &LINKS_BINDINGS);
-        let eval_pipelines = [false, true].map(|p| {
-            pipeline(
-                &device,
-                &eval_bindings,
-                shaders::evaluate_module(p),
-                "evaluate",
-            )
-        });
+        let paper = eval_pipelines_for(&device, &eval_bindings, PAPER_UAVS);
+        let eval_pipelines = Mutex::new(HashMap::from([(PAPER_UAVS, paper)]));
         let links_pipeline = pipeline(&device, &links_bindings, shaders::links_module(), "links");
         if let Some(e) = pop_scopes(scopes) {
             return Err(format!("building the pipelines on {}: {e}", report.label()));
@@ -200,6 +213,26 @@ impl Context {
             uncaptured,
             lost,
         })
+    }
+
+    /// The `evaluate` pipelines for `uavs` UAVs (scratch, private), built on first use.
+    pub(super) fn eval_pipelines(&self, uavs: usize) -> Result<[wgpu::ComputePipeline; 2]> {
+        let mut map = self
+            .eval_pipelines
+            .lock()
+            .map_err(|_| Error::Gpu("the pipeline cache is poisoned".into()))?;
+        if let Some(p) = map.get(&uavs) {
+            return Ok(p.clone());
+        }
+        let scopes = push_scopes(&self.device);
+        let p = eval_pipelines_for(&self.device, &self.eval_bindings, uavs);
+        if let Some(e) = pop_scopes(scopes) {
+            return Err(Error::Gpu(format!(
+                "building the {uavs}-UAV pipelines: {e}"
+            )));
+        }
+        map.insert(uavs, p.clone());
+        Ok(p)
     }
 
     /// Fails once the device is lost or an error escaped the scopes.

@@ -7,7 +7,7 @@ use std::borrow::Cow;
 use bytemuck::Zeroable;
 
 use super::shaders;
-use super::types::{GpuCand, GpuCandUser, GpuPair, GpuUser, Params, MACRO_ROWS};
+use super::types::{GpuCand, GpuCandUser, GpuPair, GpuUser, Params, MACRO_ROWS, UAV_ROWS};
 use crate::error::{Error, Result};
 use crate::layout::{MAX_MACRO, SECTORS};
 use crate::phase::cand_sums::{takes_by, CandidateSums};
@@ -69,6 +69,11 @@ impl PhaseInputs {
     }
 }
 
+/// A per-UAV value of `Params` in rows of four (0 where `f` gives none).
+fn uav_rows(f: impl Fn(usize) -> Option<usize>) -> [[u32; 4]; UAV_ROWS] {
+    std::array::from_fn(|r| std::array::from_fn(|l| f(4 * r + l).unwrap_or(0) as u32))
+}
+
 /// The constant part of `Params` (`first` and `n_placements` are the dispatch's).
 fn params(g: &PhaseGains, p: &Placements, n_takeable: usize) -> Params {
     let kc = &g.consts;
@@ -109,13 +114,8 @@ fn params(g: &PhaseGains, p: &Placements, n_takeable: usize) -> Params {
         canary_len: 2,
         n_takeable: n_takeable as u32,
         _pad: [0; 2],
-        counts: [counts[0] as u32, counts[1] as u32, counts[2] as u32, 0],
-        offsets: [
-            p.offset(0) as u32,
-            p.offset(1) as u32,
-            p.offset(2) as u32,
-            0,
-        ],
+        counts: uav_rows(|m| counts.get(m).copied()),
+        offsets: uav_rows(|m| (m < p.uavs()).then(|| p.offset(m))),
         seg_start,
         seg_len,
         power: [kc.p_macro_mw, kc.p_uav_mw, kc.noise_mw, kc.drop_sinr].map(|x| x as f32),

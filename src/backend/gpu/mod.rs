@@ -175,7 +175,8 @@ impl<'a> GpuPhase<'a> {
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<PlacementKpis>> {
         let ctx = self.ctx;
-        let pipeline = &ctx.eval_pipelines[self.private_rates as usize];
+        let pipelines = ctx.eval_pipelines(self.p.uavs())?;
+        let pipeline = &pipelines[self.private_rates as usize];
         let mut rows = Vec::with_capacity(range.len());
         let mut first = range.start;
         while first < range.end {
@@ -217,7 +218,7 @@ impl<'a> GpuPhase<'a> {
                     self.ph.gains.n_users
                 )));
             }
-            rows.extend(got.iter().map(to_kpis));
+            rows.extend(got.iter().map(|k| to_kpis(k, self.p.uavs())));
             first += n;
             progress(first - range.start);
         }
@@ -237,14 +238,15 @@ impl PhaseEvaluator for GpuPhase<'_> {
     }
 }
 
-fn to_kpis(k: &GpuKpis) -> PlacementKpis {
+/// The KPIs of one placement of `uavs` UAVs.
+fn to_kpis(k: &GpuKpis, uavs: usize) -> PlacementKpis {
     let kpis = |a: &[f32; KPIS]| Kpis::from_array(a.map(f64::from));
     PlacementKpis {
         mc: kpis(&k.mc),
         region: std::array::from_fn(|r| kpis(&k.region[r])),
-        bh_dl: PerUav::from_slice(&k.bh_dl.map(f64::from)),
-        bh_ul: PerUav::from_slice(&k.bh_ul.map(f64::from)),
-        donor: PerUav::from_slice(&k.donor),
+        bh_dl: PerUav::from_fn(uavs, |m| k.bh_dl[m] as f64),
+        bh_ul: PerUav::from_fn(uavs, |m| k.bh_ul[m] as f64),
+        donor: PerUav::from_slice(&k.donor[..uavs]),
         mean_dl_all: k.mean_dl_all as f64,
         mean_ul_all: k.mean_ul_all as f64,
     }
@@ -266,13 +268,6 @@ impl Evaluator for GpuEvaluator {
         ph: &'a Phase,
         p: &'a Placements,
     ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
-        if p.uavs() != types::GPU_UAVS {
-            return Err(Error::Gpu(format!(
-                "the GPU kernel evaluates {} UAVs, the scenario has {}; use --backend cpu",
-                types::GPU_UAVS,
-                p.uavs()
-            )));
-        }
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
         let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;

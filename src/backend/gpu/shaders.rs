@@ -8,10 +8,9 @@
 
 use std::fmt::Write;
 
-use super::types::GPU_UAVS;
-use super::types::{KPIS, MACRO_ROWS};
+use super::types::{KPIS, MACRO_ROWS, UAV_ROWS};
 use crate::kpi::DROPPED;
-use crate::layout::{MAX_MACRO, SECTORS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, PAPER_UAVS, REGIONS, SECTORS};
 use crate::propagation::{LOS_DISTANCE_M, MIN_D3D_M, SPEED_OF_LIGHT, UMA_MIN_D2D_M};
 
 pub const TYPES: &str = include_str!("../../../shaders/types.wgsl");
@@ -65,11 +64,13 @@ pub const PRIVATE_MC: usize = 128;
 pub const PROFILE_PAPER: u32 = 0;
 pub const PROFILE_38901: u32 = 1;
 
-/// The u32 constants every module starts with: (WGSL name, value).
-pub const U32_CONSTANTS: [(&str, usize); 10] = [
+/// The u32 constants every module starts with, but the UAV count's (`constants`): (WGSL
+/// name, value).
+pub const U32_CONSTANTS: [(&str, usize); 11] = [
     ("SECTORS", SECTORS),
-    ("UAVS", GPU_UAVS),
-    ("UAV_CELLS", GPU_UAVS * SECTORS),
+    ("MAX_UAVS", MAX_UAVS),
+    ("UAV_ROWS", UAV_ROWS),
+    ("REGIONS", REGIONS),
     ("MAX_MACRO", MAX_MACRO),
     // vec4 rows of a user's gains to the macro cells (`PhaseGains::g_um`, MACRO_ROW wide)
     // and of the per-macro-cell rows of `Params` and `GpuCand`.
@@ -91,14 +92,18 @@ pub const F32_CONSTANTS: [(&str, f64); 5] = [
     ("MIN_D3D_M", MIN_D3D_M),
 ];
 
-/// The `const` block prepended to every module: `const NAME: u32 = 21u;` for each of
-/// [`U32_CONSTANTS`] and `const NAME: f32 = -1.0f;` for each of [`F32_CONSTANTS`]. The f32
-/// literals are Rust's shortest text that reads back as the same f32, with the `f` suffix
-/// so that WGSL reads them as f32 directly (no second rounding through its abstract float).
-pub fn constants() -> String {
+/// The `const` block prepended to every module: `UAVS` = `uavs` and `UAV_CELLS` (its
+/// sectors), `const NAME: u32 = 21u;` for each of [`U32_CONSTANTS`] and
+/// `const NAME: f32 = -1.0f;` for each of [`F32_CONSTANTS`]. The UAV count is a constant,
+/// not a uniform, so that the loops over the UAVs keep constant trip counts (unrolled, free
+/// against the software adapters' loop budget): one module per count. The f32 literals are
+/// Rust's shortest text that reads back as the same f32, with the `f` suffix so that WGSL
+/// reads them as f32 directly (no second rounding through its abstract float).
+pub fn constants(uavs: usize) -> String {
     let mut s =
         String::from("// Generated from the Rust constants (src/backend/gpu/shaders.rs).\n");
-    for (name, v) in U32_CONSTANTS {
+    let per_count = [("UAVS", uavs), ("UAV_CELLS", uavs * SECTORS)];
+    for (name, v) in per_count.into_iter().chain(U32_CONSTANTS) {
         let v = u32::try_from(v).expect("a WGSL u32 constant");
         let _ = writeln!(s, "const {name}: u32 = {v}u;");
     }
@@ -113,9 +118,9 @@ pub fn private_rates(n_mc: usize) -> bool {
     n_mc <= PRIVATE_MC
 }
 
-/// The module of the `evaluate` kernel, with the MC users' rates in private memory or in
-/// the scratch buffer.
-pub fn evaluate_module(private_rates: bool) -> String {
+/// The module of the `evaluate` kernel for `uavs` UAVs, with the MC users' rates in
+/// private memory or in the scratch buffer.
+pub fn evaluate_module(private_rates: bool, uavs: usize) -> String {
     let rates = if private_rates {
         RATES_PRIVATE
     } else {
@@ -124,17 +129,17 @@ pub fn evaluate_module(private_rates: bool) -> String {
     let mut parts = vec![TYPES, rates];
     parts.extend(LINK_STAGES.map(|(_, src)| src));
     parts.push(KPI);
-    module(&parts)
+    module(&parts, uavs)
 }
 
-/// The module of the `links` kernel.
+/// The module of the `links` kernel (which no UAV count enters).
 pub fn links_module() -> String {
-    module(&[TYPES, PROPAGATION, ANTENNA, LINKS])
+    module(&[TYPES, PROPAGATION, ANTENNA, LINKS], PAPER_UAVS)
 }
 
-/// The generated constants and then `parts`, joined.
-pub fn module(parts: &[&str]) -> String {
-    let mut s = constants();
+/// The generated constants for `uavs` UAVs and then `parts`, joined.
+pub fn module(parts: &[&str], uavs: usize) -> String {
+    let mut s = constants(uavs);
     for p in parts {
         s.push('\n');
         s.push_str(p);

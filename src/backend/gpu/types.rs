@@ -8,12 +8,12 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::kpi::Kpis;
-use crate::layout::REGIONS;
-
-/// The kernel's UAV count: it evaluates the paper's three UAVs (`GpuEvaluator::prepare`
-/// refuses other counts).
-pub const GPU_UAVS: usize = crate::layout::PAPER_UAVS;
+use crate::layout::{MAX_UAVS, REGIONS};
 use crate::phase::gains::MACRO_ROW;
+
+/// vec4 rows of the per-UAV arrays of `Params` (`MAX_UAVS` lanes).
+pub const UAV_ROWS: usize = MAX_UAVS / 4;
+const _: () = assert!(4 * UAV_ROWS == MAX_UAVS);
 
 /// vec4 rows of the per-macro-cell arrays (`MACRO_ROW` lanes, MAX_MACRO of them used).
 pub const MACRO_ROWS: usize = MACRO_ROW / 4;
@@ -45,10 +45,10 @@ pub struct Params {
     /// on a UAV).
     pub n_takeable: u32,
     pub _pad: [u32; 2],
-    /// Candidates per UAV (w unused).
-    pub counts: [u32; 4],
-    /// Offset of each UAV's candidates in the global candidate list (w unused).
-    pub offsets: [u32; 4],
+    /// Candidates per UAV, UAV m at row m/4, lane m%4 (0 beyond the scenario's UAVs).
+    pub counts: [[u32; 4]; UAV_ROWS],
+    /// Offset of each UAV's candidates in the global candidate list, as `counts`.
+    pub offsets: [[u32; 4]; UAV_ROWS],
     /// Start of region R1..R3's segment in each half of an invocation's scratch (w unused).
     pub seg_start: [u32; 4],
     /// MC users of R1..R3 (w = all MC users).
@@ -143,11 +143,12 @@ pub struct GpuPair {
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuKpis {
     pub mc: [f32; KPIS],
-    /// One MC region per UAV.
+    /// The MC regions R1..R3.
     pub region: [[f32; KPIS]; REGIONS],
-    pub bh_dl: [f32; GPU_UAVS],
-    pub bh_ul: [f32; GPU_UAVS],
-    pub donor: [u32; GPU_UAVS],
+    /// Per UAV, the scenario's first and 0 beyond.
+    pub bh_dl: [f32; MAX_UAVS],
+    pub bh_ul: [f32; MAX_UAVS],
+    pub donor: [u32; MAX_UAVS],
     pub mean_dl_all: f32,
     pub mean_ul_all: f32,
     /// 1 when every loop of the invocation ran to its end.
