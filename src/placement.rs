@@ -1,7 +1,8 @@
 //! Enumeration of placements and the stable placement index (SPEC.md 3).
 //!
-//! Each UAV has a list of candidates: its surviving ground points × heights, ordered x
-//! slowest, then y, then z fastest. A placement picks one candidate per UAV; its index
+//! Each UAV has a list of candidates: its surviving ground points × heights (× its
+//! downtilts, where its grid gives some), ordered x slowest, then y, then z, then the tilt
+//! fastest. A placement picks one candidate per UAV; its index
 //! enumerates UAV1 slowest and the last UAV fastest (mixed radix, UAV m's digit its
 //! candidate). The index is the table's key.
 
@@ -15,12 +16,15 @@ use crate::scenario::Scenario;
 pub struct Candidate {
     /// UAV (0-based).
     pub uav: usize,
-    /// Grid indices into the UAV's x, y and the shared z axis.
+    /// Grid indices into the UAV's x, y and the shared z axis, and into its downtilts.
     pub ix: usize,
     pub iy: usize,
     pub iz: usize,
+    pub it: usize,
     /// Position [m].
     pub pos: DVec3,
+    /// Downtilt of its three sectors [deg].
+    pub tilt_deg: f64,
 }
 
 /// All placements of a scenario.
@@ -38,15 +42,21 @@ impl Placements {
         let k = s.candidates.uavs();
         let per_uav = (0..k).map(|m| {
             let mut v = Vec::new();
+            let tilts = s.candidates.tilts(m, s.uav.downtilt_deg);
             for (ix, iy, p) in ground_points(s, m) {
                 for (iz, z) in s.candidates.z_m.iter().enumerate() {
-                    v.push(Candidate {
-                        uav: m,
-                        ix,
-                        iy,
-                        iz,
-                        pos: p.extend(*z),
-                    });
+                    for (it, &tilt_deg) in tilts.iter().enumerate() {
+                        let pos = p.extend(*z);
+                        v.push(Candidate {
+                            uav: m,
+                            ix,
+                            iy,
+                            iz,
+                            it,
+                            pos,
+                            tilt_deg,
+                        });
+                    }
                 }
             }
             v

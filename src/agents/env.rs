@@ -113,6 +113,12 @@ impl<'t> Env<'t> {
         }
         let placements = Placements::new(scenario);
         refuse_other_uav_counts(placements.uavs(), &tables)?;
+        if scenario.candidates.has_tilts() {
+            // The 27 moves step x, y and z; a tilt axis would need moves of its own.
+            return Err(Error::Invalid(
+                "the learners move the UAVs in x, y and z: a scenario with a downtilt axis (candidates.uavN.downtilt_deg) is for the tables only".into(),
+            ));
+        }
         let hash = scenario.model_hash();
         for (p, t) in tables.iter().enumerate() {
             check_table(t, p, &hash, placements.len())?;

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::antenna::{sector_gain_dbi, Sector};
 use crate::layout::{macro_cells, SECTORS, SITES};
 use crate::mobility::{McGroups, User};
-use crate::placement::Placements;
+use crate::placement::{Candidate, Placements};
 use crate::propagation::{link_loss, shadow_sigma_db};
 use crate::rng::{standard_normal, stream};
 use crate::scenario::{RateModel, Scenario};
@@ -253,7 +253,7 @@ impl PhaseGains {
         g.fill_macro_users(s);
         let rows: Vec<CandidateRows> = (0..cands.len())
             .into_par_iter()
-            .map(|k| g.candidate_rows(s, phase, k, cands[k].pos, users, &cells, mech))
+            .map(|k| g.candidate_rows(s, phase, k, &cands[k], users, &cells, mech))
             .collect();
         for r in rows {
             g.push_candidate(r);
@@ -388,18 +388,20 @@ impl PhaseGains {
         s: &Scenario,
         phase: usize,
         k: usize,
-        pos: DVec3,
+        cand: &Candidate,
         users: &[User],
         cells: &[crate::layout::MacroCell],
         mech: bool,
     ) -> CandidateRows {
+        let pos = cand.pos;
+        // The candidate's own downtilt (`uav.downtilt_deg` where its UAV has no tilt axis).
         let sectors: Vec<Sector> = s
             .layout
             .sector_azimuths_deg
             .iter()
             .map(|az| Sector {
                 azimuth_deg: *az,
-                downtilt_deg: s.uav.downtilt_deg,
+                downtilt_deg: cand.tilt_deg,
             })
             .collect();
         let mut g_au = Vec::with_capacity(SECTORS * users.len());

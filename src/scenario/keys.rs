@@ -645,6 +645,13 @@ pub const MODEL_KEYS: &[Key] = &[
         meaning: "UAV N's candidate y values.",
     },
     Key {
+        path: UAV_TILT,
+        unit: "deg",
+        kind: Kind::Ascending(TILT),
+        why: "zenith tilt 0° to 180°",
+        meaning: "Optional: the sector downtilts UAV N tries at every point and height, a candidate axis (fastest); absent, `uav.downtilt_deg` only.",
+    },
+    Key {
         path: "propagation.profile",
         unit: "",
         kind: Kind::Choice(&["paper", "38901"]),
@@ -838,6 +845,7 @@ pub fn rule(field: &str) -> &'static str {
 /// `N` replaced (`uav_key`).
 pub const UAV_X: &str = "candidates.uavN.x_m";
 pub const UAV_Y: &str = "candidates.uavN.y_m";
+pub const UAV_TILT: &str = "candidates.uavN.downtilt_deg";
 
 /// The table's path of a file's path: `candidates.uav<digits>.` read as `candidates.uavN.`.
 pub fn uav_key(path: &str) -> std::borrow::Cow<'_, str> {

@@ -167,10 +167,12 @@ mod tests {
 
     #[test]
     fn every_key_has_a_range_and_every_range_a_key() {
-        // `candidates.uavs` is written only where it is not the paper's 3; the grids' keys are
-        // one per axis for every UAV (`keys::uav_key`).
+        // `candidates.uavs` is written only where it is not the paper's 3, a downtilt axis
+        // only where a UAV has one; the grids' keys are one per axis for every UAV
+        // (`keys::uav_key`).
+        let tilted = Scenario::from_toml("[candidates.uav1]\ndowntilt_deg = [5.0]\n").unwrap();
         let mut have = Vec::new();
-        for s in [Scenario::paper(), two_uavs()] {
+        for s in [Scenario::paper(), two_uavs(), tilted] {
             leaves(&toml::Value::try_from(s).unwrap(), "", &mut have);
         }
         let mut have: Vec<String> = have.iter().map(|k| keys::uav_key(k).into_owned()).collect();

@@ -164,6 +164,11 @@ pub struct CandidateGrid {
     pub x_m: Vec<f64>,
     /// Candidate y values [m], ascending.
     pub y_m: Vec<f64>,
+    /// The sector downtilts this UAV tries at every point and height [deg], ascending: a
+    /// candidate axis (fastest). None: `uav.downtilt_deg` only, no axis (and no key written,
+    /// so a scenario without it keeps its model hash).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub downtilt_deg: Option<Vec<f64>>,
 }
 
 /// UAV candidate positions (SPEC.md 3): `uavs` UAVs (1..=8, the paper's 3 by default),
@@ -227,6 +232,7 @@ struct PartialCandidates {
 struct PartialGrid {
     x_m: Option<Vec<f64>>,
     y_m: Option<Vec<f64>>,
+    downtilt_deg: Option<Vec<f64>>,
 }
 
 impl From<PartialCandidates> for Candidates {
@@ -249,10 +255,12 @@ impl From<PartialCandidates> for Candidates {
                 let d = d.grids.get(m).cloned().unwrap_or(CandidateGrid {
                     x_m: Vec::new(),
                     y_m: Vec::new(),
+                    downtilt_deg: None,
                 });
                 CandidateGrid {
                     x_m: g.x_m.unwrap_or(d.x_m),
                     y_m: g.y_m.unwrap_or(d.y_m),
+                    downtilt_deg: g.downtilt_deg,
                 }
             })
             .collect();
@@ -461,6 +469,7 @@ impl Default for Candidates {
         let grid = |x_m: &[f64], y_m: &[f64]| CandidateGrid {
             x_m: x_m.to_vec(),
             y_m: y_m.to_vec(),
+            downtilt_deg: None,
         };
         Candidates {
             count: PAPER_UAVS,
@@ -538,6 +547,19 @@ impl Candidates {
     /// The grid of UAV `m` (0-based).
     pub fn grid(&self, m: usize) -> &CandidateGrid {
         &self.grids[m]
+    }
+
+    /// The downtilts UAV `m` tries [deg]: its grid's, else the one of `uav.downtilt_deg`.
+    pub fn tilts(&self, m: usize, uav_downtilt_deg: f64) -> Vec<f64> {
+        self.grids[m]
+            .downtilt_deg
+            .clone()
+            .unwrap_or_else(|| vec![uav_downtilt_deg])
+    }
+
+    /// Whether some UAV has a downtilt axis.
+    pub fn has_tilts(&self) -> bool {
+        self.grids.iter().any(|g| g.downtilt_deg.is_some())
     }
 
     /// Number of UAVs (validated: 1..=`MAX_UAVS`, one grid each).

@@ -6,7 +6,9 @@ use glam::DVec2;
 use toml::Value;
 
 use super::agents_ranges::check_agent_ranges;
-use super::keys::{check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_X, UAV_Y};
+use super::keys::{
+    check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_TILT, UAV_X, UAV_Y,
+};
 use super::schema::{Profile, Scenario};
 use crate::error::{Error, Result};
 use crate::layout::{ground_points, in_layout};
@@ -110,7 +112,12 @@ impl Scenario {
     fn validate_grid(&self, m: usize) -> Result<()> {
         let g = self.candidates.grid(m);
         let root = Value::try_from(self).map_err(|e| field("seed", &e.to_string()))?;
-        for (axis, v, path) in [("x_m", &g.x_m, UAV_X), ("y_m", &g.y_m, UAV_Y)] {
+        let tilts = g
+            .downtilt_deg
+            .as_ref()
+            .map(|t| ("downtilt_deg", t, UAV_TILT));
+        let axes = [("x_m", &g.x_m, UAV_X), ("y_m", &g.y_m, UAV_Y)];
+        for (axis, v, path) in axes.into_iter().chain(tilts) {
             let name = format!("candidates.uav{}.{axis}", m + 1);
             let k = key(MODEL_KEYS, path).expect("the grid keys are in the table");
             let v = Value::try_from(v).map_err(|e| field(&name, &e.to_string()))?;

@@ -687,7 +687,7 @@ fn parity_paper_phase0() {
 }
 
 #[test]
-fn parity_one_two_and_four_uavs() {
+fn parity_one_two_and_four_uavs_and_downtilt_axes() {
     let Some(ev) = gpu() else { return };
     let four = format!("{}[phases]\ncount = 2\n", crate::uavs::FOUR);
     let cases = [
@@ -699,6 +699,13 @@ fn parity_one_two_and_four_uavs() {
             26 * 8,
         ),
         ("four UAVs, phase 1", four.as_str(), 1, 64),
+        // UAV2 with three downtilts, UAV4 with two: a tilt per candidate.
+        (
+            "four UAVs with downtilt axes",
+            crate::uavs::TILTED,
+            0,
+            4 * 6 * 2 * 8,
+        ),
     ];
     for (label, toml, phase, n) in cases {
         let s = Scenario::from_toml(toml).expect("scenario");

@@ -488,3 +488,105 @@ fn the_example_scenarios_check_and_report_their_placements() {
     }
     assert_eq!(fine.candidates.z_m.len(), 3);
 }
+
+/// `FOUR` with UAV2 and UAV4 trying three downtilts at every point and height.
+pub const TILTED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
+    [candidates]\nuavs = 4\nz_m = [10.0, 20.0]\n\
+    uav1 = { x_m = [171.0, 257.0], y_m = [-171.0] }\n\
+    uav2 = { x_m = [-257.0], y_m = [-171.0], downtilt_deg = [0.0, 5.0, 20.0] }\n\
+    uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
+    uav4 = { x_m = [85.0, 171.0], y_m = [171.0], downtilt_deg = [-10.0, 40.0] }\n";
+
+#[test]
+fn a_tilt_axis_multiplies_the_candidates_and_each_has_its_tilts_gains() {
+    let s = Scenario::from_toml(TILTED).unwrap();
+    let p = Placements::new(&s);
+    assert_eq!(p.counts(), [4, 6, 2, 8]);
+    // Tilt fastest: UAV2's candidates are (z, tilt) = (10, 0), (10, 5), (10, 20), (20, 0), ...
+    let c = &p.per_uav[1];
+    assert_eq!(
+        c.iter().map(|c| c.tilt_deg).collect::<Vec<_>>(),
+        [0.0, 5.0, 20.0, 0.0, 5.0, 20.0]
+    );
+    assert_eq!(c[3].pos.z, 20.0);
+    let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    // Each tilted candidate's gains are those of the same point in a scenario whose UAVs all
+    // have that tilt (`uav.downtilt_deg`), and the tilts give different gains.
+    for (i, &t) in [0.0, 5.0, 20.0].iter().enumerate() {
+        let one = format!(
+            "{}[uav]\ndowntilt_deg = {t:?}\n",
+            TILTED
+                .replace(", downtilt_deg = [0.0, 5.0, 20.0]", "")
+                .replace(", downtilt_deg = [-10.0, 40.0]", "")
+        );
+        let s1 = Scenario::from_toml(&one).unwrap();
+        let p1 = Placements::new(&s1);
+        let ph1 = Phase::new(&s1, 0, &phase_users(&s1, 0), false, Some(&p1));
+        let (k, k1) = (p.offset(1) + i, p1.offset(1));
+        let n = ph.gains.n_users;
+        let row = |g: &PhaseGains, k: usize| g.g_au[3 * k * n..3 * (k + 1) * n].to_vec();
+        assert_eq!(row(&ph.gains, k), row(&ph1.gains, k1), "tilt {t}");
+        assert_eq!(
+            ph.gains.g_bh[k * ph.gains.n_macro()..][..ph.gains.n_macro()],
+            ph1.gains.g_bh[k1 * ph1.gains.n_macro()..][..ph1.gains.n_macro()]
+        );
+    }
+    let n = ph.gains.n_users;
+    let g_au = |k: usize| ph.gains.g_au[3 * k * n..3 * (k + 1) * n].to_vec();
+    assert_ne!(g_au(p.offset(1)), g_au(p.offset(1) + 1));
+    // And the placements against the definitions, as for the other counts.
+    let (count, _) = check_against_definitions(TILTED, 0);
+    assert_eq!(count, 4 * 6 * 2 * 8);
+}
+
+#[test]
+fn a_tilt_key_out_of_range_is_refused_and_the_learners_refuse_tilts() {
+    let e = Scenario::from_toml("[candidates.uav2]\ndowntilt_deg = [5.0, 100.0]\n").unwrap_err();
+    assert!(
+        e.to_string().contains("candidates.uav2.downtilt_deg"),
+        "{e}"
+    );
+    // The paper's text has no tilt key: its model hash is unchanged.
+    assert!(!Scenario::paper().to_toml().contains("downtilt_deg = ["));
+    let three = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n[phases]\ncount = 1\n\
+        [candidates]\nuav1 = { x_m = [257.0], y_m = [-171.0], downtilt_deg = [0.0, 10.0] }\n\
+        uav2 = { x_m = [-257.0], y_m = [-171.0] }\nuav3 = { x_m = [0.0], y_m = [171.0] }\n";
+    let s = Scenario::from_toml(three).unwrap();
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    let t = tempfile::tempdir().unwrap();
+    let sc = t.path().join("tilted.toml");
+    std::fs::write(&sc, three).unwrap();
+    let sc = sc.to_str().unwrap();
+    ok(&crate::cli::skyhaul(
+        &[
+            "table",
+            "--scenario",
+            sc,
+            "--all-phases",
+            "--backend",
+            "cpu",
+            "--out",
+            "t",
+        ],
+        t.path(),
+    ));
+    let train = crate::cli::skyhaul(
+        &[
+            "train",
+            "--scenario",
+            sc,
+            "--tables",
+            "t",
+            "--seeds",
+            "1",
+            "--method",
+            "irl",
+            "--out",
+            "runs",
+        ],
+        t.path(),
+    );
+    let err = String::from_utf8_lossy(&train.stderr);
+    assert_eq!(train.status.code(), Some(1), "{err}");
+    assert!(err.contains("downtilt"), "{err}");
+}
