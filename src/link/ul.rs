@@ -192,8 +192,11 @@ fn undo_overlaps<const J: usize, const L: usize>(
     let slots = uav_slots(cand);
     for a in 0..cand.len() {
         for b in a + 1..cand.len() {
+            // The UAVs before b other than a, as bits: any of them taking a user means an
+            // earlier pair's list undoes it.
+            let earlier = ((1u32 << b) - 1) & !(1u32 << a);
             for &u in cs.overlap(cand[a], cand[b]) {
-                undo_losers(g, (cand, &slots), cell, (u as usize, (a, b)), acc);
+                undo_losers(g, (cand, &slots), cell, (u as usize, earlier), acc);
             }
         }
     }
@@ -203,20 +206,23 @@ fn undo_overlaps<const J: usize, const L: usize>(
 /// booked it in its sums, but it is on the one `associate` picked (its `cell`). Takes it back
 /// out of the others' (the losers'): their sector counts, the count of its best macro cell,
 /// the UL moves at the macro cells and the UL2 changes at every UAV sector. `slots`: the
-/// placement's `uav_slots`; `(a, b)`: the pair whose list holds u, which undoes it unless
-/// an earlier pair's list holds it too (a UAV before b other than a takes it).
+/// placement's `uav_slots`; `earlier`: the UAVs (bits) whose taking u means an earlier
+/// pair's list holds it too and undoes it.
 #[inline(always)]
 fn undo_losers<const J: usize, const L: usize>(
     g: &PhaseGains,
     (cand, slots): (&[usize], &[usize; MAX_UAVS]),
     cell: &[u32],
-    (u, (a, b)): (usize, (usize, usize)),
+    (u, mut earlier): (usize, u32),
     acc: &mut UlSums<J, L>,
 ) {
     let n = g.n_users;
     let takes = |m: usize| g.rsrp_uav_mw[cand[m] * n + u] > g.rsrp_macro_mw[u];
-    if (0..b).any(|m| m != a && takes(m)) {
-        return;
+    while earlier != 0 {
+        if takes(earlier.trailing_zeros() as usize) {
+            return;
+        }
+        earlier &= earlier - 1;
     }
     let won = (cell[u] as usize - g.n_macro()) / SECTORS;
     let (b, pm) = (g.best_macro[u] as usize, g.p_ul_macro_mw[u]);
