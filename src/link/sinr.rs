@@ -7,7 +7,7 @@ use super::associate::uav_users_of;
 use super::cells::{Load, Silent};
 use super::scratch::Scratch;
 use super::ul::UlInterference;
-use crate::layout::{MAX_MACRO, SECTORS, UAVS, UAV_CELLS};
+use crate::layout::{MAX_MACRO, MAX_UAVS, SECTORS, UAV_CELLS};
 use crate::log2::log2_1p_into;
 use crate::phase::gains::{LinkConsts, PhaseGains};
 
@@ -34,7 +34,13 @@ pub fn macro_dl_power(g: &PhaseGains, u: usize, include_best: bool, silent: &[u3
 /// DL2 gain sum at user `u` of the UAV sectors on air, less UAV cell `own` [linear]: the
 /// sectors in ascending order, from each UAV's row of `g_ua`.
 #[inline(always)]
-pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: usize) -> f64 {
+pub fn uav_dl_power<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent<J>,
+    u: usize,
+    own: usize,
+) -> f64 {
     let mut on = q.on;
     on[own] = false;
     let mut p = 0.0;
@@ -48,50 +54,57 @@ pub fn uav_dl_power(g: &PhaseGains, cand: &[usize], q: &Silent, u: usize, own: u
     p
 }
 
-/// `uav_dl_power` of every user into `sc.uav_dl`: the nine sector rows (the sectors off
+/// `uav_dl_power` of every user into `sc.uav_dl`: the UAVs' sector rows (the sectors off
 /// air read a row of zeros, and adding 0.0 changes no sum), in the order `uav_dl_power`
 /// adds them. A macro user has no UAV cell to leave out and gets every sector on air.
-/// With three UAVs the sums over the first two are kept across placements (`pair_dl`): a
-/// user's partial sum depends only on which of their sectors are on air and on its own
-/// cell, which is `assoc.pair`'s unless the third UAV took the user — then it is none of theirs.
+/// With two UAVs or more the sums over all but the last are kept across placements
+/// (`pair_dl`): a user's partial sum depends only on which of their sectors are on air and
+/// on its own cell, which is `assoc.pair`'s unless the last UAV took the user — then it is
+/// none of theirs.
 #[inline(always)]
-fn uav_dl_power_all(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+fn uav_dl_power_all<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    q: &Silent<J>,
+    sc: &mut Scratch,
+) {
     let (n, nc) = (g.n_users, g.n_macro() as u32);
     sc.zeros.resize(n, 0.0);
-    let mut rows: [&[f64]; UAV_CELLS] = [&sc.zeros; UAV_CELLS];
+    let mut rows: [&[f64]; J] = [&sc.zeros; J];
     for &(row, j) in &q.uav_on[..q.n_uav_on] {
         rows[j] = &g.g_au[row..row + n];
     }
     sc.uav_dl.resize(n, 0.0);
-    if cand.len() < UAVS {
+    let Some(last) = cand.len().checked_sub(1).filter(|&l| l > 0) else {
         sc.uav_dl.fill(0.0);
-        uav_dl_rows(nc, &rows, 0..UAVS, &sc.assoc.now.cell, &mut sc.uav_dl);
+        uav_dl_rows(nc, &rows, 0..cand.len(), &sc.assoc.now.cell, &mut sc.uav_dl);
         return;
-    }
-    let on: [bool; 2 * SECTORS] = q.on[..2 * SECTORS].try_into().unwrap();
+    };
+    let mut on = [false; (MAX_UAVS - 1) * SECTORS];
+    on[..SECTORS * last].copy_from_slice(&q.on[..SECTORS * last]);
     if sc.pair_dl_of != Some(on) {
         sc.zero_cells.resize(n, 0);
         let own = [&sc.assoc.pair.cell, &sc.zero_cells];
         for (sum, cell) in sc.pair_dl.iter_mut().zip(own) {
             sum.clear();
             sum.resize(n, 0.0);
-            uav_dl_rows(nc, &rows, 0..UAVS - 1, cell, sum);
+            uav_dl_rows(nc, &rows, 0..last, cell, sum);
         }
         sc.pair_dl_of = Some(on);
     }
-    let third: [&[f64]; SECTORS] = rows[2 * SECTORS..].try_into().unwrap();
+    let third: [&[f64]; SECTORS] = rows[SECTORS * last..][..SECTORS].try_into().unwrap();
     let [kept, taken] = &sc.pair_dl;
     let from = (&sc.assoc.pair.cell[..], &kept[..], &taken[..]);
-    third_uav_dl_rows(nc, third, from, &sc.assoc.now.cell, &mut sc.uav_dl);
+    last_uav_dl_rows(nc, (last, third), from, &sc.assoc.now.cell, &mut sc.uav_dl);
 }
 
 /// The loop of `uav_dl_power_all`: UAVs `ms`' three sector rows per pass, added to `out` in
 /// ascending sector order. `out` is a parameter of its own for the reason `sinr_rows` gives;
 /// a single pass over all nine rows (and a blocked one) compiles to scalar code.
 #[inline(always)]
-fn uav_dl_rows(
+fn uav_dl_rows<const J: usize>(
     nc: u32,
-    rows: &[&[f64]; UAV_CELLS],
+    rows: &[&[f64]; J],
     ms: std::ops::Range<usize>,
     cell: &[u32],
     out: &mut [f64],
@@ -118,18 +131,19 @@ fn add_sectors(mut x: f64, own: u32, j: u32, g: [f64; SECTORS]) -> f64 {
     x
 }
 
-/// The third UAV's pass of `uav_dl_rows`, starting each user from its kept partial sum: the
-/// one with `assoc.pair`'s own cell (`kept`) if the user is still on it, else `taken`.
+/// The last UAV's (`m`'s) pass of `uav_dl_rows`, starting each user from its kept partial
+/// sum: the one with `assoc.pair`'s own cell (`kept`) if the user is still on it, else
+/// `taken`.
 #[inline(always)]
-fn third_uav_dl_rows(
+fn last_uav_dl_rows(
     nc: u32,
-    [a, b, c]: [&[f64]; SECTORS],
+    (m, [a, b, c]): (usize, [&[f64]; SECTORS]),
     (pair_cell, kept, taken): (&[u32], &[f64], &[f64]),
     cell: &[u32],
     out: &mut [f64],
 ) {
     let n = out.len();
-    let j = nc + (2 * SECTORS) as u32;
+    let j = nc + (SECTORS * m) as u32;
     let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
     let (pair_cell, kept, taken, cell) = (&pair_cell[..n], &kept[..n], &taken[..n], &cell[..n]);
     for u in 0..n {
@@ -148,7 +162,12 @@ fn third_uav_dl_rows(
 /// Left empty where that is the phase's total itself, which `user_sinrs` then reads: no cell
 /// silent in the access slots and no DL1 wanted, as in most placements.
 #[inline(always)]
-fn macro_dl_power_all(g: &PhaseGains, q: &Silent, with_dl1: bool, sc: &mut Scratch) {
+fn macro_dl_power_all<const J: usize>(
+    g: &PhaseGains,
+    q: &Silent<J>,
+    with_dl1: bool,
+    sc: &mut Scratch,
+) {
     let (n, pm) = (g.n_users, g.consts.p_macro_mw);
     sc.i_dl.clear();
     if q.n_access == 0 && !with_dl1 {
@@ -193,12 +212,12 @@ fn ul_inverse(kc: &LinkConsts, share: f64, i: f64) -> f64 {
 /// access UL in the UL2 row (the slots it is served in); its DL1 and UL1 entries are finite
 /// values nobody reads.
 #[inline(always)]
-pub(super) fn user_sinrs(
+pub(super) fn user_sinrs<const J: usize>(
     g: &PhaseGains,
     cand: &[usize],
-    q: &Silent,
-    load: &Load,
-    ui: &UlInterference,
+    q: &Silent<J>,
+    load: &Load<J>,
+    ui: &UlInterference<J>,
     sc: &mut Scratch,
 ) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
@@ -212,7 +231,7 @@ pub(super) fn user_sinrs(
     for (c, inv) in inv2[..nc].iter_mut().enumerate() {
         *inv = ul_inverse(kc, load.share_acc[c], ui.i2[c]);
     }
-    for j in 0..UAV_CELLS {
+    for j in 0..J {
         inv2[nc + j] = ul_inverse(kc, load.share_uav[j], ui.i2_uav[j]);
     }
     sc.sinr.resize(4 * n, 0.0);
@@ -287,7 +306,7 @@ fn sinr_rows(
 /// The UAV users' DL2 SINR when some macro cell is silent in the access slots (its own
 /// best one included): `user_sinrs` assumed all on air.
 #[cold]
-fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
+fn fix_uav_dl<const J: usize>(g: &PhaseGains, cand: &[usize], q: &Silent<J>, sc: &mut Scratch) {
     let (n, nc, kc) = (g.n_users, g.n_macro(), &g.consts);
     uav_users_of(nc as u32, &sc.assoc.now.cell, &mut sc.uav_users);
     for &u in &sc.uav_users {
@@ -302,6 +321,6 @@ fn fix_uav_dl(g: &PhaseGains, cand: &[usize], q: &Silent, sc: &mut Scratch) {
 /// Whether the macro users' DL1 is the phase's (`PhaseGains::sinr_dl1_macro`): no macro
 /// cell silent in the backhaul slots.
 #[inline(always)]
-pub(super) fn dl1_cached(g: &PhaseGains, q: &Silent) -> bool {
+pub(super) fn dl1_cached<const J: usize>(g: &PhaseGains, q: &Silent<J>) -> bool {
     q.n_backhaul == 0 && g.sinr_dl1_macro.len() == g.n_users
 }
