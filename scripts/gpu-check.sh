@@ -13,3 +13,11 @@ if grep -q "SKIPPED: no GPU adapter" <<<"$out"; then
 fi
 grep -q "^adapter: .*hardware" <<<"$out" || echo "gpu-check: warning: the best adapter is a software one" >&2
 cargo bench --bench table
+# The scale figures of docs/PERFORMANCE.md with the GPU beside the CPU, and the two example
+# scenarios' tables on the GPU (the fine grid: 2.4 million placements, streamed, top 100).
+out=${OUT:-$(mktemp -d)}
+scripts/scale.py --out "$out/scale.md" --runs 3 --backends cpu,gpu
+for s in four-uav fine-grid; do
+    /usr/bin/time -v ./target/release/skyhaul table --scenario "examples/scenarios/$s.toml" \
+        --backend gpu --top 100 --out "$out/$s" 2>&1 | grep -E "placements|Maximum resident"
+done
