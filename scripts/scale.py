@@ -31,11 +31,14 @@ MAX_PER_UAV = 2000
 HEIGHTS = [10.0, 20.0]
 
 
-def grid(k, uavs, points, radius=250.0, side=240.0):
-    """The (x, y) axes of UAV k's grid of about `points` ground points (nx × ny, nx ≥ ny),
-    centred at `radius` m from the failed site at angle 360·k/uavs: UAVs of one scenario get
-    disjoint squares inside the MC area, far from the surviving sites (750 m away)."""
+def grid(k, uavs, points, radius=250.0, side=240.0, exact=False):
+    """The (x, y) axes of UAV k's grid of about `points` ground points (nx × ny, nx ≥ ny;
+    `exact`: nx · ny = points, nx the smallest divisor not below the square root), centred at
+    `radius` m from the failed site at angle 360·k/uavs: UAVs of one scenario get disjoint
+    squares inside the MC area, far from the surviving sites (750 m away)."""
     nx = max(1, math.ceil(math.sqrt(points)))
+    if exact:
+        nx = next(d for d in range(nx, points + 1) if points % d == 0)
     ny = max(1, math.ceil(points / nx))
     a = 2 * math.pi * k / uavs
     centre = (radius * math.cos(a), radius * math.sin(a))
@@ -48,13 +51,14 @@ def grid(k, uavs, points, radius=250.0, side=240.0):
     return axis(centre[0], nx), axis(centre[1], ny)
 
 
-def scenario(uavs, per_uav, users, name):
-    """A scenario file: `uavs` UAVs, each with about `per_uav` candidates (grid × heights)."""
+def scenario(uavs, per_uav, users, name, exact=False):
+    """A scenario file: `uavs` UAVs, each with about `per_uav` candidates (grid × heights;
+    `exact`: exactly, for an even `per_uav`)."""
     points = max(1, math.ceil(per_uav / len(HEIGHTS)))
     lines = [f'name = "{name}"', "", "[users]", f"count = {users}", "",
              "[candidates]", f"uavs = {uavs}", f"z_m = {HEIGHTS}", ""]
     for k in range(uavs):
-        xs, ys = grid(k, uavs, points)
+        xs, ys = grid(k, uavs, points, exact=exact)
         lines += [f"[candidates.uav{k + 1}]", f"x_m = {xs}", f"y_m = {ys}", ""]
     return "\n".join(lines)
 
@@ -142,14 +146,14 @@ def disk_bytes(skyhaul, work):
 
 def large(skyhaul, work, target, users, top):
     """One streamed table of at least `target` placements: four UAVs, equal candidate sets."""
-    per_uav = math.ceil(target ** (1 / 4))
+    per_uav = 2 * math.ceil(target ** (1 / 4) / 2)
     path = work / "large.toml"
     while True:
-        path.write_text(scenario(4, per_uav, users, "scale-large"))
+        path.write_text(scenario(4, per_uav, users, "scale-large", exact=True))
         n = placements(skyhaul, path)
         if n >= target:
             break
-        per_uav += 1
+        per_uav += 2
     wall, rss, meta = table_run(skyhaul, path, work / "large", ["--top", str(top)])
     return n, users, per_uav, wall, rss, meta
 

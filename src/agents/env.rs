@@ -78,6 +78,19 @@ fn refuse_other_uav_counts(scenario_uavs: usize, tables: &[PhaseTable]) -> Resul
     }
 }
 
+/// Refuses a scenario the learners cannot move in: another UAV count than the paper's three,
+/// or a downtilt axis. `reproduce` asks before it computes any table.
+pub fn check_scenario(scenario: &Scenario) -> Result<()> {
+    refuse_other_uav_counts(Placements::new(scenario).uavs(), &[])?;
+    if scenario.candidates.has_tilts() {
+        // The 27 moves step x, y and z; a tilt axis would need moves of its own.
+        return Err(Error::Invalid(
+            "the learners move the UAVs in x, y and z: a scenario with a downtilt axis (candidates.uavN.downtilt_deg) is for the tables only".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// The environment: phase tables, the move graph and the UAVs' current candidates.
 #[derive(Debug, Clone)]
 pub struct Env<'t> {
@@ -112,13 +125,8 @@ impl<'t> Env<'t> {
             ));
         }
         let placements = Placements::new(scenario);
+        check_scenario(scenario)?;
         refuse_other_uav_counts(placements.uavs(), &tables)?;
-        if scenario.candidates.has_tilts() {
-            // The 27 moves step x, y and z; a tilt axis would need moves of its own.
-            return Err(Error::Invalid(
-                "the learners move the UAVs in x, y and z: a scenario with a downtilt axis (candidates.uavN.downtilt_deg) is for the tables only".into(),
-            ));
-        }
         let hash = scenario.model_hash();
         for (p, t) in tables.iter().enumerate() {
             check_table(t, p, &hash, placements.len())?;

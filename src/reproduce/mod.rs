@@ -108,6 +108,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
             "reproduce needs decrl-ae-vas among the methods".into(),
         ));
     }
+    crate::agents::env::check_scenario(&scenario)?;
     if opts.backend != BackendChoice::Cpu {
         crate::backend::gpu::check_env()?;
     }

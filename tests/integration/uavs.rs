@@ -590,3 +590,33 @@ fn a_tilt_key_out_of_range_is_refused_and_the_learners_refuse_tilts() {
     assert_eq!(train.status.code(), Some(1), "{err}");
     assert!(err.contains("downtilt"), "{err}");
 }
+
+/// `reproduce` trains the learners, which are for three UAVs: a four-UAV scenario is refused
+/// before any table is computed, and nothing is written.
+#[test]
+fn reproduce_refuses_another_uav_count_before_any_work() {
+    let t = tempfile::tempdir().unwrap();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/four-uav.toml"
+    );
+    let out = crate::cli::skyhaul(
+        &[
+            "reproduce",
+            "--scenario",
+            path,
+            "--backend",
+            "cpu",
+            "--seeds",
+            "1",
+            "--out",
+            "run",
+        ],
+        t.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("3 UAVs") && err.contains("has 4"), "{err}");
+    assert!(!t.path().join("run").exists());
+    assert_eq!(std::fs::read_dir(t.path()).unwrap().count(), 0);
+}
