@@ -92,29 +92,29 @@ def load():
     return os.getloadavg()[0]
 
 
-def uav_sweep(skyhaul, work, runs, max_uavs, backends):
+def sweep(skyhaul, work, runs, backends, cases):
+    """Bench rows (label, placements, load, {backend: placements/s}) of `cases`, each a
+    (label, scenario text) pair."""
     rows = []
+    for label, text in cases:
+        path = work / f"sweep-{len(rows)}.toml"
+        path.write_text(text)
+        n, ld = placements(skyhaul, path), load()
+        rates = {b: bench(skyhaul, path, b, runs) for b in backends}
+        rows.append((label, n, ld, rates))
+        print(f"{label}: {n} placements {rates}", file=sys.stderr)
+    return rows
+
+
+def uav_cases(max_uavs):
     for k in range(1, max_uavs + 1):
         per_uav = min(MAX_PER_UAV, round(SWEEP_PLACEMENTS ** (1 / k)))
-        path = work / f"uavs{k}.toml"
-        path.write_text(scenario(k, per_uav, 500, f"scale-uavs{k}"))
-        n, ld = placements(skyhaul, path), load()
-        rates = {b: bench(skyhaul, path, b, runs) for b in backends}
-        rows.append((k, n, ld, rates))
-        print(f"K={k}: {n} placements {rates}", file=sys.stderr)
-    return rows
+        yield k, scenario(k, per_uav, 500, f"scale-uavs{k}")
 
 
-def user_sweep(skyhaul, work, runs, users_list, backends):
-    rows = []
+def user_cases(users_list):
     for u in users_list:
-        path = work / f"users{u}.toml"
-        path.write_text(f'name = "scale-users{u}"\n\n[users]\ncount = {u}\n')
-        n, ld = placements(skyhaul, path), load()
-        rates = {b: bench(skyhaul, path, b, runs) for b in backends}
-        rows.append((u, n, ld, rates))
-        print(f"users={u}: {n} placements {rates}", file=sys.stderr)
-    return rows
+        yield u, f'name = "scale-users{u}"\n\n[users]\ncount = {u}\n'
 
 
 def table_run(skyhaul, path, out, extra):
@@ -162,26 +162,27 @@ def fmt_rate(r):
     return "–" if r is None else f"{r:,}".replace(",", " ")
 
 
+def rate_table(title, first, rows, backends):
+    """The markdown lines of a sweep's rows: label (load), placements, a rate per backend."""
+    o = [title, "", f"| {first} | placements | " +
+         " | ".join(f"{b} [placements/s]" for b in backends) + " |",
+         "|---|---|" + "---|" * len(backends)]
+    for label, n, ld, rates in rows:
+        o.append(f"| {label} ({ld:.1f}) | {n} | " +
+                 " | ".join(fmt_rate(rates[b]) for b in backends) + " |")
+    return o + [""]
+
+
 def report(a, uav_rows, user_rows, disk, big):
     o = [f"Measured by `scripts/scale.py {' '.join(sys.argv[1:])}` "
          f"({os.cpu_count()} CPUs; load average at each row's start in brackets).", ""]
     if uav_rows:
-        o += ["Placements/s against the number of UAVs K (500 users, each UAV about "
-              f"min({MAX_PER_UAV}, {SWEEP_PLACEMENTS}^(1/K)) candidates):", "",
-              "| K | placements | " + " | ".join(f"{b} [placements/s]" for b in a.backends) + " |",
-              "|---|---|" + "---|" * len(a.backends)]
-        for k, n, ld, rates in uav_rows:
-            o.append(f"| {k} ({ld:.1f}) | {n} | " +
-                     " | ".join(fmt_rate(rates[b]) for b in a.backends) + " |")
-        o.append("")
+        o += rate_table("Placements/s against the number of UAVs K (500 users, each UAV about "
+                        f"min({MAX_PER_UAV}, {SWEEP_PLACEMENTS}^(1/K)) candidates):", "K",
+                        uav_rows, a.backends)
     if user_rows:
-        o += ["Placements/s against the number of users (the paper's 18 928 placements):", "",
-              "| users | " + " | ".join(f"{b} [placements/s]" for b in a.backends) + " |",
-              "|---|" + "---|" * len(a.backends)]
-        for u, n, ld, rates in user_rows:
-            o.append(f"| {u} ({ld:.1f}) | " +
-                     " | ".join(fmt_rate(rates[b]) for b in a.backends) + " |")
-        o.append("")
+        o += rate_table("Placements/s against the number of users (the paper's candidates):",
+                        "users", user_rows, a.backends)
     if disk:
         n, sizes = disk
         o += [f"Bytes per placement on disk (paper scenario, {n} rows): CSV "
@@ -216,10 +217,10 @@ def main():
         sys.exit(f"scale: --out {a.out} exists; choose a new path")
     with tempfile.TemporaryDirectory(dir=a.out.parent.resolve()) as tmp:
         work = Path(tmp)
-        uav_rows = uav_sweep(a.skyhaul, work, a.runs, a.max_uavs, a.backends) \
-            if "uavs" in parts else []
         users = [int(u) for u in a.users.split(",")]
-        user_rows = user_sweep(a.skyhaul, work, a.runs, users, a.backends) \
+        uav_rows = sweep(a.skyhaul, work, a.runs, a.backends, uav_cases(a.max_uavs)) \
+            if "uavs" in parts else []
+        user_rows = sweep(a.skyhaul, work, a.runs, a.backends, user_cases(users)) \
             if "users" in parts else []
         disk = disk_bytes(a.skyhaul, work) if "disk" in parts else None
         big = large(a.skyhaul, work, a.large, a.large_users, a.top) if "large" in parts else None

@@ -395,24 +395,7 @@ fn a_four_uav_table_has_four_uavs_columns_and_reads_back_in_every_form() {
         std::fs::read(t.path().join("csv/phase1.csv")).unwrap()
     );
     // The learners are for three UAVs: refused with the reason, exit 1.
-    let train = skyhaul(
-        &[
-            "train",
-            "--scenario",
-            sc,
-            "--tables",
-            "csv",
-            "--seeds",
-            "1",
-            "--method",
-            "irl",
-            "--out",
-            "runs",
-        ],
-        t.path(),
-    );
-    let err = String::from_utf8_lossy(&train.stderr);
-    assert_eq!(train.status.code(), Some(1), "{err}");
+    let err = train_refused(sc, "csv", t.path());
     assert!(err.contains("3 UAVs") && err.contains('4'), "{err}");
 }
 
@@ -570,24 +553,7 @@ fn a_tilt_key_out_of_range_is_refused_and_the_learners_refuse_tilts() {
         ],
         t.path(),
     ));
-    let train = crate::cli::skyhaul(
-        &[
-            "train",
-            "--scenario",
-            sc,
-            "--tables",
-            "t",
-            "--seeds",
-            "1",
-            "--method",
-            "irl",
-            "--out",
-            "runs",
-        ],
-        t.path(),
-    );
-    let err = String::from_utf8_lossy(&train.stderr);
-    assert_eq!(train.status.code(), Some(1), "{err}");
+    let err = train_refused(sc, "t", t.path());
     assert!(err.contains("downtilt"), "{err}");
 }
 
@@ -619,4 +585,28 @@ fn reproduce_refuses_another_uav_count_before_any_work() {
     assert!(err.contains("3 UAVs") && err.contains("has 4"), "{err}");
     assert!(!t.path().join("run").exists());
     assert_eq!(std::fs::read_dir(t.path()).unwrap().count(), 0);
+}
+
+/// `skyhaul train` of scenario `sc` on the tables in `tables` (relative to `dir`), which the
+/// learners must refuse: asserts exit status 1 and returns the error text.
+fn train_refused(sc: &str, tables: &str, dir: &std::path::Path) -> String {
+    let train = crate::cli::skyhaul(
+        &[
+            "train",
+            "--scenario",
+            sc,
+            "--tables",
+            tables,
+            "--seeds",
+            "1",
+            "--method",
+            "irl",
+            "--out",
+            "runs",
+        ],
+        dir,
+    );
+    let err = String::from_utf8_lossy(&train.stderr).into_owned();
+    assert_eq!(train.status.code(), Some(1), "{err}");
+    err
 }
