@@ -151,23 +151,14 @@ pub fn macro_cells(s: &Scenario, centre_on: bool) -> Vec<MacroCell> {
 }
 
 /// Ground points (x, y) [m] of UAV `m` that survive the separation rule, x slowest then y
-/// (SPEC.md 3), each with its grid indices (ix, iy).
+/// (SPEC.md 3) or in the order of its point list, each with its grid indices (ix, iy).
 pub fn ground_points(s: &Scenario, m: usize) -> Vec<(usize, usize, DVec2)> {
-    let g = s.candidates.grid(m);
     let sites = site_positions(s);
     let sep = s.candidates.min_site_separation_m;
-    let mut out = Vec::new();
-    for (ix, x) in g.x_m.iter().enumerate() {
-        for (iy, y) in g.y_m.iter().enumerate() {
-            let p = DVec2::new(*x, *y);
-            // Surviving sites only: the centre site is the failed one.
-            let too_close = sites[1..].iter().any(|q| p.distance(*q) < sep);
-            if !too_close {
-                out.push((ix, iy, p));
-            }
-        }
-    }
-    out
+    let mut points = s.candidates.grid(m).ground();
+    // Surviving sites only: the centre site is the failed one.
+    points.retain(|(_, _, p)| sites[1..].iter().all(|q| p.distance(*q) >= sep));
+    points
 }
 
 /// Whether a 2-D point lies in the union of the seven hexagonal cells (SPEC.md 1): hexagons of

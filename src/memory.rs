@@ -206,7 +206,7 @@ pub fn placements(s: &Scenario) -> u128 {
 fn grid_points(s: &Scenario, m: usize) -> u128 {
     let (g, c) = (s.candidates.grid(m), &s.candidates);
     let tilts = g.downtilt_deg.as_ref().map_or(1, Vec::len) as u128;
-    g.x_m.len() as u128 * g.y_m.len() as u128 * c.z_m.len() as u128 * tilts
+    g.ground_len() as u128 * c.z_m.len() as u128 * tilts
 }
 
 /// Bytes per user of `PhaseGains` and `User`: the user itself, eight per-user rows of 4-8

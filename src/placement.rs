@@ -32,7 +32,8 @@ pub struct Candidate {
 pub struct Placements {
     /// Candidates of each UAV, in index order.
     pub per_uav: Vec<Vec<Candidate>>,
-    /// Axis lengths (nx, ny, nz) of each UAV's full grid, before the separation rule.
+    /// Axis lengths (nx, ny, nz) of each UAV's full grid, before the separation rule (a
+    /// point list: (points, 1, nz)).
     pub grid_dims: Vec<[usize; 3]>,
 }
 
@@ -63,7 +64,11 @@ impl Placements {
         });
         let grid_dims = (0..k).map(|m| {
             let g = s.candidates.grid(m);
-            [g.x_m.len(), g.y_m.len(), s.candidates.z_m.len()]
+            let xy = match g.points_m {
+                Some(ref pts) => [pts.len(), 1],
+                None => [g.x_m.len(), g.y_m.len()],
+            };
+            [xy[0], xy[1], s.candidates.z_m.len()]
         });
         let (per_uav, grid_dims) = (per_uav.collect(), grid_dims.collect());
         Placements { per_uav, grid_dims }

@@ -79,13 +79,19 @@ fn refuse_other_uav_counts(scenario_uavs: usize, tables: &[PhaseTable]) -> Resul
 }
 
 /// Refuses a scenario the learners cannot move in: another UAV count than the paper's three,
-/// or a downtilt axis. `reproduce` asks before it computes any table.
+/// a downtilt axis or a list of points. `reproduce` asks before it computes any table.
 pub fn check_scenario(scenario: &Scenario) -> Result<()> {
     refuse_other_uav_counts(Placements::new(scenario).uavs(), &[])?;
     if scenario.candidates.has_tilts() {
         // The 27 moves step x, y and z; a tilt axis would need moves of its own.
         return Err(Error::Invalid(
             "the learners move the UAVs in x, y and z: a scenario with a downtilt axis (candidates.uavN.downtilt_deg) is for the tables only".into(),
+        ));
+    }
+    if scenario.candidates.has_point_lists() {
+        // A move is one grid step; a list of points has no neighbours to step to.
+        return Err(Error::Invalid(
+            "the learners move the UAVs one grid step at a time: a scenario with a list of points (candidates.uavN.points_m) is for the tables only".into(),
         ));
     }
     Ok(())

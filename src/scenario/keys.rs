@@ -60,6 +60,8 @@ pub enum Kind {
     Ascending(Range),
     /// At least one integer, each in the range.
     Ints(Range),
+    /// At least one point [x, y], each coordinate in the range, no point twice.
+    Points(Range),
     Bool,
     /// One of these strings.
     Choice(&'static [&'static str]),
@@ -268,6 +270,10 @@ impl Kind {
             Kind::Fixed(n, r) => format!("exactly {n} values, each {}", r.text(root)),
             Kind::Ascending(r) => format!("≥ 1 values, ascending, each {}", r.text(root)),
             Kind::Ints(r) => format!("≥ 1 integers, each {}", r.text(root)),
+            Kind::Points(r) => format!(
+                "≥ 1 points [x, y] without repeats, each coordinate {}",
+                r.text(root)
+            ),
             Kind::Bool => "true or false".to_string(),
             Kind::Choice(c) => c
                 .iter()
@@ -331,8 +337,31 @@ impl Key {
                 }
                 self.check_items(&xs, &r, matches!(self.kind, Kind::Ascending(_)), root)
             }
+            Kind::Points(r) => self.check_points(v, &r, root),
             Kind::Bool | Kind::Choice(_) | Kind::Text => Ok(()),
         }
+    }
+
+    /// A list of [x, y] points: each a pair in the range, none repeated.
+    fn check_points(&self, v: &Value, r: &Range, root: &Value) -> Result<()> {
+        let Some(a) = v.as_array().filter(|a| !a.is_empty()) else {
+            return Err(self.refuse(format!("got {v}"), root));
+        };
+        let mut seen: Vec<[f64; 2]> = Vec::with_capacity(a.len());
+        for (i, p) in a.iter().enumerate() {
+            let xy = self.items(p, root)?;
+            let &[x, y] = xy.as_slice() else {
+                let got = format!("point {} has {} values, not 2", i + 1, xy.len());
+                return Err(self.refuse(got, root));
+            };
+            self.check_items(&xy, r, false, root)?;
+            if let Some(j) = seen.iter().position(|q| *q == [x, y]) {
+                let got = format!("point {} repeats point {}", i + 1, j + 1);
+                return Err(self.refuse(got, root));
+            }
+            seen.push([x, y]);
+        }
+        Ok(())
     }
 
     /// The numbers of a list value.
@@ -635,7 +664,7 @@ pub const MODEL_KEYS: &[Key] = &[
         unit: "m",
         kind: Kind::Ascending(ANY),
         why: "every point inside the layout",
-        meaning: "UAV N's candidate x values (N = 1..`uavs`); UAV1..UAV3 default to the paper's grids, UAV4..UAV8 have none.",
+        meaning: "UAV N's candidate x values (N = 1..`uavs`); UAV1..UAV3 default to the paper's grids (unless `points_m` is given), UAV4..UAV8 have none.",
     },
     Key {
         path: UAV_Y,
@@ -643,6 +672,13 @@ pub const MODEL_KEYS: &[Key] = &[
         kind: Kind::Ascending(ANY),
         why: "every point inside the layout",
         meaning: "UAV N's candidate y values.",
+    },
+    Key {
+        path: UAV_POINTS,
+        unit: "m",
+        kind: Kind::Points(ANY),
+        why: "every point inside the layout; instead of x_m and y_m",
+        meaning: "Optional: UAV N's ground points as an explicit list, in index order, instead of the grid `x_m` × `y_m` (then neither is given); crossed with `z_m` and the downtilts like a grid.",
     },
     Key {
         path: UAV_TILT,
@@ -846,6 +882,7 @@ pub fn rule(field: &str) -> &'static str {
 pub const UAV_X: &str = "candidates.uavN.x_m";
 pub const UAV_Y: &str = "candidates.uavN.y_m";
 pub const UAV_TILT: &str = "candidates.uavN.downtilt_deg";
+pub const UAV_POINTS: &str = "candidates.uavN.points_m";
 
 /// The table's path of a file's path: `candidates.uav<digits>.` read as `candidates.uavN.`.
 pub fn uav_key(path: &str) -> std::borrow::Cow<'_, str> {

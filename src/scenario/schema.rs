@@ -3,6 +3,7 @@
 //! and validation live in `scenario` (mod.rs) and `scenario::validate`; every key's unit and
 //! valid range in `scenario::keys` (docs/SCENARIO.md).
 
+use glam::DVec2;
 use serde::{de::Error as _, Deserialize, Deserializer, Serialize};
 
 use super::agents::AgentSettings;
@@ -156,14 +157,22 @@ pub struct Phases {
     pub interval_s: f64,
 }
 
-/// One UAV's candidate grid (SPEC.md 3, Table I).
+/// One UAV's candidate ground points (SPEC.md 3, Table I): a grid (`x_m` × `y_m`) or an
+/// explicit list (`points_m`), never both.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CandidateGrid {
-    /// Candidate x values [m], ascending.
+    /// Candidate x values [m], ascending (empty where `points_m` gives the points; not
+    /// written then).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub x_m: Vec<f64>,
-    /// Candidate y values [m], ascending.
+    /// Candidate y values [m], ascending (empty like `x_m`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub y_m: Vec<f64>,
+    /// An explicit list of ground points (x, y) [m] instead of the grid, in index order.
+    /// None: the grid (and no key written, so a grid scenario keeps its model hash).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points_m: Option<Vec<[f64; 2]>>,
     /// The sector downtilts this UAV tries at every point and height [deg], ascending: a
     /// candidate axis (fastest). None: `uav.downtilt_deg` only, no axis (and no key written,
     /// so a scenario without it keeps its model hash).
@@ -232,7 +241,28 @@ struct PartialCandidates {
 struct PartialGrid {
     x_m: Option<Vec<f64>>,
     y_m: Option<Vec<f64>>,
+    #[serde(deserialize_with = "pairs")]
+    points_m: Option<Vec<[f64; 2]>>,
     downtilt_deg: Option<Vec<f64>>,
+}
+
+/// A list of [x, y] points, each exactly two numbers (a longer list is refused, not cut).
+fn pairs<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<[f64; 2]>>, D::Error> {
+    let lists = Vec::<Vec<f64>>::deserialize(d)?;
+    let pair = |(i, p): (usize, Vec<f64>)| match p.as_slice() {
+        &[x, y] => Ok([x, y]),
+        _ => Err(D::Error::custom(format!(
+            "point {} has {} values, not 2",
+            i + 1,
+            p.len()
+        ))),
+    };
+    lists
+        .into_iter()
+        .enumerate()
+        .map(pair)
+        .collect::<Result<_, _>>()
+        .map(Some)
 }
 
 impl From<PartialCandidates> for Candidates {
@@ -252,14 +282,16 @@ impl From<PartialCandidates> for Candidates {
             .enumerate()
             .map(|(m, g)| {
                 let g = g.unwrap_or_default();
-                let d = d.grids.get(m).cloned().unwrap_or(CandidateGrid {
-                    x_m: Vec::new(),
-                    y_m: Vec::new(),
-                    downtilt_deg: None,
-                });
+                // A point list replaces the paper's grid: its axes are not defaulted (an
+                // axis given beside the list is refused by `validate`).
+                let d = match (&g.points_m, d.grids.get(m)) {
+                    (None, Some(d)) => d.clone(),
+                    _ => CandidateGrid::empty(),
+                };
                 CandidateGrid {
                     x_m: g.x_m.unwrap_or(d.x_m),
                     y_m: g.y_m.unwrap_or(d.y_m),
+                    points_m: g.points_m,
                     downtilt_deg: g.downtilt_deg,
                 }
             })
@@ -469,6 +501,7 @@ impl Default for Candidates {
         let grid = |x_m: &[f64], y_m: &[f64]| CandidateGrid {
             x_m: x_m.to_vec(),
             y_m: y_m.to_vec(),
+            points_m: None,
             downtilt_deg: None,
         };
         Candidates {
@@ -543,7 +576,49 @@ impl Default for RewardWeights {
     }
 }
 
+impl CandidateGrid {
+    /// No points at all (UAV4..UAV8 before a file gives them some).
+    pub fn empty() -> Self {
+        CandidateGrid {
+            x_m: Vec::new(),
+            y_m: Vec::new(),
+            points_m: None,
+            downtilt_deg: None,
+        }
+    }
+
+    /// Every ground point before the separation rule, in index order, each with its grid
+    /// indices (ix, iy): x slowest then y for a grid; (i, 0) for the i-th listed point.
+    pub fn ground(&self) -> Vec<(usize, usize, DVec2)> {
+        match &self.points_m {
+            Some(pts) => pts
+                .iter()
+                .enumerate()
+                .map(|(i, &[x, y])| (i, 0, DVec2::new(x, y)))
+                .collect(),
+            None => (self.x_m.iter().enumerate())
+                .flat_map(|(ix, &x)| {
+                    let row = self.y_m.iter().enumerate();
+                    row.map(move |(iy, &y)| (ix, iy, DVec2::new(x, y)))
+                })
+                .collect(),
+        }
+    }
+
+    /// Number of ground points before the separation rule.
+    pub fn ground_len(&self) -> usize {
+        self.points_m
+            .as_ref()
+            .map_or(self.x_m.len() * self.y_m.len(), Vec::len)
+    }
+}
+
 impl Candidates {
+    /// Whether some UAV's ground points are an explicit list.
+    pub fn has_point_lists(&self) -> bool {
+        self.grids.iter().any(|g| g.points_m.is_some())
+    }
+
     /// The grid of UAV `m` (0-based).
     pub fn grid(&self, m: usize) -> &CandidateGrid {
         &self.grids[m]

@@ -2,12 +2,11 @@
 //! `agents_ranges::AGENT_KEYS`, then the rules between keys (`keys::RULES`). Errors name the
 //! field and give the valid range or the rule (`Error::Field`).
 
-use glam::DVec2;
 use toml::Value;
 
 use super::agents_ranges::check_agent_ranges;
 use super::keys::{
-    check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_TILT, UAV_X, UAV_Y,
+    check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_POINTS, UAV_TILT, UAV_X, UAV_Y,
 };
 use super::schema::{Profile, Scenario};
 use crate::error::{Error, Result};
@@ -108,32 +107,50 @@ impl Scenario {
         Ok(())
     }
 
-    /// UAV m's axes against the grid keys, and every point of its grid inside the layout.
+    /// UAV m's axes (or its point list) against the grid keys, and every point of its grid
+    /// inside the layout.
     fn validate_grid(&self, m: usize) -> Result<()> {
         let g = self.candidates.grid(m);
         let root = Value::try_from(self).map_err(|e| field("seed", &e.to_string()))?;
+        let name = |axis: &str| format!("candidates.uav{}.{axis}", m + 1);
         let tilts = g
             .downtilt_deg
             .as_ref()
             .map(|t| ("downtilt_deg", t, UAV_TILT));
-        let axes = [("x_m", &g.x_m, UAV_X), ("y_m", &g.y_m, UAV_Y)];
-        for (axis, v, path) in axes.into_iter().chain(tilts) {
-            let name = format!("candidates.uav{}.{axis}", m + 1);
-            let k = key(MODEL_KEYS, path).expect("the grid keys are in the table");
-            let v = Value::try_from(v).map_err(|e| field(&name, &e.to_string()))?;
-            k.check(&v, &root).map_err(|e| renamed(e, &name))?;
-        }
-        for x in &g.x_m {
-            for y in &g.y_m {
-                if !in_layout(self, DVec2::new(*x, *y)) {
-                    let got = format!(
-                        "point ({}, {}) m lies outside the layout",
-                        fmt_num(*x),
-                        fmt_num(*y)
-                    );
-                    let e = broken("candidates.uavN", &got);
-                    return Err(renamed(e, &format!("candidates.uav{}", m + 1)));
+        let axes = match &g.points_m {
+            Some(pts) => {
+                if !(g.x_m.is_empty() && g.y_m.is_empty()) {
+                    let got = "it is given together with x_m/y_m";
+                    return Err(field(
+                        &name("points_m"),
+                        &format!(
+                            "{got}; valid: a grid (x_m and y_m) or a list of points, not both"
+                        ),
+                    ));
                 }
+                let k = key(MODEL_KEYS, UAV_POINTS).expect("the point key is in the table");
+                let v =
+                    Value::try_from(pts).map_err(|e| field(&name("points_m"), &e.to_string()))?;
+                k.check(&v, &root)
+                    .map_err(|e| renamed(e, &name("points_m")))?;
+                Vec::new()
+            }
+            None => vec![("x_m", &g.x_m, UAV_X), ("y_m", &g.y_m, UAV_Y)],
+        };
+        for (axis, v, path) in axes.into_iter().chain(tilts) {
+            let k = key(MODEL_KEYS, path).expect("the grid keys are in the table");
+            let v = Value::try_from(v).map_err(|e| field(&name(axis), &e.to_string()))?;
+            k.check(&v, &root).map_err(|e| renamed(e, &name(axis)))?;
+        }
+        for (_, _, p) in g.ground() {
+            if !in_layout(self, p) {
+                let got = format!(
+                    "point ({}, {}) m lies outside the layout",
+                    fmt_num(p.x),
+                    fmt_num(p.y)
+                );
+                let e = broken("candidates.uavN", &got);
+                return Err(renamed(e, &format!("candidates.uav{}", m + 1)));
             }
         }
         Ok(())

@@ -687,7 +687,7 @@ fn parity_paper_phase0() {
 }
 
 #[test]
-fn parity_one_two_and_four_uavs_and_downtilt_axes() {
+fn parity_one_two_and_four_uavs_downtilt_axes_and_point_lists() {
     let Some(ev) = gpu() else { return };
     let four = format!("{}[phases]\ncount = 2\n", crate::uavs::FOUR);
     let cases = [
@@ -705,6 +705,13 @@ fn parity_one_two_and_four_uavs_and_downtilt_axes() {
             crate::uavs::TILTED,
             0,
             4 * 6 * 2 * 8,
+        ),
+        // UAV3 on a list of points that no grid holds.
+        (
+            "three UAVs, UAV3 on listed points",
+            crate::uavs::SCATTERED,
+            1,
+            24,
         ),
     ];
     for (label, toml, phase, n) in cases {

@@ -241,6 +241,15 @@ fn invalid_value(k: &Key, how: u8, step: f64) -> String {
                 _ => wrong_type[(step as usize) % 2].to_string(),
             }
         }
+        Kind::Points(r) => {
+            let inside = toml_float(inside_value(&r));
+            match how % 4 {
+                0 => "[]".to_string(),
+                1 => format!("[[{inside}, {inside}], [{inside}, {inside}]]"),
+                2 => format!("[[{inside}, {inside}, {inside}]]"),
+                _ => wrong_type[(step as usize) % 2].to_string(),
+            }
+        }
         Kind::Bool => ["1", "\"yes\"", "[true]"][(step as usize) % 3].to_string(),
         Kind::Choice(_) => ["\"other\"", "3", "[\"paper\"]"][(step as usize) % 3].to_string(),
         Kind::Text => ["3", "true", "[\"a\"]"][(step as usize) % 3].to_string(),

@@ -610,3 +610,103 @@ fn train_refused(sc: &str, tables: &str, dir: &std::path::Path) -> String {
     assert_eq!(train.status.code(), Some(1), "{err}");
     err
 }
+
+/// `FOUR` with UAV1 and UAV4 given as lists of the same ground points, in the grid's order.
+pub const LISTED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
+    [candidates]\nuavs = 4\nz_m = [10.0, 20.0]\n\
+    uav1 = { points_m = [[171.0, -171.0], [257.0, -171.0]] }\n\
+    uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
+    uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
+    uav4 = { points_m = [[85.0, 171.0], [171.0, 171.0]] }\n";
+
+/// Three UAVs, UAV3 on points no grid holds (and one the separation rule removes: 100 m
+/// from the site at (−375, 649.5)).
+pub const SCATTERED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
+    [phases]\ncount = 2\n[candidates]\nz_m = [10.0, 20.0]\n\
+    uav1 = { x_m = [257.0], y_m = [-171.0] }\n\
+    uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
+    uav3 = { points_m = [[0.0, 300.0], [120.0, 250.0], [-60.0, 190.0], [-375.0, 549.5]] }\n";
+
+#[test]
+fn a_point_list_is_its_grid_and_scattered_points_match_the_definitions() {
+    // The same points as a list or a grid: the same candidates and the same table bits.
+    let (grid, listed) = (
+        Scenario::from_toml(FOUR).unwrap(),
+        Scenario::from_toml(LISTED).unwrap(),
+    );
+    assert_eq!(Placements::new(&listed), Placements::new(&grid));
+    assert_eq!(Scenario::from_toml(&listed.to_toml()).unwrap(), listed);
+    let t = tempfile::tempdir().unwrap();
+    for (name, toml) in [("grid", FOUR), ("listed", LISTED)] {
+        std::fs::write(t.path().join(format!("{name}.toml")), toml).unwrap();
+        let args = [
+            "table",
+            "--scenario",
+            &format!("{name}.toml"),
+            "--backend",
+            "cpu",
+            "--out",
+            name,
+        ];
+        ok(&crate::cli::skyhaul(&args, t.path()));
+    }
+    let read = |d: &str| std::fs::read(t.path().join(d).join("phase0.csv")).unwrap();
+    assert_eq!(read("listed"), read("grid"));
+    // Points in no grid's product, placement by placement against the definitions: three
+    // of the four survive the separation rule, at two heights.
+    let s = Scenario::from_toml(SCATTERED).unwrap();
+    let pl = Placements::new(&s);
+    assert_eq!(pl.counts(), [2, 2, 6]);
+    let listed_xy: Vec<[f64; 2]> = pl.per_uav[2].iter().map(|c| [c.pos.x, c.pos.y]).collect();
+    assert_eq!(listed_xy[..2], [[0.0, 300.0], [0.0, 300.0]]);
+    assert_eq!(listed_xy[4], [-60.0, 190.0]);
+    assert_eq!(check_against_definitions(SCATTERED, 1).0, 24);
+}
+
+#[test]
+fn a_bad_point_list_is_refused_naming_it_and_the_learners_refuse_lists() {
+    let cases = [
+        (
+            "uav3 = { x_m = [0.0], points_m = [[0.0, 300.0]] }",
+            "not both",
+        ),
+        (
+            "uav3 = { points_m = [[0.0, 300.0], [0.0, 300.0]] }",
+            "point 2 repeats point 1",
+        ),
+        (
+            "uav3 = { points_m = [[0.0, 300.0, 10.0]] }",
+            "point 1 has 3 values, not 2",
+        ),
+        ("uav3 = { points_m = [] }", "≥ 1 points"),
+        (
+            "uav3 = { points_m = [[0.0, 3000.0]] }",
+            "outside the layout",
+        ),
+    ];
+    for (line, problem) in cases {
+        let e = Scenario::from_toml(&format!("[candidates]\n{line}\n")).unwrap_err();
+        let e = e.to_string();
+        assert!(
+            e.contains("candidates.uav3") && e.contains(problem),
+            "{line}: {e}"
+        );
+    }
+    // The paper's text has no point key: its model hash is unchanged.
+    assert!(!Scenario::paper().to_toml().contains("points_m"));
+    let t = tempfile::tempdir().unwrap();
+    std::fs::write(t.path().join("s.toml"), SCATTERED).unwrap();
+    let table = [
+        "table",
+        "--scenario",
+        "s.toml",
+        "--all-phases",
+        "--backend",
+        "cpu",
+        "--out",
+        "t",
+    ];
+    ok(&crate::cli::skyhaul(&table, t.path()));
+    let err = train_refused("s.toml", "t", t.path());
+    assert!(err.contains("points_m"), "{err}");
+}
