@@ -16,20 +16,22 @@ def move_vector(a: int) -> Tuple[int, int, int]:
     """The grid step (dx, dy, dz) of move ``a`` (0-26)."""
 
 class Placements:
-    """Each UAV's candidates (x slowest, z fastest) and the placement index (UAV1 slowest)."""
+    """Each UAV's candidates (x slowest, z fastest; a point list in its order) and the
+    placement index (UAV1 slowest), for the scenario's K UAVs."""
     @property
     def count(self) -> int: ...
     @property
-    def counts(self) -> Tuple[int, int, int]: ...
+    def counts(self) -> Tuple[int, ...]:
+        """Candidates of each of the K UAVs, UAV1 first."""
     def __len__(self) -> int: ...
-    def decode(self, index: int) -> Tuple[int, int, int]:
-        """Per-UAV candidate indices of a placement index (IndexError out of range)."""
+    def decode(self, index: int) -> Tuple[int, ...]:
+        """K per-UAV candidate indices of a placement index (IndexError out of range)."""
     def encode(self, candidates: Sequence[int]) -> int:
-        """Placement index of 3 per-UAV candidate indices (ValueError out of range)."""
+        """Placement index of K per-UAV candidate indices (ValueError out of range)."""
     def positions(self, index: int) -> npt.NDArray[np.float64]:
-        """(3, 3): row m is UAV m+1's (x, y, z) [m]."""
+        """(K, 3): row m is UAV m+1's (x, y, z) [m]."""
     def candidates(self, uav: int) -> npt.NDArray[np.float64]:
-        """(n, 3): UAV ``uav``'s (1-3) candidate positions [m]."""
+        """(n, 3): UAV ``uav``'s (1..K) candidate positions [m]."""
 
 class Scenario:
     """A resolved, validated scenario."""
@@ -67,7 +69,7 @@ class Table:
     def column_names(self) -> List[str]: ...
     @property
     def columns(self) -> Dict[str, npt.NDArray[Any]]:
-        """name -> array in the CSV's order; ``index`` and ``donor_1..3`` int64, the rest
+        """name -> array in the CSV's order; ``index`` and ``donor_1..K`` int64, the rest
         float64."""
     def __getitem__(self, name: str) -> npt.NDArray[Any]: ...
     def __contains__(self, name: str) -> bool: ...

@@ -186,11 +186,10 @@ impl PyPlacements {
         self.inner.len()
     }
 
-    /// Number of candidates of UAV1, UAV2, UAV3.
+    /// Number of candidates of each UAV, UAV1 first: a tuple of one per UAV.
     #[getter]
-    fn counts(&self) -> (usize, usize, usize) {
-        let c = self.inner.counts();
-        (c[0], c[1], c[2])
+    fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        PyTuple::new(py, self.inner.counts().iter())
     }
 
     /// Per-UAV candidate indices of placement `index`, a tuple of one per UAV.

@@ -197,3 +197,39 @@ def test_cli_runs_on_the_cluster(cluster, small, cli_small_tables, tmp_path):
         cwd=tmp_path, capture_output=True, text=True, timeout=300,
     )
     assert bad.returncode == 2 and "shards 0" in bad.stderr
+
+
+# Four UAVs, UAV2 with a downtilt axis and UAV4 on a list of points: 4·6·2·4 placements.
+FOUR = """
+name = "four"
+seed = 11
+[users]
+count = 80
+[teams]
+count = 2
+size = 10
+[phases]
+count = 2
+[candidates]
+uavs = 4
+z_m = [10.0, 20.0]
+uav1 = { x_m = [171.0, 257.0], y_m = [-171.0] }
+uav2 = { x_m = [-257.0], y_m = [-171.0], downtilt_deg = [0.0, 5.0, 20.0] }
+uav3 = { x_m = [-171.0], y_m = [171.0] }
+uav4 = { points_m = [[85.0, 171.0], [150.0, 240.0]] }
+"""
+
+
+def test_ray_four_uavs_with_a_tilt_axis_and_a_point_list_equal_the_single_run(cluster, skyhaul_bin, tmp_path):
+    (tmp_path / "four.toml").write_text(FOUR)
+    r = run_cli(skyhaul_bin, ["table", "--scenario", "four.toml", "--all-phases", "--backend", "cpu", "--out", "single"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    four = skyhaul.Scenario.from_toml(FOUR)
+    assert four.placements.counts == (4, 6, 2, 4)
+    tables = build_tables(four, shards=7, out=tmp_path / "run", address=cluster)
+    same_tables(tmp_path / "run" / "tables", tmp_path / "single", four.phases)
+    for t in tables:
+        single = skyhaul.read_table(tmp_path / "single", t.phase, four)
+        assert t.opt == single.opt
+        assert (t["uav4_x"] == single["uav4_x"]).all() and set(t["uav4_x"]) == {85.0, 150.0}
+    assert len(list((tmp_path / "run" / "shards").glob("*.kpis"))) == 2 * 7

@@ -112,6 +112,26 @@ def test_placements_encode_and_decode_are_inverse(small):
         pl.candidates(4)
 
 
+def test_placements_of_one_and_four_uavs_and_of_a_point_list():
+    one = skyhaul.Scenario.from_toml("[candidates]\nuavs = 1\n").placements
+    # UAV1's 13 surviving paper grid points at two heights.
+    assert one.counts == (26,) and one.count == 26 and one.decode(25) == (25,)
+    assert one.positions(3).shape == (1, 3)
+    four = skyhaul.Scenario.from_toml(
+        "[candidates]\nuavs = 4\nuav4 = { points_m = [[150.0, 240.0], [85.0, 171.0]] }\n"
+    ).placements
+    assert four.counts[3] == 4 and len(four.counts) == 4
+    # The list's order, each point at the two heights.
+    assert four.candidates(4).tolist() == [
+        [150.0, 240.0, 10.0], [150.0, 240.0, 20.0], [85.0, 171.0, 10.0], [85.0, 171.0, 20.0],
+    ]
+    i = four.encode([1, 2, 3, 2])
+    assert four.decode(i) == (1, 2, 3, 2)
+    assert four.positions(i)[3].tolist() == [85.0, 171.0, 10.0]
+    with pytest.raises(ValueError, match="uav 5"):
+        four.candidates(5)
+
+
 def test_files_that_cannot_be_read_are_os_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="missing.toml"):
         skyhaul.Scenario.from_toml(tmp_path / "missing.toml")
