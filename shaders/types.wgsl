@@ -23,6 +23,8 @@ struct Params {
     // Candidates per UAV and the offset of its candidates, UAV m at [m / 4][m % 4].
     counts: array<vec4<u32>, UAV_ROWS>,
     offsets: array<vec4<u32>, UAV_ROWS>,
+    // Where UAV m's first candidate's row of pairs starts (`cand_sums::PairIndex`).
+    pair_rows: array<vec4<u32>, UAV_ROWS>,
     seg_start: vec4<u32>,
     seg_len: vec4<u32>,
     // p_macro_mw, p_uav_mw, noise_mw, drop_sinr
@@ -82,7 +84,9 @@ struct GpuCand {
     g_bh: array<vec4<f32>, MACRO_ROWS>,
 }
 
-// Candidates `from` and `to` of different UAVs, at from * n_cand + to.
+// Candidates `from` and `to` of different UAVs: candidate k of UAV m has a row over the
+// other UAVs' candidates in candidate order, starting at UAV m's `pair_rows` plus
+// (k - offset) * (n_cand - count) (`cand_sums::PairIndex`).
 struct GpuPair {
     // UL2 change at to's sectors 0..2 when from's users move to their UAV power [mW]
     ul_moves_mw: vec4<f32>,

@@ -178,13 +178,31 @@ impl Estimate {
 /// Candidates of all UAVs together, without building them when the grids are huge: an upper
 /// bound (every grid point × every height) when the product exceeds `EXACT_UP_TO`.
 pub fn candidates(s: &Scenario) -> u128 {
+    uav_candidates(s).iter().sum()
+}
+
+/// Each UAV's candidate count: exact (after the separation rule) up to `EXACT_UP_TO`
+/// candidates in all, else its grid's bound.
+fn uav_candidates(s: &Scenario) -> Vec<u128> {
     let k = s.candidates.uavs();
-    let bound: u128 = (0..k).map(|m| grid_points(s, m)).sum();
-    if bound <= EXACT_UP_TO {
-        Placements::new(s).counts().iter().map(|&n| n as u128).sum()
+    let bound: Vec<u128> = (0..k).map(|m| grid_points(s, m)).collect();
+    if bound.iter().sum::<u128>() <= EXACT_UP_TO {
+        Placements::new(s)
+            .counts()
+            .iter()
+            .map(|&n| n as u128)
+            .collect()
     } else {
         bound
     }
+}
+
+/// Ordered pairs of candidates of different UAVs (`cand_sums::PairIndex`), as `candidates`
+/// counts them: n² − Σ n_m².
+pub fn pairs(s: &Scenario) -> u128 {
+    let n = uav_candidates(s);
+    let all: u128 = n.iter().sum();
+    all * all - n.iter().map(|n| n * n).sum::<u128>()
 }
 
 /// Largest candidate count `candidates` enumerates exactly.
@@ -227,7 +245,7 @@ pub const PER_PAIR: u128 = 8 * SECTORS as u128 + 8 + 8 * SECTORS as u128;
 /// sums, and per thread the evaluation scratch (about 40 f64 rows over the users).
 pub fn phase(s: &Scenario) -> Vec<Part> {
     let u = s.users.count as u128;
-    let k = candidates(s);
+    let (k, pairs) = (candidates(s), pairs(s));
     let threads = rayon::current_num_threads() as u128;
     vec![
         part(
@@ -242,8 +260,8 @@ pub fn phase(s: &Scenario) -> Vec<Part> {
         ),
         part(
             "[candidates]",
-            format!("the candidates' pair sums, {k}² pairs × {PER_PAIR} B"),
-            k * k * PER_PAIR,
+            format!("the pair sums of candidates of different UAVs, {pairs} pairs × {PER_PAIR} B"),
+            pairs * PER_PAIR,
         ),
     ]
 }

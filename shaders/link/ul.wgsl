@@ -63,9 +63,13 @@ fn undo_losers(u: u32, a: u32, b: u32) {
     undo_moves(5u, u, best_macro, pm, n_lost, p_lost);
 }
 
-// The `GpuPair` of UAV m's candidate and UAV o's.
+// The `GpuPair` of UAV m's candidate and UAV o's (o != m): the row of m's candidate, and
+// o's candidate among the candidates of the UAVs other than m (`cand_sums::PairIndex`).
 fn pair_of(m: u32, o: u32) -> u32 {
-    return cand[m] * P.n_cand + cand[o];
+    let n_m = P.counts[m / 4u][m % 4u];
+    let k = cand[m] - P.offsets[m / 4u][m % 4u];
+    let row = P.pair_rows[m / 4u][m % 4u] + k * (P.n_cand - n_m);
+    return row + select(cand[o], cand[o] - n_m, o > m);
 }
 
 // The cell counts and both UL sums of `ul_interference`: the macro receivers (the

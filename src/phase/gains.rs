@@ -87,6 +87,9 @@ pub struct PhaseGains {
     pub macro_ids: Vec<u32>,
     /// Number of UAV candidates, all UAVs together (0 for the reference cases).
     pub n_cand: usize,
+    /// Candidates of each UAV, UAV1 first (they sum to `n_cand`; empty for the reference
+    /// cases): which pairs of candidates can share a placement (`cand_sums::PairIndex`).
+    pub uav_counts: Vec<usize>,
     pub consts: LinkConsts,
     /// [u] MC region (0 = not MC).
     pub region: Vec<u32>,
@@ -225,6 +228,7 @@ impl PhaseGains {
             n_users,
             macro_ids: cells.iter().map(|c| c.id).collect(),
             n_cand: cands.len(),
+            uav_counts: placements.map_or(Vec::new(), |p| p.counts().to_vec()),
             consts: LinkConsts::new(s),
             mc: McGroups::new(&region),
             region,

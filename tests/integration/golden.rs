@@ -454,6 +454,7 @@ fn two_cell_gains(g_bh: f64) -> Phase {
         n_users: 3,
         macro_ids: vec![4],
         n_cand: 1,
+        uav_counts: vec![1],
         consts,
         region: vec![1, 1, 0],
         mc: McGroups::new(&[1, 1, 0]),

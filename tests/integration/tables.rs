@@ -498,7 +498,8 @@ fn train_refuses_tables_that_are_not_what_their_json_says() {
 fn oversized_commands_are_refused_with_the_field_and_the_estimate() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path();
-    // A 200 × 200 grid over UAV1's part of the paper grid.
+    // 200 × 200 grids over UAV1's and UAV2's parts of the paper grid: the pair sums of
+    // their candidates (some 80 000 each) are what cannot fit.
     let axis = |lo: f64, hi: f64| -> String {
         (0..200)
             .map(|i| format!("{:.3}", lo + (hi - lo) * i as f64 / 199.0))
@@ -506,8 +507,10 @@ fn oversized_commands_are_refused_with_the_field_and_the_estimate() {
             .join(", ")
     };
     let big_grid = format!(
-        "[candidates]\nuav1 = {{ x_m = [{}], y_m = [{}] }}\n",
+        "[candidates]\nuav1 = {{ x_m = [{}], y_m = [{}] }}\nuav2 = {{ x_m = [{}], y_m = [{}] }}\n",
         axis(85.0, 600.0),
+        axis(-514.0, 0.0),
+        axis(-600.0, -85.0),
         axis(-514.0, 0.0)
     );
     let cases: Vec<(&str, String, Vec<&str>, &str)> = vec![

@@ -10,7 +10,7 @@ use super::shaders;
 use super::types::{GpuCand, GpuCandUser, GpuPair, GpuUser, Params, MACRO_ROWS, UAV_ROWS};
 use crate::error::{Error, Result};
 use crate::layout::{MAX_MACRO, SECTORS};
-use crate::phase::cand_sums::{takes_by, CandidateSums};
+use crate::phase::cand_sums::{takes_by, CandidateSums, PairIndex};
 use crate::phase::gains::{PhaseGains, MACRO_ROW};
 use crate::phase::Phase;
 use crate::placement::Placements;
@@ -47,9 +47,12 @@ impl PhaseInputs {
             return Err(Error::Gpu("the scenario exceeds 32-bit indices".into()));
         }
         let sums = kernel_sums(ph);
+        if sums.pairs.len() > u32::MAX as usize {
+            return Err(Error::Gpu("the scenario exceeds 32-bit indices".into()));
+        }
         let order = visit_order(g, &sums.takes);
-        let params = params(g, p, order.n_takeable);
-        let (pairs, overlap) = gpu_pairs(g, p, &sums, &order);
+        let params = params(g, p, &sums.pairs, order.n_takeable);
+        let (pairs, overlap) = gpu_pairs(g, &sums, &order);
         Ok(PhaseInputs {
             params,
             scratch_stride: params.scratch_stride as usize,
@@ -75,7 +78,7 @@ fn uav_rows(f: impl Fn(usize) -> Option<usize>) -> [[u32; 4]; UAV_ROWS] {
 }
 
 /// The constant part of `Params` (`first` and `n_placements` are the dispatch's).
-fn params(g: &PhaseGains, p: &Placements, n_takeable: usize) -> Params {
+fn params(g: &PhaseGains, p: &Placements, pairs: &PairIndex, n_takeable: usize) -> Params {
     let kc = &g.consts;
     // The MC users come first, in `g.mc`'s order, so its regions are the segments.
     let start = g.mc.start.map(|x| x as u32);
@@ -116,6 +119,7 @@ fn params(g: &PhaseGains, p: &Placements, n_takeable: usize) -> Params {
         _pad: [0; 2],
         counts: uav_rows(|m| counts.get(m).copied()),
         offsets: uav_rows(|m| (m < p.uavs()).then(|| p.offset(m))),
+        pair_rows: uav_rows(|m| (m < p.uavs()).then(|| pairs.uav_row(m))),
         seg_start,
         seg_len,
         power: [kc.p_macro_mw, kc.p_uav_mw, kc.noise_mw, kc.drop_sinr].map(|x| x as f32),
@@ -209,37 +213,34 @@ fn gpu_cand(g: &PhaseGains, cs: &CandidateSums, k: usize) -> GpuCand {
     c
 }
 
-/// Every (from, to) pair of candidates of different UAVs in f32 (`GpuPair`), and the users
-/// both can take as positions in visiting order (listed once, where from's UAV is first).
-fn gpu_pairs(
-    g: &PhaseGains,
-    p: &Placements,
-    cs: &CandidateSums,
-    order: &VisitOrder,
-) -> (Vec<GpuPair>, Vec<u32>) {
-    let nk = g.n_cand;
-    let uav: Vec<usize> = (0..nk)
-        .map(|k| (0..p.uavs()).rfind(|&m| p.offset(m) <= k).unwrap_or(0))
-        .collect();
+/// Every (from, to) pair of candidates of different UAVs in f32 (`GpuPair`), at
+/// `cs.pairs.at(from, to)`, and the users both can take as positions in visiting order
+/// (listed once, where from's UAV is first).
+fn gpu_pairs(g: &PhaseGains, cs: &CandidateSums, order: &VisitOrder) -> (Vec<GpuPair>, Vec<u32>) {
     let mut position = vec![0u32; g.n_users];
     for (i, &u) in order.users.iter().enumerate() {
         position[u] = i as u32;
     }
-    let mut pairs = vec![GpuPair::zeroed(); nk * nk];
+    let mut pairs = vec![GpuPair::zeroed(); cs.pairs.len()];
     let mut overlap = Vec::new();
-    for from in 0..nk {
-        for to in (0..nk).filter(|&to| uav[to] != uav[from]) {
-            let pair = &mut pairs[from * nk + to];
+    for from in 0..g.n_cand {
+        for to in cs.pairs.others(from) {
+            let pair = &mut pairs[cs.pairs.at(from, to)];
             for (s, d) in cs.moves_at(from, to).iter().enumerate() {
                 pair.ul_moves_mw[s] = *d as f32;
             }
-            if uav[from] < uav[to] {
+            // Candidates are numbered UAV by UAV: from's UAV is first iff from < to.
+            if from < to {
                 let start = overlap.len();
                 overlap.extend(cs.overlap(from, to).iter().map(|&u| position[u as usize]));
                 overlap[start..].sort_unstable();
                 pair.overlap = [start as u32, (overlap.len() - start) as u32];
             }
         }
+    }
+    // One UAV has no pairs; a binding holds at least one struct (never read then).
+    if pairs.is_empty() {
+        pairs.push(GpuPair::zeroed());
     }
     (pairs, overlap)
 }

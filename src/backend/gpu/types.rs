@@ -49,6 +49,9 @@ pub struct Params {
     pub counts: [[u32; 4]; UAV_ROWS],
     /// Offset of each UAV's candidates in the global candidate list, as `counts`.
     pub offsets: [[u32; 4]; UAV_ROWS],
+    /// Where UAV m's first candidate's row of `GpuPair`s starts (`cand_sums::PairIndex`),
+    /// as `counts`.
+    pub pair_rows: [[u32; 4]; UAV_ROWS],
     /// Start of region R1..R3's segment in each half of an invocation's scratch (w unused).
     pub seg_start: [u32; 4],
     /// MC users of R1..R3 (w = all MC users).
