@@ -290,6 +290,8 @@ fn output_of(format: &str, top: Option<usize>, rows: usize) -> Result<Output> {
 fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     let choice = parse_backend(&a.backend)?;
+    // A backend that cannot take the scenario is refused before any work.
+    backend::check_traffic(choice, &s)?;
     let phases: Vec<usize> = match (a.phase, a.all_phases) {
         (Some(p), _) => vec![p],
         (None, true) => (0..s.phases.count).collect(),
@@ -316,7 +318,7 @@ fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
         keep_bytes: memory::keep_budget(&s, output, chunk, limit),
         chunk,
     };
-    let backend = backend::select(choice)?;
+    let backend = backend::select_for(choice, &s)?;
     let auto = choice == BackendChoice::Auto;
     let mut written = Vec::new();
     stream_tables(
@@ -382,7 +384,7 @@ fn shard_cmd(
     choice: BackendChoice,
     out: &std::path::Path,
 ) -> Result<()> {
-    let backend = backend::select(choice)?;
+    let backend = backend::select_for(choice, s)?;
     let auto = choice == BackendChoice::Auto;
     let n = crate::placement::Placements::new(s).len();
     let slice = crate::table::shard::slice(shard.0, shard.1, n);

@@ -51,6 +51,7 @@ pub mod kpi;
 pub mod link;
 pub mod phase;
 pub mod reward;
+pub mod traffic;
 
 // Every placement of a phase: backends, the oracle, its table.
 pub mod backend;

@@ -10,7 +10,7 @@ use super::{Evaluator, PhaseEvaluator};
 use crate::error::Result;
 use crate::kpi::PlacementKpis;
 use crate::layout::PerUav;
-use crate::link::Sweep;
+use crate::link::{Scratch, Sweep};
 use crate::phase::Phase;
 use crate::placement::Placements;
 
@@ -18,6 +18,10 @@ use crate::placement::Placements;
 /// together (2048 left one thread idle for the last of 10 chunks), large enough that a
 /// `Sweep` runs through whole runs of the third UAV.
 const CHUNK: usize = 448;
+
+/// Placements per work item with dynamic traffic, where one placement costs thousands of
+/// slots: progress reports every few seconds.
+const DYNAMIC_CHUNK: usize = 16;
 
 /// The rayon evaluator.
 #[derive(Debug, Clone, Copy, Default)]
@@ -72,6 +76,9 @@ impl PhaseEvaluator for CpuPhase<'_> {
     ) -> Result<Vec<PlacementKpis>> {
         let (ph, p) = (self.ph, self.p);
         super::check_range(&range, p)?;
+        if ph.traffic.is_some() {
+            return dynamic_range(ph, p, range, progress);
+        }
         let done = AtomicUsize::new(0);
         let mut out = vec![PlacementKpis::default(); range.len()];
         out.par_chunks_mut(CHUNK).enumerate().for_each_init(
@@ -91,4 +98,32 @@ impl PhaseEvaluator for CpuPhase<'_> {
         crate::interrupt::check()?;
         Ok(out)
     }
+}
+
+/// `evaluate_range` with dynamic traffic: chunks of `DYNAMIC_CHUNK` placements, one rayon
+/// task each, every placement through `traffic::evaluate`.
+fn dynamic_range(
+    ph: &Phase,
+    p: &Placements,
+    range: Range<usize>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<PlacementKpis>> {
+    let done = AtomicUsize::new(0);
+    let mut out = vec![PlacementKpis::default(); range.len()];
+    out.par_chunks_mut(DYNAMIC_CHUNK).enumerate().for_each_init(
+        Scratch::default,
+        |sc, (ci, chunk)| {
+            if crate::interrupt::requested() {
+                return;
+            }
+            let first = range.start + ci * DYNAMIC_CHUNK;
+            for (j, row) in chunk.iter_mut().enumerate() {
+                *row = crate::traffic::evaluate(ph, &global_candidates(p, first + j), sc);
+            }
+            let d = done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
+            progress(d);
+        },
+    );
+    crate::interrupt::check()?;
+    Ok(out)
 }

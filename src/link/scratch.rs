@@ -38,3 +38,16 @@ pub struct Scratch {
     pub(super) rate: Vec<f64>,
     pub(super) kpi: KpiBuffers,
 }
+
+impl Scratch {
+    /// The last placement's association: [u] serving cell (macro index c < C, or C + 3·m + s
+    /// for UAV m's sector s) and UL transmit power towards it [mW].
+    pub fn association(&self) -> (&[u32], &[f64]) {
+        (&self.assoc.now.cell, &self.assoc.now.p_ul)
+    }
+
+    /// The last placement's [u] DL and UL rates [Mbps], `kpi::DROPPED` where dropped.
+    pub fn rates(&self) -> (&[f64], &[f64]) {
+        self.rate.split_at(self.rate.len() / 2)
+    }
+}

@@ -13,7 +13,7 @@ use crate::backend::{cpu::CpuEvaluator, Evaluator};
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
 use crate::layout::PerUav;
-use crate::link::{evaluate, Scratch};
+use crate::link::Scratch;
 use crate::mobility::{phase_users, User};
 use crate::phase::Phase;
 use crate::placement::Placements;
@@ -86,7 +86,7 @@ pub fn reference_case(
     centre_on: bool,
 ) -> ReferenceKpis {
     let ph = Phase::new(s, phase, users, centre_on, None);
-    let k = evaluate(&ph, &[], &mut Scratch::default());
+    let k = crate::traffic::evaluate(&ph, &[], &mut Scratch::default());
     ReferenceKpis {
         mc: k.mc,
         region: k.region,

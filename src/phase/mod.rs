@@ -3,11 +3,15 @@
 //! - `gains`: every channel gain between users, macro cells and UAV candidates, each user's
 //!   best macro cell, power-control powers, donors and backhaul gains;
 //! - `cand_sums`: each candidate's users and UL sums as if it were the only UAV on air, and
-//!   pairs' overlaps, built from the finished gains.
+//!   pairs' overlaps, built from the finished gains;
+//! - `arrivals`: with dynamic traffic, the phase's arrival sequence (docs/TRAFFIC.md), the
+//!   same for every placement.
 
+pub mod arrivals;
 pub mod cand_sums;
 pub mod gains;
 
+pub use arrivals::PhaseTraffic;
 pub use cand_sums::CandidateSums;
 pub use gains::PhaseGains;
 
@@ -15,11 +19,14 @@ use crate::mobility::User;
 use crate::placement::Placements;
 use crate::scenario::Scenario;
 
-/// A phase's gains and the candidates' sums built from them.
+/// A phase's gains, the candidates' sums built from them and, with dynamic traffic, its
+/// arrivals.
 #[derive(Debug, Clone)]
 pub struct Phase {
     pub gains: PhaseGains,
     pub sums: CandidateSums,
+    /// None: full buffer (SPEC.md 6-8); Some: the dynamic model (docs/TRAFFIC.md).
+    pub traffic: Option<PhaseTraffic>,
 }
 
 impl Phase {
@@ -32,12 +39,20 @@ impl Phase {
         centre_on: bool,
         placements: Option<&Placements>,
     ) -> Self {
-        Phase::from_gains(PhaseGains::new(s, phase, users, centre_on, placements))
+        let ph = Phase::from_gains(PhaseGains::new(s, phase, users, centre_on, placements));
+        Phase {
+            traffic: PhaseTraffic::of(s, phase, users.len()),
+            ..ph
+        }
     }
 
-    /// The sums of finished gains (also for gains built by hand).
+    /// The sums of finished gains (also for gains built by hand), full buffer.
     pub fn from_gains(gains: PhaseGains) -> Self {
         let sums = CandidateSums::new(&gains);
-        Phase { gains, sums }
+        Phase {
+            gains,
+            sums,
+            traffic: None,
+        }
     }
 }

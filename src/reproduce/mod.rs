@@ -35,7 +35,7 @@ pub use report::{claim_line, fmt_number, interval_text, number_line};
 pub use summary::{Claim, Measured, PresetClaims, ReproduceSummary, StageTime, Verdict};
 
 use crate::agents::{train, write_training, Method, Training};
-use crate::backend::{select, BackendChoice, Evaluator};
+use crate::backend::{select_for, BackendChoice, Evaluator};
 use crate::error::{Error, Result};
 use crate::io::{check_output_dir, write_atomic, write_csv, Staging};
 use crate::oracle::build_tables;
@@ -295,7 +295,7 @@ fn tables_stage(
     root: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<Vec<PhaseTable>> {
-    let backend: Box<dyn Evaluator> = select(opts.backend)?;
+    let backend: Box<dyn Evaluator> = select_for(opts.backend, s)?;
     let dir = root.join("tables");
     let phases: Vec<usize> = (0..s.phases.count).collect();
     let auto = opts.backend == BackendChoice::Auto;

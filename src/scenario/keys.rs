@@ -396,6 +396,11 @@ const BS_POWER: Range = closed(0.0, 60.0);
 const TILT: Range = closed(-90.0, 90.0);
 const FRACTION: Range = closed(0.0, 1.0);
 const ANY: Range = Range { lo: None, hi: None };
+/// One TDD frame of the dynamic traffic model: two 2 ms DDUD periods (SPEC.md 6) [s].
+pub const TRAFFIC_FRAME_S: f64 = 4e-3;
+/// Most arrivals a dynamic-traffic phase may draw (expected count), what its arrival list
+/// holds in memory (8 bytes each).
+pub const MAX_ARRIVALS: f64 = 1e8;
 
 /// Every key of the model sections, in `scenario show` order.
 pub const MODEL_KEYS: &[Key] = &[
@@ -777,6 +782,48 @@ pub const MODEL_KEYS: &[Key] = &[
         why: "a weight; the three sum to 1",
         meaning: "ω3 of eq. 9, on the median throughputs.",
     },
+    Key {
+        path: "traffic.model",
+        unit: "",
+        kind: Kind::Choice(&["full_buffer", "dynamic"]),
+        why: "",
+        meaning: "Traffic of the tables: every user transmitting all the time (SPEC.md 6-8), or the paper's arrivals of finite files simulated slot by slot (docs/TRAFFIC.md; CPU backend only). The other `traffic` keys are read only with `dynamic`.",
+    },
+    Key {
+        path: "traffic.arrival_rate_per_s",
+        unit: "1/s",
+        kind: Kind::Real(open_closed(0.0, 1e12)),
+        why: "any positive rate; per user and slot it is a probability 1 − e^(−rate·slot/users)",
+        meaning: "Session arrivals over the whole area (the paper's 270 users/s); each arrival brings one DL and one UL file.",
+    },
+    Key {
+        path: "traffic.file_dl_bytes",
+        unit: "bytes",
+        kind: Kind::Int(closed(1.0, 1e10)),
+        why: "one byte to 10 GB",
+        meaning: "File each arrival downloads (the paper gives none: 3GPP FTP model 1, TR 36.814 Table A.2.1.3.1-1, 0.5 MB).",
+    },
+    Key {
+        path: "traffic.file_ul_bytes",
+        unit: "bytes",
+        kind: Kind::Int(closed(1.0, 1e10)),
+        why: "one byte to 10 GB",
+        meaning: "File each arrival uploads (FTP model 1's 0.5 MB, as DL).",
+    },
+    Key {
+        path: "traffic.duration_s",
+        unit: "s",
+        kind: Kind::Real(closed(TRAFFIC_FRAME_S, 60.0)),
+        why: "at least one 8-slot TDD frame (4 ms), at most a minute of slots per placement",
+        meaning: "Simulated time per placement and phase (the paper's 2 s): ⌈duration / 0.5 ms⌉ slots.",
+    },
+    Key {
+        path: "traffic.arrival_stream",
+        unit: "",
+        kind: Kind::Int(closed(0.0, 4294967295.0)),
+        why: "a 32-bit stream number",
+        meaning: "Which arrival sequence of the scenario's seed the tables use (named stream `arrivals` with the phase and this number); every placement of a phase sees the same one.",
+    },
 ];
 
 /// Most roaming-disc radii a team centre walks by the last phase: a waypoint leg is 0.905
@@ -826,6 +873,14 @@ pub const RULES: &[Rule] = &[
     Rule {
         field: "reward",
         rule: "reward.drop + reward.p5 + reward.p50 = 1 (within 1e-9)",
+    },
+    Rule {
+        field: "traffic.model",
+        rule: "`dynamic` simulates the DDUD slots of SPEC.md 6, so [tdd] must be their fractions 3/8, 3/8, 1/8, 1/8",
+    },
+    Rule {
+        field: "traffic.arrival_rate_per_s",
+        rule: "with `dynamic`, the expected arrivals users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^8 per phase",
     },
     Rule {
         field: "agents.batch_size",

@@ -104,6 +104,11 @@ impl Scenario {
                 toml::Value::Integer(schema::PAPER_UAVS as i64),
             );
         }
+        // Nor its traffic section, the default full buffer.
+        if let Some(t) = defaults.as_table_mut() {
+            let traffic = toml::Value::try_from(Traffic::default()).expect("traffic serialises");
+            t.insert("traffic".into(), traffic);
+        }
         keys::reference_markdown(&all_keys(), &defaults)
     }
 

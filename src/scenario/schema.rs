@@ -45,6 +45,10 @@ pub struct Scenario {
     pub power_control: PowerControl,
     pub link: Link,
     pub reward: RewardWeights,
+    /// Traffic model (docs/TRAFFIC.md). Written only when it is not the default full
+    /// buffer, so that every full-buffer scenario keeps its serialised text and model hash.
+    #[serde(skip_serializing_if = "Traffic::is_default")]
+    pub traffic: Traffic,
     /// Learning settings (SPEC.md 10). Not part of the model hash: changing them never
     /// invalidates a table.
     pub agents: AgentSettings,
@@ -358,6 +362,83 @@ pub struct RewardWeights {
     pub p50: f64,
 }
 
+/// Which traffic a table assumes (docs/TRAFFIC.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrafficModel {
+    /// Every user transmits all the time (SPEC.md 6-8).
+    #[serde(rename = "full_buffer")]
+    FullBuffer,
+    /// Arrivals, finite files and load-dependent interference, slot by slot
+    /// (docs/TRAFFIC.md).
+    #[serde(rename = "dynamic")]
+    Dynamic,
+}
+
+/// The traffic model and the dynamic model's settings (docs/TRAFFIC.md); the settings are
+/// read only with `model = "dynamic"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Traffic {
+    pub model: TrafficModel,
+    /// Session arrivals over the whole area [1/s] (the paper's 270 users/s).
+    pub arrival_rate_per_s: f64,
+    /// File each arrival downloads [bytes] (3GPP FTP model 1: 0.5 MB).
+    pub file_dl_bytes: u64,
+    /// File each arrival uploads [bytes].
+    pub file_ul_bytes: u64,
+    /// Simulated time per placement [s] (the paper's 2 s).
+    pub duration_s: f64,
+    /// Which arrival sequence of the scenario's seed: stream `arrivals` with the phase and
+    /// this number as its words.
+    pub arrival_stream: u64,
+}
+
+/// Length of one TDD slot [s]: SPEC.md 6's DDUD pattern has a 2 ms period of four slots.
+pub const TDD_SLOT_S: f64 = 2e-3 / 4.0;
+
+impl Traffic {
+    /// Slots the dynamic model simulates per placement: ⌈duration_s / TDD_SLOT_S⌉ (a
+    /// hair's rounding below a whole slot is not a slot more).
+    pub fn slots(&self) -> usize {
+        (self.duration_s / TDD_SLOT_S - 1e-9).ceil().max(1.0) as usize
+    }
+
+    /// A user's arrival probability per slot: 1 − e^(−λ·T/N) for rate λ over `users` users
+    /// (each user's Poisson process of rate λ/N, discretised to slots).
+    pub fn arrival_probability(&self, users: usize) -> f64 {
+        -(-self.arrival_rate_per_s * TDD_SLOT_S / users.max(1) as f64).exp_m1()
+    }
+
+    /// Expected arrivals per phase with `users` users: users × slots × probability.
+    pub fn expected_arrivals(&self, users: usize) -> f64 {
+        users as f64 * self.slots() as f64 * self.arrival_probability(users)
+    }
+
+    /// Whether this is the default section (full buffer, default settings): then it is
+    /// not written.
+    pub fn is_default(&self) -> bool {
+        *self == Traffic::default()
+    }
+
+    /// Whether tables simulate the dynamic model.
+    pub fn is_dynamic(&self) -> bool {
+        self.model == TrafficModel::Dynamic
+    }
+}
+
+impl Default for Traffic {
+    fn default() -> Self {
+        Traffic {
+            model: TrafficModel::FullBuffer,
+            arrival_rate_per_s: 270.0,
+            file_dl_bytes: 500_000,
+            file_ul_bytes: 500_000,
+            duration_s: 2.0,
+            arrival_stream: 0,
+        }
+    }
+}
+
 impl Default for Scenario {
     fn default() -> Self {
         Scenario {
@@ -377,6 +458,7 @@ impl Default for Scenario {
             power_control: PowerControl::default(),
             link: Link::default(),
             reward: RewardWeights::default(),
+            traffic: Traffic::default(),
             agents: AgentSettings::default(),
         }
     }

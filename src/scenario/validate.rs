@@ -7,7 +7,7 @@ use toml::Value;
 
 use super::agents_ranges::check_agent_ranges;
 use super::keys::{
-    check_all, fmt_num, key, rule, MAX_WALK_RADII, MODEL_KEYS, UAV_TILT, UAV_X, UAV_Y,
+    check_all, fmt_num, key, rule, MAX_ARRIVALS, MAX_WALK_RADII, MODEL_KEYS, UAV_TILT, UAV_X, UAV_Y,
 };
 use super::schema::{Profile, Scenario};
 use crate::error::{Error, Result};
@@ -23,6 +23,7 @@ impl Scenario {
         self.validate_candidates()?;
         self.validate_options()?;
         self.validate_sums()?;
+        self.validate_traffic()?;
         check_agent_ranges(&self.agents)?;
         self.agents.validate()?;
         Ok(())
@@ -162,6 +163,36 @@ impl Scenario {
         let sum = w.drop + w.p5 + w.p50;
         if (sum - 1.0).abs() > 1e-9 {
             return Err(broken("reward", &format!("the three sum to {sum:.6}")));
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// The dynamic traffic model's ties to other keys: the DDUD fractions, and an arrival
+    /// list that fits in memory.
+    fn validate_traffic(&self) -> Result<()> {
+        let t = &self.traffic;
+        if !t.is_dynamic() {
+            return Ok(());
+        }
+        let d = &self.tdd;
+        let want = [3.0 / 8.0, 3.0 / 8.0, 1.0 / 8.0, 1.0 / 8.0];
+        let got = [d.dl1, d.dl2, d.ul1, d.ul2];
+        if got.iter().zip(want).any(|(g, w)| (g - w).abs() > 1e-9) {
+            let got = format!(
+                "[tdd] is {}, {}, {}, {}",
+                fmt_num(d.dl1),
+                fmt_num(d.dl2),
+                fmt_num(d.ul1),
+                fmt_num(d.ul2)
+            );
+            return Err(broken("traffic.model", &got));
+        }
+        let expected = t.expected_arrivals(self.users.count);
+        if expected.is_nan() || expected > MAX_ARRIVALS {
+            let got = format!("it gives {} arrivals per phase", fmt_num(expected.round()));
+            return Err(broken("traffic.arrival_rate_per_s", &got));
         }
         Ok(())
     }

@@ -268,6 +268,10 @@ impl Evaluator for GpuEvaluator {
         ph: &'a Phase,
         p: &'a Placements,
     ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
+        // The kernel is the full-buffer model's; it must not stand in for dynamic traffic.
+        if ph.traffic.is_some() {
+            return Err(Error::Invalid(super::NO_GPU_TRAFFIC.into()));
+        }
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
         let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;
