@@ -400,7 +400,7 @@ const ANY: Range = Range { lo: None, hi: None };
 pub const TRAFFIC_FRAME_S: f64 = 4e-3;
 /// Most arrivals a dynamic-traffic phase may draw (expected count), what its arrival list
 /// holds in memory (8 bytes each).
-pub const MAX_ARRIVALS: f64 = 1e8;
+pub const MAX_ARRIVALS: f64 = 1e7;
 
 /// Every key of the model sections, in `scenario show` order.
 pub const MODEL_KEYS: &[Key] = &[
@@ -880,7 +880,7 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         field: "traffic.arrival_rate_per_s",
-        rule: "with `dynamic`, the expected arrivals users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^8 per phase",
+        rule: "with `dynamic`, the expected arrivals users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^7 per phase",
     },
     Rule {
         field: "agents.batch_size",

@@ -81,3 +81,74 @@ pub fn session_kpis(region: &[u32], out: &Outcome, donor: PerUav<u32>) -> Placem
         mean_ul_all: mean(1),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn session(start: u32, end: Option<u32>, delivered_bits: f64, dropped: bool) -> Session {
+        Session {
+            user: 0,
+            dir: 0,
+            start,
+            end,
+            delivered_bits,
+            dropped,
+        }
+    }
+
+    #[test]
+    fn finished_unfinished_young_and_dropped_sessions_count_as_the_rule_says() {
+        // Finished in slots 2..=5: 4 slots = 2 ms; 4000 bits → 2 Mbps.
+        assert_eq!(
+            throughput_mbps(&session(2, Some(5), 4000.0, false), 100),
+            Some(Some(2.0))
+        );
+        // Unfinished, 8 slots old at the end (4 ms): 1000 bits → 0.25 Mbps.
+        assert_eq!(
+            throughput_mbps(&session(92, None, 1000.0, false), 100),
+            Some(Some(0.25))
+        );
+        // Unfinished after 7 slots: not counted.
+        assert_eq!(
+            throughput_mbps(&session(93, None, 1000.0, false), 100),
+            None
+        );
+        assert_eq!(
+            throughput_mbps(&session(3, Some(3), 0.0, true), 100),
+            Some(None)
+        );
+    }
+
+    #[test]
+    fn session_kpis_take_drops_and_percentiles_over_mc_sessions() {
+        // Users 0, 1 in R1, user 2 outside the MC area; 8 slots (4 ms).
+        let s = |user, dir, delivered_bits: f64, dropped: bool| Session {
+            user,
+            dir,
+            start: 0,
+            end: (!dropped).then_some(7),
+            delivered_bits,
+            dropped,
+        };
+        let out = Outcome {
+            sessions: vec![
+                s(0, 0, 4000.0, false),
+                s(1, 0, 8000.0, false),
+                s(1, 1, 0.0, true),
+                s(2, 0, 40000.0, false),
+            ],
+            backhaul_bits: vec![[4000.0, 0.0]],
+            slots: 8,
+        };
+        let k = session_kpis(&[1, 1, 0], &out, PerUav::from_fn(1, |_| 7));
+        assert_eq!((k.mc.dl_p50, k.mc.drop_dl, k.mc.drop_ul), (1.5, 0.0, 1.0));
+        assert_eq!(k.region[0], k.mc);
+        assert_eq!(k.region[1], Kpis::default());
+        assert_eq!(
+            (k.mean_dl_all, k.mean_ul_all),
+            ((1.0 + 2.0 + 10.0) / 3.0, 0.0)
+        );
+        assert_eq!(&k.bh_dl[..], &[1.0]);
+    }
+}

@@ -89,6 +89,9 @@ struct Flows {
     first: [Vec<f64>; 2],
     /// Bits waiting at the UAV for the second hop (always 0 for a macro user).
     relay: [Vec<f64>; 2],
+    /// Bits of the open session delivered end to end, summed slot by slot (`file − first −
+    /// relay` would lose the small slots of a large file to rounding).
+    done: [Vec<f64>; 2],
     /// The open session's index in `Outcome::sessions`, or `NONE`.
     open: [Vec<u32>; 2],
 }
@@ -123,6 +126,7 @@ pub fn simulate(net: &Network, t: &PhaseTraffic) -> Outcome {
     let mut f = Flows {
         first: [vec![0.0; n], vec![0.0; n]],
         relay: [vec![0.0; n], vec![0.0; n]],
+        done: [vec![0.0; n], vec![0.0; n]],
         open: [vec![NONE; n], vec![NONE; n]],
     };
     let mut r = slot_rows(net);
@@ -146,7 +150,7 @@ pub fn simulate(net: &Network, t: &PhaseTraffic) -> Outcome {
     for dir in 0..2 {
         for u in 0..n {
             if let Some(s) = session_mut(&mut out, f.open[dir][u]) {
-                s.delivered_bits = t.file_bits[dir] - f.first[dir][u] - f.relay[dir][u];
+                s.delivered_bits = f.done[dir][u];
             }
         }
     }
@@ -184,6 +188,7 @@ fn arrive(net: &Network, t: &PhaseTraffic, u: usize, k: u32, f: &mut Flows, out:
         if !dropped {
             f.open[dir][u] = out.sessions.len() as u32;
             f.first[dir][u] = t.file_bits[dir];
+            f.done[dir][u] = 0.0;
         }
         out.sessions.push(Session {
             user: u as u32,
@@ -193,19 +198,6 @@ fn arrive(net: &Network, t: &PhaseTraffic, u: usize, k: u32, f: &mut Flows, out:
             delivered_bits: 0.0,
             dropped,
         });
-    }
-}
-
-/// The bits a user still has for its hop in `case` [bit]: a macro user its file; a UAV user
-/// its first hop's (`Case::first_hop`) or what waits at the UAV.
-#[inline]
-fn pending(net: &Network, case: Case, f: &Flows, u: usize) -> f64 {
-    let dir = case.dir();
-    let on_uav = net.cell[u] as usize >= net.n_macro;
-    if !on_uav || case.first_hop() {
-        f.first[dir][u]
-    } else {
-        f.relay[dir][u]
     }
 }
 
@@ -221,7 +213,7 @@ fn serve(net: &Network, case: Case, f: &mut Flows, r: &mut SlotRows, bh: &mut [[
     }
 }
 
-/// The active users of the slot and their counts per cell; in a backhaul slot a UAV's
+/// The active users of the slot (an open session in its direction) and their counts per cell; in a backhaul slot a UAV's
 /// users count on the UAV and on its donor instead of on their sectors.
 fn count_active(net: &Network, case: Case, f: &Flows, r: &mut SlotRows) {
     r.active.clear();
@@ -229,7 +221,9 @@ fn count_active(net: &Network, case: Case, f: &Flows, r: &mut SlotRows) {
     r.b_uav.fill(0);
     r.b_donor.fill(0);
     for u in 0..net.n_users() {
-        if pending(net, case, f, u) <= 0.0 {
+        // Active while its session in the slot's direction is open, whatever its hop has
+        // to carry in this slot (docs/TRAFFIC.md §T3).
+        if f.open[case.dir()][u] == NONE {
             continue;
         }
         r.active.push(u as u32);
@@ -282,6 +276,8 @@ fn deliver(net: &Network, case: Case, f: &mut Flows, u: usize, bits: f64) -> f64
     *from -= moved;
     if on_uav && case.first_hop() {
         f.relay[dir][u] += moved;
+    } else {
+        f.done[dir][u] += moved;
     }
     moved
 }
@@ -419,5 +415,27 @@ fn close_finished(
             }
             f.open[dir][u] = NONE;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_frame_gives_spec_fractions_and_ddud_periods() {
+        // SPEC.md 6: DL1 = DL2 = 3/8, UL1 = UL2 = 1/8; each 2 ms period reads D D U D.
+        let count = |c: Case| FRAME.iter().filter(|&&x| x == c).count();
+        assert_eq!(
+            [Case::Dl1, Case::Dl2, Case::Ul1, Case::Ul2].map(count),
+            [3, 3, 1, 1]
+        );
+        for period in FRAME.chunks(4) {
+            let dirs: Vec<usize> = period.iter().map(|c| c.dir()).collect();
+            assert_eq!(dirs, [0, 0, 1, 0]);
+        }
+        assert!(FRAME[..4].iter().all(|c| c.backhaul()));
+        assert!(FRAME[4..].iter().all(|c| !c.backhaul()));
+        assert_eq!(TDD_SLOT_S, 0.5e-3);
     }
 }

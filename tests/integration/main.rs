@@ -14,4 +14,5 @@ mod ranges;
 mod readme;
 mod reproduce;
 mod tables;
+mod traffic;
 mod uavs;

@@ -54,7 +54,7 @@ const LIMIT: Duration = Duration::from_secs(60);
 /// `toml` as bad.toml is refused by `scenario check` and `table --phase 1` with exit status
 /// 1, a message holding the file, `field` and every one of `expected`, and no file changed
 /// (an output folder that already holds a file keeps exactly it).
-fn refused(toml: &str, field: &str, expected: &[&str]) {
+pub(crate) fn refused(toml: &str, field: &str, expected: &[&str]) {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("bad.toml"), toml).unwrap();
     std::fs::create_dir(t.path().join("out")).unwrap();
