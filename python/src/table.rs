@@ -17,8 +17,9 @@ use pyo3::sync::GILOnceCell;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 
-use skyhaul::backend::{cpu::global_candidates, select, BackendChoice};
-use skyhaul::link::{evaluate as evaluate_one, Scratch};
+use skyhaul::backend::{cpu::global_candidates, select_for, BackendChoice};
+use skyhaul::link::Scratch;
+use skyhaul::traffic::evaluate as evaluate_one;
 use skyhaul::mobility::phase_users;
 use skyhaul::oracle::stream::{shard_phase, CHUNK_ROWS};
 use skyhaul::oracle::{build_phase, check_phase};
@@ -278,7 +279,7 @@ pub fn build_table(
     let t = py.allow_threads(move || {
         guard(|| {
             check_phase(&s, p).map_err(to_py)?;
-            let ev = select(choice).map_err(to_py)?;
+            let ev = select_for(choice, &s).map_err(to_py)?;
             build_phase(&s, p, ev.as_ref(), choice == BackendChoice::Auto, &|_| {}).map_err(to_py)
         })
     })?;
@@ -407,7 +408,7 @@ pub fn build_shard<'py>(
     let m = py.allow_threads(move || {
         guard(|| {
             create_dir(&folder)?;
-            let ev = select(choice).map_err(to_py)?;
+            let ev = select_for(choice, &s).map_err(to_py)?;
             shard_phase(
                 &s,
                 p,
