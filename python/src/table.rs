@@ -19,7 +19,6 @@ use rayon::prelude::*;
 
 use skyhaul::backend::{cpu::global_candidates, select_for, BackendChoice};
 use skyhaul::link::Scratch;
-use skyhaul::traffic::evaluate as evaluate_one;
 use skyhaul::mobility::phase_users;
 use skyhaul::oracle::stream::{shard_phase, CHUNK_ROWS};
 use skyhaul::oracle::{build_phase, check_phase};
@@ -28,6 +27,7 @@ use skyhaul::reward::rewards;
 use skyhaul::scenario::RewardWeights;
 use skyhaul::table::shard::{check_shard as check_shard_files, merge};
 use skyhaul::table::{header_for, kpis::values, Format, Output, PhaseTable, TableRow};
+use skyhaul::traffic::evaluate as evaluate_one;
 
 use crate::errors::{guard, to_py};
 use crate::{indices, json_loads, PyScenario};
