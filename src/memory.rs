@@ -246,6 +246,27 @@ pub fn phase(s: &Scenario) -> Vec<Part> {
             k * k * PER_PAIR,
         ),
     ]
+    .into_iter()
+    .chain(traffic(s, threads))
+    .collect()
+}
+
+/// With dynamic traffic (docs/TRAFFIC.md): the phase's arrivals (8 B each, as expected from
+/// the rate) and per thread a placement's network (`traffic::Network`, 8 B per cell and user)
+/// and slot rows (about 8 rows of 8 B per user).
+fn traffic(s: &Scenario, threads: u128) -> Option<Part> {
+    let t = &s.traffic;
+    if !t.is_dynamic() {
+        return None;
+    }
+    let u = s.users.count as u128;
+    let arrivals = t.expected_arrivals(s.users.count).ceil() as u128;
+    let cells = (MAX_MACRO + SECTORS * s.candidates.uavs()) as u128;
+    Some(part(
+        "traffic.arrival_rate_per_s",
+        format!("{arrivals} arrivals × 8 B + {threads} threads × {u} users × ({cells} cells + 8) × 8 B of slot rows"),
+        arrivals * 8 + threads * u * (cells + 8) * 8,
+    ))
 }
 
 /// Bytes of one `PlacementKpis`.
