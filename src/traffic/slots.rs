@@ -117,18 +117,12 @@ struct SlotRows {
 
 /// Simulates placement network `net` under the phase's traffic `t` (docs/TRAFFIC.md §T3-T5).
 pub fn simulate(net: &Network, t: &PhaseTraffic) -> Outcome {
-    let n = net.n_users();
     let mut out = Outcome {
         sessions: Vec::new(),
         backhaul_bits: vec![[0.0; 2]; net.uavs.len()],
         slots: t.slots,
     };
-    let mut f = Flows {
-        first: [vec![0.0; n], vec![0.0; n]],
-        relay: [vec![0.0; n], vec![0.0; n]],
-        done: [vec![0.0; n], vec![0.0; n]],
-        open: [vec![NONE; n], vec![NONE; n]],
-    };
+    let mut f = Flows::new(net.n_users());
     let mut r = slot_rows(net);
     let mut next = 0;
     for k in 0..t.slots {
@@ -147,14 +141,31 @@ pub fn simulate(net: &Network, t: &PhaseTraffic) -> Outcome {
         serve(net, case, &mut f, &mut r, &mut out.backhaul_bits);
         close_finished(case, k as u32, &r.active, &mut f, &mut out, t.file_bits);
     }
+    record_unfinished(&f, &mut out);
+    out
+}
+
+impl Flows {
+    /// No session open for any of `n` users.
+    fn new(n: usize) -> Self {
+        Flows {
+            first: [vec![0.0; n], vec![0.0; n]],
+            relay: [vec![0.0; n], vec![0.0; n]],
+            done: [vec![0.0; n], vec![0.0; n]],
+            open: [vec![NONE; n], vec![NONE; n]],
+        }
+    }
+}
+
+/// The bits every session still open at the end has delivered.
+fn record_unfinished(f: &Flows, out: &mut Outcome) {
     for dir in 0..2 {
-        for u in 0..n {
-            if let Some(s) = session_mut(&mut out, f.open[dir][u]) {
+        for (u, &i) in f.open[dir].iter().enumerate() {
+            if let Some(s) = session_mut(out, i) {
                 s.delivered_bits = f.done[dir][u];
             }
         }
     }
-    out
 }
 
 /// Empty per-slot rows for `net`.
