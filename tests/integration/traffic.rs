@@ -181,6 +181,74 @@ fn two_cells_worked_by_hand_slot_by_slot() {
 }
 
 #[test]
+fn a_uav_user_relays_its_file_through_the_uav_by_hand() {
+    // One macro cell A (cell 0, the donor) and one UAV (cells 1..3; only sector 1 has a
+    // user): user 0 on A, user 1 on the UAV's sector 1. Gains [cell][u]: A (3, 2), sector 1
+    // (2, 3), backhaul A ↔ UAV 3; 1 mW transmit powers and noise, W = 1 MHz, so a slot
+    // carries 500·share·log2(1 + SINR) bits. DL1: the UAV is silent, u0's SINR 3/1 = 3 and
+    // the backhaul's 3/1 = 3 (2 bit/s/Hz). DL2: u0 with sector 1 on 3/(2 + 1) = 1, u1 with A
+    // on 3/(2 + 1) = 1 (1 bit/s/Hz); alone 3 (2 bit/s/Hz). Files: DL 3000 bits; UL 1 bit
+    // (whatever share and SINR, a slot carries it). Both users arrive in slot 0.
+    //   s0, s1, s3 DL1: A serves u0 and the UAV, 1/(1 + 1) each: u0 500, the UAV 500 into
+    //     u1's relay: u0 left (2500, 2000, 1500), u1 relayed (500, 1000, 1500).
+    //   s2 UL1: u0's 1 bit arrives: u0's UL done in slot 2; the UAV has nothing to forward.
+    //   s4, s5 DL2: u0 500 each (1500 → 500); u1 500 each off the relay (1500 → 500).
+    //   s6 UL2: u1's bit reaches the UAV.
+    //   s7 DL2: u0's last 500: its DL done in slot 7; u1 500 off the relay (→ 0).
+    //   s8, s9 DL1: u0 idle, A serves the UAV alone (share 1): 1000, then the last 500 of
+    //     u1's file into the relay (first hop done, 1500 waiting).
+    //   s10 UL1: the UAV forwards u1's bit: u1's UL done in slot 10.
+    //   s11 DL1: u1 still has data left (at the UAV): active, A on air, nothing to carry.
+    //   s12, s13 DL2: A silent, u1 alone (SINR 3): 1000, then 500: its DL done in slot 13.
+    let mut consts = LinkConsts::new(&Scenario::paper());
+    consts.noise_mw = 1.0;
+    consts.bandwidth_hz = 1e6;
+    let net = Network {
+        consts,
+        n_macro: 1,
+        p_tx_mw: vec![1.0; 4],
+        gain: vec![3.0, 2.0, 2.0, 3.0, 0.0, 0.0, 0.0, 0.0],
+        cell: vec![0, 1],
+        p_ul_mw: vec![0.5, 0.5],
+        dropped: [vec![false; 2], vec![false; 2]],
+        uavs: vec![skyhaul::traffic::UavBackhaul {
+            donor: 0,
+            g_bh: vec![3.0],
+            p_ul_mw: 0.5,
+        }],
+    };
+    let t = PhaseTraffic {
+        slots: 16,
+        file_bits: [3000.0, 1.0],
+        arrivals: vec![(0, 0), (0, 1)],
+    };
+    let out = simulate(&net, &t);
+    let ends: Vec<_> = out
+        .sessions
+        .iter()
+        .map(|s| (s.user, s.dir, s.end))
+        .collect();
+    assert_eq!(
+        ends,
+        [
+            (0, 0, Some(7)),
+            (0, 1, Some(2)),
+            (1, 0, Some(13)),
+            (1, 1, Some(10))
+        ]
+    );
+    assert!(out
+        .sessions
+        .iter()
+        .all(|s| s.delivered_bits == t.file_bits[s.dir as usize]));
+    assert_eq!(out.backhaul_bits, vec![[3000.0, 1.0]]);
+    // 3000 bits in 8 slots (4 ms) and in 14 slots (7 ms).
+    let mbps = |i: usize| throughput_mbps(&out.sessions[i], t.slots).unwrap().unwrap();
+    assert!((mbps(0) - 0.75).abs() < 1e-12);
+    assert!((mbps(2) - 3000.0 / 7e-3 / 1e6).abs() < 1e-12);
+}
+
+#[test]
 fn a_dropped_user_gets_dropped_sessions_and_no_share() {
     // User 1 dropped in DL: its DL sessions are dropped at once and cell B never goes on
     // air in DL, so user 0 gets 1000 bits in every DL slot; its UL runs as usual.
