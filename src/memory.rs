@@ -520,7 +520,9 @@ mod tests {
         let p = phase(&s);
         assert_eq!(p[0].bytes, 500 * 472 + t * 500 * 320);
         assert_eq!(p[1].bytes, 500 * 80 * 84);
-        assert_eq!(p[2].bytes, 80 * 80 * 56);
+        // Pairs of candidates of different UAVs: 80² − (26² + 26² + 28²).
+        assert_eq!(pairs(&s), 4264);
+        assert_eq!(p[2].bytes, 4264 * 56);
         let e = table(&s, Output::Full(crate::table::Format::Csv), 1 << 18, true);
         assert_eq!(e.parts[3].bytes, 18928 * 392);
     }

@@ -173,11 +173,12 @@ mod tests {
     #[test]
     fn every_key_has_a_range_and_every_range_a_key() {
         // `candidates.uavs` is written only where it is not the paper's 3, a downtilt axis
-        // only where a UAV has one, `[traffic]` only where it is not the full buffer; the
-        // grids' keys are one per axis for every UAV (`keys::uav_key`).
+        // only where a UAV has one, a point list only where a UAV has one, `[traffic]` only
+        // where it is not the full buffer; the grids' keys are one per axis for every UAV
+        // (`keys::uav_key`).
         let tilted = Scenario::from_toml("[candidates.uav1]\ndowntilt_deg = [5.0]\n").unwrap();
         let mut have = Vec::new();
-        for s in [Scenario::paper(), two_uavs(), tilted, dynamic()] {
+        for s in [Scenario::paper(), two_uavs(), tilted, listed(), dynamic()] {
             leaves(&toml::Value::try_from(s).unwrap(), "", &mut have);
         }
         let mut have: Vec<String> = have.iter().map(|k| keys::uav_key(k).into_owned()).collect();
@@ -234,9 +235,15 @@ mod tests {
             .filter(|k| k.path.starts_with("traffic."))
             .count();
         assert!(commented >= all_keys().len() - 1 - traffic, "{text}");
-        // The UAV count is written where it is not the paper's, the traffic section where
-        // it is not the full buffer.
-        let text = format!("{text}{}{}", two_uavs().to_toml(), dynamic().to_toml());
+        // The UAV count is written where it is not the paper's, a point list where a UAV
+        // has one, the traffic section where it is not the full buffer.
+        let (two, listed, dynamic) = (two_uavs(), listed(), dynamic());
+        let text = format!(
+            "{text}{}{}{}",
+            two.to_toml(),
+            listed.to_toml(),
+            dynamic.to_toml()
+        );
         for k in all_keys() {
             let leaf = k.path.rsplit('.').next().unwrap();
             assert!(
@@ -280,6 +287,10 @@ mod tests {
 
     fn two_uavs() -> Scenario {
         Scenario::from_toml("[candidates]\nuavs = 2\n").unwrap()
+    }
+
+    fn listed() -> Scenario {
+        Scenario::from_toml("[candidates.uav2]\npoints_m = [[-257.0, -171.0]]\n").unwrap()
     }
 
     fn dynamic() -> Scenario {
