@@ -500,7 +500,8 @@ fn bench_cmd(a: BenchArgs, limit: &Limit) -> Result<()> {
         a.runs
     );
     for c in choices {
-        let e = match backend::select(c) {
+        // A dynamic-traffic scenario has no GPU twin yet: `all` skips the GPU with the reason.
+        let e = match backend::check_traffic(c, &s).and_then(|_| backend::select(c)) {
             Ok(e) => e,
             Err(err) if a.backend == "all" => {
                 say!("{c:?}: skipped ({err})");

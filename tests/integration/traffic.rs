@@ -368,6 +368,28 @@ fn the_gpu_backend_refuses_dynamic_traffic_before_any_work() {
         "{err}"
     );
     assert!(!t.path().join("o").exists());
+    // `bench --backend all` times the CPU and says why it skips the GPU.
+    let bench = [
+        "bench",
+        "--scenario",
+        "d.toml",
+        "--backend",
+        "all",
+        "--runs",
+        "1",
+    ];
+    let r = skyhaul(&bench, t.path());
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(out.contains(" cpu: median"), "{out}");
+    assert!(
+        out.contains("Gpu: skipped (the GPU backend does not yet simulate"),
+        "{out}"
+    );
 }
 
 #[test]
