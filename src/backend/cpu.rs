@@ -67,8 +67,8 @@ struct CpuPhase<'a> {
 }
 
 impl PhaseEvaluator for CpuPhase<'_> {
-    /// Chunks of `CHUNK` consecutive placements, one rayon task each, each through a `Sweep`
-    /// in index order.
+    /// Chunks of `CHUNK` consecutive placements, each through a `Sweep` in index order; with
+    /// dynamic traffic, chunks of `DYNAMIC_CHUNK`, each placement through `traffic::evaluate`.
     fn evaluate_range(
         &mut self,
         range: Range<usize>,
@@ -77,53 +77,40 @@ impl PhaseEvaluator for CpuPhase<'_> {
         let (ph, p) = (self.ph, self.p);
         super::check_range(&range, p)?;
         if ph.traffic.is_some() {
-            return dynamic_range(ph, p, range, progress);
+            let eval = |sc: &mut Scratch, c: &[usize]| crate::traffic::evaluate(ph, c, sc);
+            return in_chunks(p, range, DYNAMIC_CHUNK, progress, Scratch::default, eval);
         }
-        let done = AtomicUsize::new(0);
-        let mut out = vec![PlacementKpis::default(); range.len()];
-        out.par_chunks_mut(CHUNK).enumerate().for_each_init(
-            || Sweep::new(ph),
-            |sweep, (ci, chunk)| {
-                if crate::interrupt::requested() {
-                    return;
-                }
-                let first = range.start + ci * CHUNK;
-                for (j, row) in chunk.iter_mut().enumerate() {
-                    *row = sweep.evaluate(&global_candidates(p, first + j));
-                }
-                let d = done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
-                progress(d);
-            },
-        );
-        crate::interrupt::check()?;
-        Ok(out)
+        let eval = |sweep: &mut Sweep, c: &[usize]| sweep.evaluate(c);
+        in_chunks(p, range, CHUNK, progress, || Sweep::new(ph), eval)
     }
 }
 
-/// `evaluate_range` with dynamic traffic: chunks of `DYNAMIC_CHUNK` placements, one rayon
-/// task each, every placement through `traffic::evaluate`.
-fn dynamic_range(
-    ph: &Phase,
+/// The rows of `range` in chunks of `chunk` consecutive placements, one rayon task each:
+/// every placement's global candidates through `eval` with the task's state from `init`,
+/// the interrupt checked and progress reported between chunks.
+fn in_chunks<S>(
     p: &Placements,
     range: Range<usize>,
+    chunk: usize,
     progress: &(dyn Fn(usize) + Sync),
+    init: impl Fn() -> S + Sync + Send,
+    eval: impl Fn(&mut S, &[usize]) -> PlacementKpis + Sync + Send,
 ) -> Result<Vec<PlacementKpis>> {
     let done = AtomicUsize::new(0);
     let mut out = vec![PlacementKpis::default(); range.len()];
-    out.par_chunks_mut(DYNAMIC_CHUNK).enumerate().for_each_init(
-        Scratch::default,
-        |sc, (ci, chunk)| {
+    out.par_chunks_mut(chunk)
+        .enumerate()
+        .for_each_init(init, |state, (ci, rows)| {
             if crate::interrupt::requested() {
                 return;
             }
-            let first = range.start + ci * DYNAMIC_CHUNK;
-            for (j, row) in chunk.iter_mut().enumerate() {
-                *row = crate::traffic::evaluate(ph, &global_candidates(p, first + j), sc);
+            let first = range.start + ci * chunk;
+            for (j, row) in rows.iter_mut().enumerate() {
+                *row = eval(state, &global_candidates(p, first + j));
             }
-            let d = done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
+            let d = done.fetch_add(rows.len(), Ordering::Relaxed) + rows.len();
             progress(d);
-        },
-    );
+        });
     crate::interrupt::check()?;
     Ok(out)
 }

@@ -26,7 +26,7 @@ pub fn throughput_mbps(s: &Session, slots: usize) -> Option<Option<f64>> {
 }
 
 /// The six KPIs over the counted sessions `group` of one group of users, each a DL or UL
-/// session's `throughput_mbps`.
+/// throughput of its session (`throughput_mbps`).
 fn group_kpis(group: &[(u8, Option<f64>)]) -> Kpis {
     let mut k = [0.0; 6];
     for dir in 0..2u8 {
