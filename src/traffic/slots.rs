@@ -31,7 +31,7 @@ impl Case {
         matches!(self, Case::Dl1 | Case::Ul1)
     }
 
-    /// Whether a UAV user's hop in this case is its session's first (DL: the backhaul into
+    /// Whether a UAV user's hop in this case is the first of its session (DL: the backhaul into
     /// the UAV; UL: the access into the UAV) rather than its second.
     fn first_hop(self) -> bool {
         matches!(self, Case::Dl1 | Case::Ul2)
@@ -92,7 +92,7 @@ struct Flows {
     /// Bits of the open session delivered end to end, summed slot by slot (`file − first −
     /// relay` would lose the small slots of a large file to rounding).
     done: [Vec<f64>; 2],
-    /// The open session's index in `Outcome::sessions`, or `NONE`.
+    /// The index of the open session in `Outcome::sessions`, or `NONE`.
     open: [Vec<u32>; 2],
 }
 
