@@ -131,6 +131,10 @@ pub struct TableArgs {
     /// `skyhaul merge`.
     #[arg(long, value_name = "i/N", conflicts_with_all = ["top", "format"])]
     pub shard: Option<String>,
+    /// With dynamic traffic: simulate N arrival sequences per phase and write their mean
+    /// (the scenario's `traffic.seeds`).
+    #[arg(long, value_name = "N")]
+    pub traffic_seeds: Option<u64>,
 }
 
 #[derive(Debug, Args)]
@@ -287,8 +291,21 @@ fn output_of(format: &str, top: Option<usize>, rows: usize) -> Result<Output> {
     Ok(Output::choose(parse_format(format)?, top, rows))
 }
 
+/// `s` with `traffic.seeds` set to `--traffic-seeds`, if given, and checked again.
+fn with_traffic_seeds(mut s: Scenario, seeds: Option<u64>) -> Result<Scenario> {
+    let Some(n) = seeds else {
+        return Ok(s);
+    };
+    if !s.traffic.is_dynamic() {
+        bail!("--traffic-seeds {n}: the scenario has full-buffer traffic, which draws no arrivals; it needs [traffic] model = \"dynamic\"");
+    }
+    s.traffic.seeds = n;
+    s.validate().context("--traffic-seeds")?;
+    Ok(s)
+}
+
 fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
-    let s = load_scenario(&a.scenario)?;
+    let s = with_traffic_seeds(load_scenario(&a.scenario)?, a.traffic_seeds)?;
     let choice = parse_backend(&a.backend)?;
     // A backend that cannot take the scenario is refused before any work.
     backend::check_traffic(choice, &s)?;
@@ -442,7 +459,8 @@ fn merge_cmd(a: MergeArgs, limit: &Limit) -> Result<()> {
         };
         e.check(limit)?;
     }
-    let metas = crate::table::shard::merge(&a.shards, &a.out, out_of)?;
+    let spread = &crate::oracle::stream::merged_spread;
+    let metas = crate::table::shard::merge(&a.shards, &a.out, out_of, spread)?;
     for m in &metas {
         print_table(m, &a.out);
         warn_degenerate(&m.meta, &m.file.reward_weights);

@@ -65,6 +65,35 @@ pub struct PlacementKpis {
     pub mean_ul_all: f64,
 }
 
+impl PlacementKpis {
+    /// The mean of `runs` (one placement's KPIs under several arrival sequences,
+    /// docs/TRAFFIC.md §T9), column by column in run order; the donors are the first run's
+    /// (they come from the full-load association, the same in every run). One run is
+    /// returned as it is.
+    pub fn mean(runs: &[PlacementKpis]) -> PlacementKpis {
+        let [first, rest @ ..] = runs else {
+            return PlacementKpis::default();
+        };
+        if rest.is_empty() {
+            return *first;
+        }
+        let n = runs.len() as f64;
+        let avg = |f: &dyn Fn(&PlacementKpis) -> f64| runs.iter().map(f).sum::<f64>() / n;
+        let kpis = |g: &dyn Fn(&PlacementKpis) -> &Kpis| {
+            Kpis::from_array(std::array::from_fn(|i| avg(&|k| g(k).to_array()[i])))
+        };
+        PlacementKpis {
+            mc: kpis(&|k| &k.mc),
+            region: std::array::from_fn(|r| kpis(&|k| &k.region[r])),
+            bh_dl: PerUav::from_fn(first.bh_dl.len(), |m| avg(&|k| k.bh_dl[m])),
+            bh_ul: PerUav::from_fn(first.bh_ul.len(), |m| avg(&|k| k.bh_ul[m])),
+            donor: first.donor,
+            mean_dl_all: avg(&|k| k.mean_dl_all),
+            mean_ul_all: avg(&|k| k.mean_ul_all),
+        }
+    }
+}
+
 /// Percentile `p` [%] of ascending `sorted` with linear interpolation between ranks, like
 /// numpy's default; 0 for an empty slice.
 pub fn percentile(sorted: &[f64], p: f64) -> f64 {

@@ -269,8 +269,8 @@ pub fn phase(s: &Scenario) -> Vec<Part> {
     .collect()
 }
 
-/// With dynamic traffic (docs/TRAFFIC.md): the phase's arrivals (8 B each, as expected from
-/// the rate) and per thread a placement's network (`traffic::Network`, 8 B per cell and user)
+/// With dynamic traffic (docs/TRAFFIC.md): the phase's arrivals of every sequence (8 B each,
+/// as expected from the rate) and per thread a placement's network (`traffic::Network`, 8 B per cell and user)
 /// and slot rows (about 8 rows of 8 B per user).
 fn traffic(s: &Scenario, threads: u128) -> Option<Part> {
     let t = &s.traffic;
@@ -278,7 +278,7 @@ fn traffic(s: &Scenario, threads: u128) -> Option<Part> {
         return None;
     }
     let u = s.users.count as u128;
-    let arrivals = t.expected_arrivals(s.users.count).ceil() as u128;
+    let arrivals = (t.seeds as f64 * t.expected_arrivals(s.users.count)).ceil() as u128;
     let cells = (MAX_MACRO + SECTORS * s.candidates.uavs()) as u128;
     Some(part(
         "traffic.arrival_rate_per_s",

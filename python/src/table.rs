@@ -479,8 +479,9 @@ pub fn merge_shards(
     };
     let tables = py.allow_threads(move || {
         guard(|| {
-            let metas =
-                merge(&paths, &out, |rows| Output::choose(format, None, rows)).map_err(to_py)?;
+            let output = |rows| Output::choose(format, None, rows);
+            let spread = &skyhaul::oracle::stream::merged_spread;
+            let metas = merge(&paths, &out, output, spread).map_err(to_py)?;
             metas
                 .iter()
                 .map(|m| {

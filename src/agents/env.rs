@@ -400,6 +400,7 @@ pub(crate) mod tests {
             eval_seconds: 0.0,
             fallback: None,
             degenerate: Vec::new(),
+            traffic_spread: None,
         };
         PhaseTable { meta, rows }
     }

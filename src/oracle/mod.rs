@@ -19,7 +19,7 @@ use crate::phase::Phase;
 use crate::placement::Placements;
 use crate::reward::{rewards, Normalisation};
 use crate::scenario::Scenario;
-use crate::table::{PhaseTable, ReferenceKpis, References, TableMeta, TableRow};
+use crate::table::{PhaseTable, ReferenceKpis, References, TableMeta, TableRow, TrafficSpread};
 
 /// How a phase was evaluated: backend, adapter, any fallback, time [s].
 #[derive(Debug, Clone)]
@@ -55,7 +55,31 @@ pub fn table_meta(
         eval_seconds: ev.eval_seconds,
         fallback: ev.fallback,
         degenerate,
+        traffic_spread: None,
     }
+}
+
+/// With several arrival sequences (`traffic.seeds` > 1), the Opt placement `opt` simulated
+/// under each alone on the CPU and scored with the table's `norm` (docs/TRAFFIC.md §T9);
+/// None otherwise.
+pub fn traffic_spread(
+    s: &Scenario,
+    ph: &Phase,
+    p: &Placements,
+    opt: usize,
+    norm: &Normalisation,
+) -> Option<TrafficSpread> {
+    if ph.more_traffic.is_empty() {
+        return None;
+    }
+    let cand = crate::backend::cpu::global_candidates(p, opt);
+    let runs = crate::traffic::evaluate_sequences(ph, &cand, &mut Scratch::default());
+    Some(TrafficSpread::of(
+        s.traffic.arrival_stream,
+        &runs,
+        norm,
+        &s.reward,
+    ))
 }
 
 /// Both reference cases of a phase.
@@ -169,7 +193,9 @@ pub fn build_phase(
         eval_seconds,
     };
     let reference = references(s, phase, &users);
-    let meta = table_meta(s, phase, rows.len(), opt, reference, normalisation, ev);
+    let spread = traffic_spread(s, &ph, &placements, opt.index, &normalisation);
+    let mut meta = table_meta(s, phase, rows.len(), opt, reference, normalisation, ev);
+    meta.traffic_spread = spread;
     Ok(PhaseTable { meta, rows })
 }
 

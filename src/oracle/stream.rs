@@ -148,10 +148,10 @@ pub fn stream_phase(
     file.data = Some(w.data);
     file.histograms = w.histograms;
     file.peak_rss_bytes = peak_rss_bytes();
-    let json = TableJson {
-        meta: table_meta(s, phase, n, w.opt, reference, norm, ev),
-        file,
-    };
+    let spread = super::traffic_spread(s, &ph, &placements, w.opt.index, &norm);
+    let mut meta = table_meta(s, phase, n, w.opt, reference, norm, ev);
+    meta.traffic_spread = spread;
+    let json = TableJson { meta, file };
     write_meta(dir, &json)?;
     Ok(json)
 }
@@ -254,10 +254,33 @@ pub fn shard_phase(
         fallback: ev.fallback,
         file: format!("{name}.kpis"),
         sha256,
+        scenario: (s.traffic.is_dynamic() && s.traffic.seeds > 1).then(|| s.to_toml()),
     };
     crate::io::write_atomic(&dir.join(format!("{name}.json")), |w| {
         serde_json::to_writer_pretty(&mut *w, &meta)?;
         writeln!(w)
     })?;
     Ok(meta)
+}
+
+/// The spread of a merged table's Opt (`merge`'s `SpreadFn`): the shards' scenario `toml`,
+/// checked against their model hash `hash`, rebuilds phase `phase`, whose Opt `opt` is
+/// simulated under each arrival sequence and scored with the merged bounds `norm`.
+pub fn merged_spread(
+    toml: &str,
+    hash: &str,
+    phase: usize,
+    opt: usize,
+    norm: &crate::reward::Normalisation,
+) -> Result<Option<crate::table::TrafficSpread>> {
+    let s = Scenario::from_toml(toml)?;
+    if s.model_hash() != hash {
+        return Err(Error::Invalid(format!(
+            "the shards' scenario text does not give their model hash {hash}"
+        )));
+    }
+    check_phase(&s, phase)?;
+    let placements = Placements::new(&s);
+    let ph = Phase::new(&s, phase, &phase_users(&s, phase), false, Some(&placements));
+    Ok(super::traffic_spread(&s, &ph, &placements, opt, norm))
 }

@@ -20,25 +20,44 @@ pub struct PhaseTraffic {
 }
 
 impl PhaseTraffic {
-    /// The phase's traffic under `s` with `n_users` users, or None for full buffer.
+    /// The phase's traffic under `s` with `n_users` users (its first arrival sequence), or
+    /// None for full buffer.
     pub fn of(s: &Scenario, phase: usize, n_users: usize) -> Option<Self> {
+        Self::sequences(s, phase, n_users).into_iter().next()
+    }
+
+    /// The phase's `traffic.seeds` arrival sequences (docs/TRAFFIC.md §T9): sequence i from
+    /// stream `arrival_stream` + i, so the first is the one-sequence table's; empty for full
+    /// buffer.
+    pub fn sequences(s: &Scenario, phase: usize, n_users: usize) -> Vec<Self> {
         let t = &s.traffic;
-        t.is_dynamic().then(|| PhaseTraffic {
-            slots: t.slots(),
-            file_bits: [t.file_dl_bytes, t.file_ul_bytes].map(|b| 8.0 * b as f64),
-            arrivals: draw_arrivals(t, s.seed, phase, n_users),
-        })
+        if !t.is_dynamic() {
+            return Vec::new();
+        }
+        (0..t.seeds)
+            .map(|i| PhaseTraffic {
+                slots: t.slots(),
+                file_bits: [t.file_dl_bytes, t.file_ul_bytes].map(|b| 8.0 * b as f64),
+                arrivals: draw_arrivals(t, s.seed, phase, t.arrival_stream + i, n_users),
+            })
+            .collect()
     }
 }
 
 /// The arrivals of one phase (docs/TRAFFIC.md §T2): user by user, a Bernoulli process over
 /// the slots with probability p = 1 − e^(−λT/N) per slot (`Traffic::arrival_probability`),
 /// drawn by geometric gaps from the named stream `arrivals` of `seed` with words (phase,
-/// `arrival_stream`); then sorted by (slot, user).
-pub fn draw_arrivals(t: &Traffic, seed: u64, phase: usize, n_users: usize) -> Vec<(u32, u32)> {
+/// `stream_no`); then sorted by (slot, user).
+pub fn draw_arrivals(
+    t: &Traffic,
+    seed: u64,
+    phase: usize,
+    stream_no: u64,
+    n_users: usize,
+) -> Vec<(u32, u32)> {
     let p = t.arrival_probability(n_users);
     let slots = t.slots() as u64;
-    let mut rng = stream(seed, "arrivals", &[phase as u64, t.arrival_stream]);
+    let mut rng = stream(seed, "arrivals", &[phase as u64, stream_no]);
     let mut out = Vec::new();
     for u in 0..n_users as u32 {
         let mut k = geometric_gap(&mut rng, p);
@@ -90,7 +109,7 @@ mod tests {
                     arrival_stream: i,
                     ..t.clone()
                 };
-                draw_arrivals(&t, 1, 0, 500).len()
+                draw_arrivals(&t, 1, 0, t.arrival_stream, 500).len()
             })
             .sum();
         let mean = n as f64 / 20.0;
@@ -100,23 +119,23 @@ mod tests {
     #[test]
     fn arrivals_are_sorted_inside_the_slots_and_depend_on_seed_phase_and_stream() {
         let t = dynamic(270.0, 2.0);
-        let a = draw_arrivals(&t, 1, 0, 500);
+        let a = draw_arrivals(&t, 1, 0, t.arrival_stream, 500);
         assert!(a.windows(2).all(|w| w[0] < w[1]));
         assert!(a.iter().all(|&(k, u)| (k as usize) < t.slots() && u < 500));
-        assert_eq!(a, draw_arrivals(&t, 1, 0, 500));
-        assert_ne!(a, draw_arrivals(&t, 2, 0, 500));
-        assert_ne!(a, draw_arrivals(&t, 1, 1, 500));
+        assert_eq!(a, draw_arrivals(&t, 1, 0, t.arrival_stream, 500));
+        assert_ne!(a, draw_arrivals(&t, 2, 0, 0, 500));
+        assert_ne!(a, draw_arrivals(&t, 1, 1, 0, 500));
         let other = Traffic {
             arrival_stream: 1,
             ..t.clone()
         };
-        assert_ne!(a, draw_arrivals(&other, 1, 0, 500));
+        assert_ne!(a, draw_arrivals(&other, 1, 0, other.arrival_stream, 500));
     }
 
     #[test]
     fn an_unbounded_rate_brings_every_user_in_every_slot() {
         let t = dynamic(1e12, 0.004);
-        let a = draw_arrivals(&t, 1, 0, 7);
+        let a = draw_arrivals(&t, 1, 0, 0, 7);
         assert_eq!(a.len(), 7 * 8);
     }
 }

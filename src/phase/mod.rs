@@ -25,8 +25,11 @@ use crate::scenario::Scenario;
 pub struct Phase {
     pub gains: PhaseGains,
     pub sums: CandidateSums,
-    /// None: full buffer (SPEC.md 6-8); Some: the dynamic model (docs/TRAFFIC.md).
+    /// None: full buffer (SPEC.md 6-8); Some: the dynamic model (docs/TRAFFIC.md), its
+    /// first arrival sequence (`traffic.arrival_stream`).
     pub traffic: Option<PhaseTraffic>,
+    /// With `traffic.seeds` = N > 1, sequences 2..N (docs/TRAFFIC.md §T9); empty otherwise.
+    pub more_traffic: Vec<PhaseTraffic>,
 }
 
 impl Phase {
@@ -40,10 +43,17 @@ impl Phase {
         placements: Option<&Placements>,
     ) -> Self {
         let ph = Phase::from_gains(PhaseGains::new(s, phase, users, centre_on, placements));
+        let mut seqs = PhaseTraffic::sequences(s, phase, users.len()).into_iter();
         Phase {
-            traffic: PhaseTraffic::of(s, phase, users.len()),
+            traffic: seqs.next(),
+            more_traffic: seqs.collect(),
             ..ph
         }
+    }
+
+    /// Every arrival sequence of the phase, the first one first; none for full buffer.
+    pub fn traffic_sequences(&self) -> impl Iterator<Item = &PhaseTraffic> {
+        self.traffic.iter().chain(&self.more_traffic)
     }
 
     /// The sums of finished gains (also for gains built by hand), full buffer.
@@ -53,6 +63,7 @@ impl Phase {
             gains,
             sums,
             traffic: None,
+            more_traffic: Vec::new(),
         }
     }
 }

@@ -860,6 +860,13 @@ pub const MODEL_KEYS: &[Key] = &[
         why: "a 32-bit stream number",
         meaning: "Which arrival sequence of the scenario's seed the tables use (named stream `arrivals` with the phase and this number); every placement of a phase sees the same one.",
     },
+    Key {
+        path: "traffic.seeds",
+        unit: "",
+        kind: Kind::Int(closed(1.0, 64.0)),
+        why: "1 to 64 arrival sequences; each one multiplies the table's work",
+        meaning: "Arrival sequences per phase, streams `arrival_stream` to `arrival_stream` + seeds − 1: every placement is simulated under each, its KPIs are their mean, and each phase's JSON gives the Opt's reward under every sequence (docs/TRAFFIC.md §T9). `skyhaul table --traffic-seeds N` sets it.",
+    },
 ];
 
 /// Most roaming-disc radii a team centre walks by the last phase: a waypoint leg is 0.905
@@ -916,7 +923,7 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         field: "traffic.arrival_rate_per_s",
-        rule: "with `dynamic`, the expected arrivals users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^7 per phase",
+        rule: "with `dynamic`, the expected arrivals traffic.seeds × users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^7 per phase",
     },
     Rule {
         field: "agents.batch_size",

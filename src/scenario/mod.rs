@@ -174,8 +174,8 @@ mod tests {
     fn every_key_has_a_range_and_every_range_a_key() {
         // `candidates.uavs` is written only where it is not the paper's 3, a downtilt axis
         // only where a UAV has one, a point list only where a UAV has one, `[traffic]` only
-        // where it is not the full buffer; the grids' keys are one per axis for every UAV
-        // (`keys::uav_key`).
+        // where it is not the full buffer, `traffic.seeds` only where it is not 1; the grids'
+        // keys are one per axis for every UAV (`keys::uav_key`).
         let tilted = Scenario::from_toml("[candidates.uav1]\ndowntilt_deg = [5.0]\n").unwrap();
         let mut have = Vec::new();
         for s in [Scenario::paper(), two_uavs(), tilted, listed(), dynamic()] {
@@ -293,8 +293,9 @@ mod tests {
         Scenario::from_toml("[candidates.uav2]\npoints_m = [[-257.0, -171.0]]\n").unwrap()
     }
 
+    /// Dynamic traffic with two arrival sequences (`seeds` is written only where it is not 1).
     fn dynamic() -> Scenario {
-        Scenario::from_toml("[traffic]\nmodel = \"dynamic\"\n").unwrap()
+        Scenario::from_toml("[traffic]\nmodel = \"dynamic\"\nseeds = 2\n").unwrap()
     }
 
     #[test]

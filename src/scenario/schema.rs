@@ -423,6 +423,15 @@ pub struct Traffic {
     /// Which arrival sequence of the scenario's seed: stream `arrivals` with the phase and
     /// this number as its words.
     pub arrival_stream: u64,
+    /// Arrival sequences per phase (docs/TRAFFIC.md §T9): sequence i from stream
+    /// `arrival_stream` + i; each placement's KPIs are their mean. Not written when 1, so a
+    /// one-sequence scenario keeps its text and hash.
+    #[serde(skip_serializing_if = "is_one")]
+    pub seeds: u64,
+}
+
+fn is_one(n: &u64) -> bool {
+    *n == 1
 }
 
 /// Length of one TDD slot [s]: SPEC.md 6's DDUD pattern has a 2 ms period of four slots.
@@ -441,7 +450,8 @@ impl Traffic {
         -(-self.arrival_rate_per_s * TDD_SLOT_S / users.max(1) as f64).exp_m1()
     }
 
-    /// Expected arrivals per phase with `users` users: users × slots × probability.
+    /// Expected arrivals per phase and sequence with `users` users: users × slots ×
+    /// probability.
     pub fn expected_arrivals(&self, users: usize) -> f64 {
         users as f64 * self.slots() as f64 * self.arrival_probability(users)
     }
@@ -467,6 +477,7 @@ impl Default for Traffic {
             file_ul_bytes: 500_000,
             duration_s: 2.0,
             arrival_stream: 0,
+            seeds: 1,
         }
     }
 }

@@ -207,7 +207,7 @@ impl Scenario {
             );
             return Err(broken("traffic.model", &got));
         }
-        let expected = t.expected_arrivals(self.users.count);
+        let expected = t.seeds as f64 * t.expected_arrivals(self.users.count);
         if expected.is_nan() || expected > MAX_ARRIVALS {
             let got = format!("it gives {} arrivals per phase", fmt_num(expected.round()));
             return Err(broken("traffic.arrival_rate_per_s", &got));

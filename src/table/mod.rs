@@ -127,6 +127,50 @@ pub struct TableMeta {
     /// bounds and the weights), one sentence each; absent when it has something.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub degenerate: Vec<String>,
+    /// With several arrival sequences (`traffic.seeds` > 1): the Opt under each alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic_spread: Option<TrafficSpread>,
+}
+
+/// How the Opt of a table with N > 1 arrival sequences fares under each one alone
+/// (docs/TRAFFIC.md §T9): the spread of its reward is the share of arrival luck in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrafficSpread {
+    /// The arrival streams, in sequence order.
+    pub arrival_streams: Vec<u64>,
+    /// The Opt's global reward under each sequence alone, with the table's normalisation
+    /// (simulated on the CPU, f64). Their mean is the Opt's reward: eq. 9 is affine in the
+    /// KPIs for fixed bounds.
+    pub opt_reward: Vec<f64>,
+    /// Mean and sample standard deviation of `opt_reward`.
+    pub opt_reward_mean: f64,
+    pub opt_reward_sd: f64,
+    /// The Opt's MC-user KPIs under each sequence.
+    pub opt_mc: Vec<Kpis>,
+}
+
+impl TrafficSpread {
+    /// The spread of the Opt's per-sequence KPIs `runs` (streams from `first_stream` on)
+    /// under the table's normalisation `norm` and weights `w`.
+    pub fn of(
+        first_stream: u64,
+        runs: &[PlacementKpis],
+        norm: &Normalisation,
+        w: &RewardWeights,
+    ) -> Self {
+        let opt_reward: Vec<f64> = runs.iter().map(|k| rewards(k, norm, w).0).collect();
+        let mean = crate::stats::mean(&opt_reward);
+        let n = opt_reward.len();
+        let var =
+            opt_reward.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
+        TrafficSpread {
+            arrival_streams: (first_stream..).take(n).collect(),
+            opt_reward_mean: mean,
+            opt_reward_sd: var.sqrt(),
+            opt_reward,
+            opt_mc: runs.iter().map(|k| k.mc).collect(),
+        }
+    }
 }
 
 /// What `phase{P}.json` adds to `TableMeta`: the data file and how the table was made.

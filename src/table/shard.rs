@@ -16,10 +16,13 @@ use sha2::{Digest, Sha256};
 
 use super::kpis::{record_len, ColumnBounds, RecordReader};
 use super::sink::{hex, write_rows, HistogramSpec, Output};
-use super::{row_of, write_meta, FileMeta, Positions, References, TableJson, TableMeta};
+use super::{
+    row_of, write_meta, FileMeta, Positions, References, TableJson, TableMeta, TrafficSpread,
+};
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
 use crate::layout::MAX_UAVS;
+use crate::reward::Normalisation;
 use crate::scenario::RewardWeights;
 
 /// What a shard file records; `kind` is always `SHARD_KIND`.
@@ -85,7 +88,17 @@ pub struct ShardMeta {
     /// The rows file, in the JSON's folder, and its SHA-256.
     pub file: String,
     pub sha256: String,
+    /// With several arrival sequences (`traffic.seeds` > 1), the scenario's TOML, from which
+    /// `merge` simulates the merged table's Opt under each sequence (`TrafficSpread`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
 }
+
+/// What `merge` calls for a phase whose shards carry their scenario (several arrival
+/// sequences): the scenario's TOML and model hash, the phase, the merged Opt's index and the
+/// merged bounds give the Opt's spread (`oracle::stream::merged_spread`).
+pub type SpreadFn<'a> =
+    &'a dyn Fn(&str, &str, usize, usize, &Normalisation) -> Result<Option<TrafficSpread>>;
 
 /// A shard read from disk: its JSON and where it lies.
 #[derive(Debug, Clone)]
@@ -430,6 +443,7 @@ pub fn merge(
     paths: &[PathBuf],
     out: &Path,
     output: impl Fn(usize) -> Output,
+    spread: SpreadFn,
 ) -> Result<Vec<TableJson>> {
     let shards = shard_files(paths)?
         .iter()
@@ -441,7 +455,7 @@ pub fn merge(
     let existed = out.exists();
     let mut written = Vec::new();
     for (phase, list) in &by_phase {
-        match merge_phase(*phase, list, out, output(list[0].meta.placements)) {
+        match merge_phase(*phase, list, out, output(list[0].meta.placements), spread) {
             Ok(j) => written.push(j),
             Err(e) => {
                 if !existed && written.is_empty() {
@@ -454,7 +468,13 @@ pub fn merge(
     Ok(written)
 }
 
-fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Result<TableJson> {
+fn merge_phase(
+    phase: usize,
+    list: &[Shard],
+    out: &Path,
+    output: Output,
+    spread: SpreadFn,
+) -> Result<TableJson> {
     let m0 = &list[0].meta;
     let mut bounds = ColumnBounds::new(m0.uavs);
     for s in list {
@@ -498,6 +518,10 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         })
         .collect();
     let degenerate = crate::degenerate::notes(&norm, w);
+    let traffic_spread = match &m0.scenario {
+        Some(toml) => spread(toml, &m0.scenario_hash, phase, done.opt.index, &norm)?,
+        None => None,
+    };
     let meta = TableMeta {
         skyhaul_version: env!("CARGO_PKG_VERSION").to_string(),
         scenario_name: m0.scenario_name.clone(),
@@ -512,6 +536,7 @@ fn merge_phase(phase: usize, list: &[Shard], out: &Path, output: Output) -> Resu
         eval_seconds: list.iter().map(|s| s.meta.eval_seconds).sum(),
         fallback: (!fallbacks.is_empty()).then(|| fallbacks.join("; ")),
         degenerate,
+        traffic_spread,
     };
     let mut file = FileMeta::new(m0.uavs, w, "shards");
     file.data = Some(done.data);

@@ -21,13 +21,21 @@ use crate::phase::Phase;
 
 /// The KPIs of placement `cand` (global candidate indices; empty for the reference cases)
 /// under the phase's traffic: `link::evaluate` for full buffer, else the full-load
-/// evaluation for association and drops followed by the slot simulation.
+/// evaluation for association and drops followed by the slot simulation, under each of the
+/// phase's arrival sequences, the KPIs their mean (docs/TRAFFIC.md §T9).
 pub fn evaluate(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PlacementKpis {
+    PlacementKpis::mean(&evaluate_sequences(ph, cand, sc))
+}
+
+/// The KPIs of placement `cand` under each arrival sequence of the phase, in order; for
+/// full buffer the one full-buffer evaluation.
+pub fn evaluate_sequences(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> Vec<PlacementKpis> {
     let full = crate::link::evaluate(ph, cand, sc);
-    let Some(t) = &ph.traffic else {
-        return full;
-    };
+    if ph.traffic.is_none() {
+        return vec![full];
+    }
     let net = Network::of_placement(&ph.gains, cand, sc);
-    let out = simulate(&net, t);
-    session_kpis(&ph.gains.region, &out, full.donor)
+    ph.traffic_sequences()
+        .map(|t| session_kpis(&ph.gains.region, &simulate(&net, t), full.donor))
+        .collect()
 }

@@ -100,7 +100,9 @@ fn shards_merge_into_exactly_the_single_run() {
             let sh = t.path().join(format!("shards-{n}-{out:?}"));
             shards(&s, n, &sh);
             let merged = t.path().join(format!("merged-{n}-{out:?}"));
-            let m = table::shard::merge(std::slice::from_ref(&sh), &merged, |_| out).unwrap();
+            let spread = &skyhaul::oracle::stream::merged_spread;
+            let m =
+                table::shard::merge(std::slice::from_ref(&sh), &merged, |_| out, spread).unwrap();
             assert_eq!(m.len(), 1);
             assert_eq!(
                 read(&merged.join(&name)),

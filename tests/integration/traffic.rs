@@ -276,7 +276,13 @@ fn every_placement_of_a_phase_sees_the_same_arrivals() {
     let p = Placements::new(&s);
     let ph = Phase::new(&s, 2, &phase_users(&s, 2), false, Some(&p));
     let t = ph.traffic.as_ref().unwrap();
-    let again = skyhaul::phase::arrivals::draw_arrivals(&s.traffic, s.seed, 2, 500);
+    let again = skyhaul::phase::arrivals::draw_arrivals(
+        &s.traffic,
+        s.seed,
+        2,
+        s.traffic.arrival_stream,
+        500,
+    );
     assert_eq!(t.arrivals, again);
     assert!(t.arrivals.len() > 400, "{}", t.arrivals.len());
     let first_arrival = |u: u32| t.arrivals.iter().find(|a| a.1 == u).map(|a| a.0);
