@@ -599,6 +599,10 @@ pub struct ReproduceArgs {
     /// Train only the scenario's own `[agents]` preset, not also `tuned` (into `tuned/`).
     #[arg(long)]
     pub no_tuned: bool,
+    /// Traffic of the tables: full_buffer or dynamic (docs/TRAFFIC.md); default the
+    /// scenario's. With dynamic, the report says which claims change.
+    #[arg(long, value_name = "MODEL")]
+    pub traffic: Option<String>,
 }
 
 fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
@@ -653,18 +657,26 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
 }
 
 fn reproduce_cmd(a: ReproduceArgs, limit: &Limit) -> Result<()> {
-    let s = load_scenario(&a.scenario)?;
-    let methods = crate::agents::train::Method::all().len();
-    let presets = if a.no_tuned { 1 } else { 2 };
-    memory::reproduce(&s, methods * presets, a.seeds).check(limit)?;
+    use crate::scenario::TrafficModel;
+    let traffic = match a.traffic.as_deref() {
+        None => None,
+        Some("full_buffer") => Some(TrafficModel::FullBuffer),
+        Some("dynamic") => Some(TrafficModel::Dynamic),
+        Some(t) => bail!("unknown --traffic {t:?}: expected full_buffer or dynamic"),
+    };
     let opts = crate::reproduce::ReproduceOptions {
         scenario: a.scenario,
         seeds: a.seeds,
         backend: parse_backend(&a.backend)?,
         out: a.out,
         tuned: !a.no_tuned,
+        traffic,
         ..Default::default()
     };
+    let s = opts.resolve_scenario()?;
+    let methods = crate::agents::train::Method::all().len();
+    let presets = if a.no_tuned { 1 } else { 2 };
+    memory::reproduce(&s, methods * presets, a.seeds).check(limit)?;
     let summary = crate::reproduce::reproduce(&opts)?;
     say!("{}", summary.to_string().trim_end());
     Ok(())

@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 use crate::io::{check_output_dir, write_atomic, write_csv, Staging};
 use crate::oracle::build_tables;
 use crate::scenario::agents::{AgentSettings, Preset};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Traffic, TrafficModel};
 use crate::table::PhaseTable;
 use context::Context;
 
@@ -59,6 +59,9 @@ pub struct ReproduceOptions {
     /// Train the `tuned` preset too (into `tuned/`), unless the scenario's `[agents]`
     /// already are that preset.
     pub tuned: bool,
+    /// The traffic model of the tables (`--traffic`); None: the scenario's own. With
+    /// `dynamic`, the report compares every claim with its full-buffer verdict.
+    pub traffic: Option<TrafficModel>,
 }
 
 impl Default for ReproduceOptions {
@@ -71,6 +74,7 @@ impl Default for ReproduceOptions {
             out: PathBuf::from("results"),
             methods: Method::all().to_vec(),
             tuned: true,
+            traffic: None,
         }
     }
 }
@@ -83,13 +87,33 @@ impl ReproduceOptions {
             BackendChoice::Gpu => "gpu",
             BackendChoice::Cpu => "cpu",
         };
+        let traffic = match self.traffic {
+            Some(TrafficModel::Dynamic) => " --traffic dynamic",
+            Some(TrafficModel::FullBuffer) => " --traffic full_buffer",
+            None => "",
+        };
         format!(
-            "skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}{}",
+            "skyhaul reproduce --scenario {} --seeds {} --backend {b} --out {}{}{traffic}",
             self.scenario,
             self.seeds,
             self.out.display(),
             if self.tuned { "" } else { " --no-tuned" }
         )
+    }
+
+    /// The scenario `opts.scenario` names, with `--traffic` applied: a model other than the
+    /// scenario's takes that model's default section, so that `--traffic dynamic` on `paper`
+    /// is docs/TRAFFIC.md's defaults and `--traffic full_buffer` is SPEC.md's model.
+    pub fn resolve_scenario(&self) -> Result<Scenario> {
+        let mut s = Scenario::resolve(&self.scenario)?;
+        if let Some(m) = self.traffic.filter(|m| *m != s.traffic.model) {
+            s.traffic = Traffic {
+                model: m,
+                ..Traffic::default()
+            };
+            s.validate()?;
+        }
+        Ok(s)
     }
 }
 
@@ -99,7 +123,7 @@ impl ReproduceOptions {
 /// `summary.json` and `report.md` last. A failed or interrupted run leaves `opts.out` as it
 /// was; files in it that a run does not write (a hand-written README) are never touched.
 pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
-    let scenario = Scenario::resolve(&opts.scenario)?;
+    let scenario = opts.resolve_scenario()?;
     if opts.seeds == 0 {
         return Err(Error::Invalid("--seeds must be at least 1".into()));
     }
@@ -139,6 +163,15 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
         None => None,
     };
 
+    let full_buffer = if scenario.traffic.is_dynamic() {
+        let t = Instant::now();
+        let claims = full_buffer_claims(&scenario, opts)?;
+        stages.push(stage_time("full-buffer claims", t));
+        Some(claims)
+    } else {
+        None
+    };
+
     let t = Instant::now();
     let summary_path = root.join("summary.json");
     let report_path = root.join("report.md");
@@ -165,6 +198,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
             folder: TUNED_DIR.into(),
             claims: claims.clone(),
         }),
+        full_buffer_claims: full_buffer,
         // Where the files will be once moved in.
         files: files.iter().map(|f| staging.final_path(f)).collect(),
     };
@@ -180,6 +214,24 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     write_atomic(&report_path, |w| w.write_all(text.as_bytes()))?;
     staging.commit(&files)?;
     Ok(summary)
+}
+
+/// The claims of the scenario's own preset with full-buffer traffic (SPEC.md 6-8) in place
+/// of the dynamic model: tables and training in memory, nothing written. The report sets
+/// them beside the dynamic model's, claim by claim.
+fn full_buffer_claims(s: &Scenario, opts: &ReproduceOptions) -> Result<Vec<Claim>> {
+    let fb = Scenario {
+        traffic: Traffic::default(),
+        ..s.clone()
+    };
+    let backend: Box<dyn Evaluator> = select_for(opts.backend, &fb)?;
+    let phases: Vec<usize> = (0..fb.phases.count).collect();
+    let auto = opts.backend == BackendChoice::Auto;
+    let tables = build_tables(&fb, &phases, backend.as_ref(), auto)?;
+    let training = train(&fb, &tables, &opts.methods, opts.seeds)?;
+    crate::interrupt::check()?;
+    let ctx = Context::new(&fb, &tables, &training)?;
+    Ok(claims::claims(&ctx))
 }
 
 /// The folder of the `tuned` preset's training, figures and final placements.
@@ -408,5 +460,37 @@ mod tests {
             o.command(),
             "skyhaul reproduce --scenario paper --seeds 10 --backend auto --out results"
         );
+        let d = ReproduceOptions {
+            traffic: Some(TrafficModel::Dynamic),
+            ..o
+        };
+        assert!(d.command().ends_with(" --traffic dynamic"));
+    }
+
+    #[test]
+    fn the_traffic_option_takes_the_models_default_section() {
+        let o = ReproduceOptions {
+            traffic: Some(TrafficModel::Dynamic),
+            ..ReproduceOptions::default()
+        };
+        let s = o.resolve_scenario().unwrap();
+        let want = Traffic {
+            model: TrafficModel::Dynamic,
+            ..Traffic::default()
+        };
+        assert_eq!(s.traffic, want);
+        // Everything else is the paper's.
+        assert_eq!(
+            Scenario {
+                traffic: Traffic::default(),
+                ..s
+            },
+            Scenario::paper()
+        );
+        let same = ReproduceOptions {
+            traffic: Some(TrafficModel::FullBuffer),
+            ..ReproduceOptions::default()
+        };
+        assert_eq!(same.resolve_scenario().unwrap(), Scenario::paper());
     }
 }

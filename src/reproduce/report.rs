@@ -135,6 +135,10 @@ pub fn report_markdown(
             Some(&t.preset),
         );
     }
+    if let Some(fb) = &s.full_buffer_claims {
+        o.line("");
+        traffic_section(&mut o, &s.claims, fb);
+    }
     o.line("");
     learners_section(&mut o, &s.agents_preset, report);
     if let (Some(t), Some(r)) = (&s.tuned, tuned) {
@@ -148,6 +152,38 @@ pub fn report_markdown(
     o.line("");
     run_section(&mut o, s);
     o.0
+}
+
+/// With dynamic traffic: each claim's verdict and headline beside the full-buffer run's of
+/// the same scenario and preset, and which verdicts change.
+fn traffic_section(o: &mut Markdown, dynamic: &[Claim], full: &[Claim]) {
+    o.line("## Which claims change with dynamic traffic");
+    o.line("");
+    o.line("The same scenario, agents and seeds with full-buffer traffic (SPEC.md 6-8): tables and training in memory, nothing written.");
+    o.line("");
+    o.line("| claim | full buffer | holds? | dynamic traffic | holds? | changed? |");
+    o.line("|---|---|---|---|---|---|");
+    let mut changed = 0;
+    for d in dynamic {
+        let f = full.iter().find(|f| f.id == d.id);
+        let (fh, fv) = f.map_or(("-".into(), "-".into()), |f| {
+            (f.headline.clone(), f.verdict.to_string())
+        });
+        let differs = f.is_none_or(|f| f.verdict != d.verdict);
+        changed += differs as usize;
+        o.line(&format!(
+            "| {} | {fh} | {fv} | {} | {} | {} |",
+            d.id,
+            d.headline,
+            d.verdict,
+            if differs { "**yes**" } else { "no" }
+        ));
+    }
+    o.line("");
+    o.line(&format!(
+        "{changed} of {} verdicts change with dynamic traffic.",
+        dynamic.len()
+    ));
 }
 
 /// The claims' overview table and a section per claim. A second preset's sections are titled

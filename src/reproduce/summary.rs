@@ -127,6 +127,10 @@ pub struct ReproduceSummary {
     /// The same claims for the `tuned` preset (`tuned/`), when it was trained too.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tuned: Option<PresetClaims>,
+    /// With dynamic traffic: the claims of the scenario's own preset with full-buffer
+    /// traffic, for the report's comparison (docs/TRAFFIC.md "Reproduce").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub full_buffer_claims: Option<Vec<Claim>>,
     /// Every file written, in order.
     pub files: Vec<PathBuf>,
 }

@@ -471,3 +471,78 @@ fn reproduce_killed_mid_run_leaves_every_promised_file_whole() {
         );
     }
 }
+
+#[test]
+fn reproduce_with_dynamic_traffic_sets_each_claim_beside_its_full_buffer_verdict() {
+    // The reduced scenario twice, one agent preset each: full buffer, and dynamic traffic
+    // over 0.5 s. The dynamic run's comparison must hold the full-buffer run's claims
+    // exactly (it redoes them in memory), and its report must count the changed verdicts.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, text: &str| {
+        let scenario = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scenario, text).unwrap();
+        let out = dir.path().join(name);
+        let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+            .args([
+                "reproduce",
+                "--no-tuned",
+                "--backend",
+                "cpu",
+                "--seeds",
+                "2",
+            ])
+            .arg("--scenario")
+            .arg(&scenario)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let full = run("full", REDUCED);
+    let dynamic = run(
+        "dynamic",
+        &format!("{REDUCED}[traffic]\nmodel = \"dynamic\"\nduration_s = 0.5\n"),
+    );
+    let (f, d) = (summary(&full), summary(&dynamic));
+    assert!(f.get("full_buffer_claims").is_none());
+    assert_eq!(d["full_buffer_claims"], f["claims"]);
+    assert_ne!(d["scenario_hash"], f["scenario_hash"]);
+    let verdicts = |s: &Value, key: &str| -> Vec<String> {
+        s[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["verdict"].to_string())
+            .collect()
+    };
+    let (fv, dv) = (verdicts(&d, "full_buffer_claims"), verdicts(&d, "claims"));
+    let changed = fv.iter().zip(&dv).filter(|(a, b)| a != b).count();
+    let report = std::fs::read_to_string(dynamic.join("report.md")).unwrap();
+    assert!(report.contains("## Which claims change with dynamic traffic"));
+    let line = format!(
+        "{changed} of {} verdicts change with dynamic traffic.",
+        dv.len()
+    );
+    assert!(report.contains(&line), "{line}\n{report}");
+    let full_report = std::fs::read_to_string(full.join("report.md")).unwrap();
+    assert!(!full_report.contains("Which claims change"));
+}
+
+#[test]
+fn reproduce_refuses_an_unknown_traffic_model_and_names_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
+        .args(["reproduce", "--traffic", "bursty", "--out", "o"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--traffic") && err.contains("full_buffer or dynamic"),
+        "{err}"
+    );
+    assert!(!dir.path().join("o").exists());
+}
