@@ -157,3 +157,18 @@ def test_the_gpu_backend_agrees_with_the_cpu_within_spec_tolerance(small, small_
     for name in c.column_names:
         if name.startswith(("drop", "dl_", "ul_", "r1_", "r2_", "r3_", "bh_", "mean_")):
             assert np.allclose(g[name], c[name], rtol=1e-3, atol=1e-3), name
+
+
+def test_a_dynamic_table_with_three_arrival_sequences_is_the_cli_table_with_its_spread(skyhaul_bin, tmp_path):
+    # docs/TRAFFIC.md §T9: the mean of three sequences, and the Opt's reward under each.
+    text = SMALL + '[traffic]\nmodel = "dynamic"\nduration_s = 0.2\nseeds = 3\n'
+    (tmp_path / "s.toml").write_text(text)
+    r = run_cli(skyhaul_bin, ["table", "--scenario", "s.toml", "--backend", "cpu", "--out", "cli"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    t = skyhaul.build_table(skyhaul.Scenario.from_toml(text), 0, backend="cpu")
+    assert_columns_equal_csv(t, tmp_path / "cli" / "phase0.csv")
+    cli = json.loads((tmp_path / "cli" / "phase0.json").read_text())
+    spread = t.meta["traffic_spread"]
+    assert spread == cli["traffic_spread"]
+    assert spread["arrival_streams"] == [0, 1, 2]
+    assert np.mean(spread["opt_reward"]) == pytest.approx(t.opt["reward"], abs=1e-12)
