@@ -147,3 +147,44 @@ struct GpuLinkResult {
     gain_dbi: f32,
     _pad: f32,
 }
+
+// Uniform of the `simulate` kernel (traffic/slots.wgsl).
+struct TrafficParams {
+    n_users: u32,
+    n_macro: u32,
+    n_cells: u32,
+    n_placements: u32,
+    n_arrivals: u32,
+    slots: u32,
+    // This dispatch simulates slots k0..k1.
+    k0: u32,
+    k1: u32,
+    // The first arrival in a slot at or after k0.
+    first_arrival: u32,
+    // Words of one placement's network in `net_f` and `net_u`.
+    stride_f: u32,
+    stride_u: u32,
+    canary_len: u32,
+    truncated: u32,
+    _pad1: u32,
+    _pad2: u32,
+    _pad3: u32,
+    // noise_mw, bandwidth_hz, slot length [s], -
+    link: vec4<f32>,
+    // DL, UL file [bit], -, -
+    file_bits: vec4<f32>,
+    // attenuation DL, UL, SINR floor DL, UL
+    trunc_att_min: vec4<f32>,
+    // cap DL, UL, -, -
+    trunc_max: vec4<f32>,
+}
+
+// One user's transfers between two dispatches of the `simulate` kernel.
+struct GpuFlow {
+    // first hop left DL, UL; bits waiting at the UAV DL, UL [bit]
+    hops: vec4<f32>,
+    // delivered end to end DL, UL [bit]
+    done: vec2<f32>,
+    // arrival index of the open session DL, UL, or NO_SESSION
+    open: vec2<u32>,
+}

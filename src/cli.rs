@@ -290,8 +290,6 @@ fn output_of(format: &str, top: Option<usize>, rows: usize) -> Result<Output> {
 fn table_cmd(a: TableArgs, limit: &Limit) -> Result<()> {
     let s = load_scenario(&a.scenario)?;
     let choice = parse_backend(&a.backend)?;
-    // A backend that cannot take the scenario is refused before any work.
-    backend::check_traffic(choice, &s)?;
     let phases: Vec<usize> = match (a.phase, a.all_phases) {
         (Some(p), _) => vec![p],
         (None, true) => (0..s.phases.count).collect(),
@@ -500,8 +498,8 @@ fn bench_cmd(a: BenchArgs, limit: &Limit) -> Result<()> {
         a.runs
     );
     for c in choices {
-        // A dynamic-traffic scenario has no GPU twin yet: `all` skips the GPU with the reason.
-        let e = match backend::check_traffic(c, &s).and_then(|_| backend::select(c)) {
+        // `all` skips a backend this machine lacks (no GPU adapter), with the reason.
+        let e = match backend::select_for(c, &s) {
             Ok(e) => e,
             Err(err) if a.backend == "all" => {
                 say!("{c:?}: skipped ({err})");

@@ -88,27 +88,12 @@ impl FromStr for BackendChoice {
     }
 }
 
-/// Why the GPU backend refuses a scenario with dynamic traffic.
-pub const NO_GPU_TRAFFIC: &str =
-    "the GPU backend does not yet simulate dynamic traffic; use --backend cpu";
-
-/// The evaluator for a choice and scenario `s`: `select`, except that a scenario with
-/// dynamic traffic (docs/TRAFFIC.md), which only the CPU simulates, takes the CPU under
-/// `auto` and is refused under `gpu` before any work.
-pub fn select_for(choice: BackendChoice, s: &crate::Scenario) -> Result<Box<dyn Evaluator>> {
-    check_traffic(choice, s)?;
-    if s.traffic.is_dynamic() {
-        return Ok(Box::new(cpu::CpuEvaluator));
-    }
+/// The evaluator for a choice and a scenario: `select`, whatever the scenario's traffic model,
+/// since both backends simulate both (the full-buffer model, and the dynamic one of
+/// docs/TRAFFIC.md: `traffic::evaluate` on the CPU, the `simulate` kernel on the GPU, §T8).
+/// `auto` keeps its rule: a hardware GPU, else the CPU.
+pub fn select_for(choice: BackendChoice, _s: &crate::Scenario) -> Result<Box<dyn Evaluator>> {
     select(choice)
-}
-
-/// Fails with `NO_GPU_TRAFFIC` when `choice` is `gpu` and `s` has dynamic traffic.
-pub fn check_traffic(choice: BackendChoice, s: &crate::Scenario) -> Result<()> {
-    if choice == BackendChoice::Gpu && s.traffic.is_dynamic() {
-        return Err(Error::Invalid(NO_GPU_TRAFFIC.into()));
-    }
-    Ok(())
 }
 
 /// The evaluator for a choice. `Gpu` fails with a clear message when no adapter exists.

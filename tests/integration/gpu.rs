@@ -248,6 +248,9 @@ fn every_shader_parses_and_validates_with_naga() {
             let name = format!("evaluate module ({uavs} UAVs, private rates: {private})");
             modules.push((name, shaders::evaluate_module(private, uavs)));
         }
+        // The dynamic traffic model's (more in traffic_gpu.rs).
+        let name = format!("traffic module ({uavs} UAVs, 8 users per invocation)");
+        modules.push((name, shaders::traffic_module(uavs, 8)));
     }
     for (name, src) in &modules {
         naga_module(name, src);
@@ -372,6 +375,26 @@ fn shared_structs_have_the_rust_sizes_and_offsets() {
             mean_ul_all,
             complete
         }),
+        twin!(TrafficParams {
+            n_users,
+            n_macro,
+            n_cells,
+            n_placements,
+            n_arrivals,
+            slots,
+            k0,
+            k1,
+            first_arrival,
+            stride_f,
+            stride_u,
+            canary_len,
+            truncated,
+            link,
+            file_bits,
+            trunc_att_min,
+            trunc_max
+        }),
+        twin!(GpuFlow { hops, done, open }),
         twin!(LinkParams {
             profile,
             mechanical,

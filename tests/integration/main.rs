@@ -15,4 +15,5 @@ mod readme;
 mod reproduce;
 mod tables;
 mod traffic;
+mod traffic_gpu;
 mod uavs;

@@ -1,7 +1,7 @@
 //! The dynamic traffic model (docs/TRAFFIC.md): its full-buffer limit against the full-buffer
 //! evaluator, a two-cell case worked by hand slot by slot, common random numbers across
 //! placements, determinism of its tables, the `[traffic]` keys' refusals and the GPU
-//! backend's refusal.
+//! backend's tables (its parity: `traffic_gpu.rs`).
 
 use std::process::Command;
 
@@ -96,7 +96,7 @@ fn with_every_user_always_active_dynamic_gives_the_full_buffer_rates() {
 /// (DL) or the other user sending (UL), 3/(2 + 1) = 1 (1 bit/s/Hz). A slot of 0.5 ms carries
 /// W·T·share·log2(1 + SINR) = 500·share·se bits: 1000 bits alone, 500 with interference;
 /// each cell has one user, so every share is 1.
-fn two_cells() -> Network {
+pub(crate) fn two_cells() -> Network {
     let mut consts = LinkConsts::new(&Scenario::paper());
     consts.noise_mw = 1.0;
     consts.bandwidth_hz = 1e6;
@@ -348,9 +348,14 @@ fn the_same_seed_gives_the_same_dynamic_table_and_another_seed_another() {
 }
 
 #[test]
-fn the_gpu_backend_refuses_dynamic_traffic_before_any_work() {
+fn the_gpu_backend_simulates_dynamic_traffic() {
+    // 0.1 s: the GPU twin (docs/TRAFFIC.md §T8) on a software adapter is slow.
     let t = tempfile::tempdir().unwrap();
-    std::fs::write(t.path().join("d.toml"), SMALL).unwrap();
+    std::fs::write(
+        t.path().join("d.toml"),
+        format!("{SMALL}duration_s = 0.1\n"),
+    )
+    .unwrap();
     let args = [
         "table",
         "--scenario",
@@ -362,13 +367,13 @@ fn the_gpu_backend_refuses_dynamic_traffic_before_any_work() {
     ];
     let r = skyhaul(&args, t.path());
     let err = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("the GPU backend does not yet simulate dynamic traffic; use --backend cpu"),
-        "{err}"
-    );
-    assert!(!t.path().join("o").exists());
-    // `bench --backend all` times the CPU and says why it skips the GPU.
+    if err.contains("no GPU adapter found") {
+        eprintln!("SKIPPED: no GPU adapter: {err}");
+        return;
+    }
+    assert!(r.status.success(), "{err}");
+    assert!(t.path().join("o/phase0.csv").exists());
+    // `bench --backend all` times both.
     let bench = [
         "bench",
         "--scenario",
@@ -386,10 +391,7 @@ fn the_gpu_backend_refuses_dynamic_traffic_before_any_work() {
         String::from_utf8_lossy(&r.stderr)
     );
     assert!(out.contains(" cpu: median"), "{out}");
-    assert!(
-        out.contains("Gpu: skipped (the GPU backend does not yet simulate"),
-        "{out}"
-    );
+    assert!(out.contains(" gpu: median"), "{out}");
 }
 
 #[test]

@@ -10,7 +10,9 @@ use std::sync::{mpsc, Arc, Mutex, OnceLock};
 use wgpu::util::DeviceExt;
 
 use super::adapter::{no_adapter, probe, AdapterReport};
-use super::shaders::{self, Binding, EVALUATE_BINDINGS, LINKS_BINDINGS, WORKGROUP_SIZE};
+use super::shaders::{
+    self, Binding, EVALUATE_BINDINGS, LINKS_BINDINGS, TRAFFIC_BINDINGS, WORKGROUP_SIZE,
+};
 use crate::error::{Error, Result};
 use crate::layout::PAPER_UAVS;
 
@@ -85,6 +87,10 @@ pub(super) struct Context {
     eval_pipelines: Mutex<HashMap<usize, [wgpu::ComputePipeline; 2]>>,
     pub(super) links_bindings: Bindings,
     pub(super) links_pipeline: wgpu::ComputePipeline,
+    pub(super) traffic_bindings: Bindings,
+    /// The `simulate` kernel per (UAV count, users per invocation), built when a phase first
+    /// needs it (`traffic_pipeline`).
+    traffic_pipelines: Mutex<HashMap<(usize, usize), wgpu::ComputePipeline>>,
     /// Errors outside any error scope; wgpu's default handler would panic.
     uncaptured: Arc<Mutex<Vec<String>>>,
     /// Why the device was lost, once it is.
@@ -195,6 +201,7 @@ impl Context {
         let scopes = push_scopes(&device);
         let eval_bindings = Bindings::new(&device, "evaluate", &EVALUATE_BINDINGS);
         let links_bindings = Bindings::new(&device, "links", &LINKS_BINDINGS);
+        let traffic_bindings = Bindings::new(&device, "simulate", &TRAFFIC_BINDINGS);
         let paper = eval_pipelines_for(&device, &eval_bindings, PAPER_UAVS);
         let eval_pipelines = Mutex::new(HashMap::from([(PAPER_UAVS, paper)]));
         let links_pipeline = pipeline(&device, &links_bindings, shaders::links_module(), "links");
@@ -210,6 +217,8 @@ impl Context {
             eval_pipelines,
             links_bindings,
             links_pipeline,
+            traffic_bindings,
+            traffic_pipelines: Mutex::new(HashMap::new()),
             uncaptured,
             lost,
         })
@@ -232,6 +241,32 @@ impl Context {
             )));
         }
         map.insert(uavs, p.clone());
+        Ok(p)
+    }
+
+    /// The `simulate` pipeline for `uavs` UAVs and `user_rows` users per invocation, built on
+    /// first use.
+    pub(super) fn traffic_pipeline(
+        &self,
+        uavs: usize,
+        user_rows: usize,
+    ) -> Result<wgpu::ComputePipeline> {
+        let mut map = self
+            .traffic_pipelines
+            .lock()
+            .map_err(|_| Error::Gpu("the pipeline cache is poisoned".into()))?;
+        if let Some(p) = map.get(&(uavs, user_rows)) {
+            return Ok(p.clone());
+        }
+        let scopes = push_scopes(&self.device);
+        let source = shaders::traffic_module(uavs, user_rows);
+        let p = pipeline(&self.device, &self.traffic_bindings, source, "simulate");
+        if let Some(e) = pop_scopes(scopes) {
+            return Err(Error::Gpu(format!(
+                "building the traffic pipeline ({uavs} UAVs, {user_rows} users per invocation): {e}"
+            )));
+        }
+        map.insert((uavs, user_rows), p.clone());
         Ok(p)
     }
 

@@ -26,6 +26,7 @@ mod device;
 mod inputs;
 mod links;
 pub mod shaders;
+mod traffic;
 pub mod types;
 
 pub use adapter::{
@@ -252,6 +253,91 @@ fn to_kpis(k: &GpuKpis, uavs: usize) -> PlacementKpis {
     }
 }
 
+/// A phase with dynamic traffic on the GPU (docs/TRAFFIC.md §T8): the `simulate` kernel made
+/// ready for the phase's networks (`traffic::Simulator`), chunk by chunk.
+struct TrafficPhase<'a> {
+    ctx: &'static Context,
+    ph: &'a Phase,
+    p: &'a Placements,
+    sim: traffic::Simulator<'a>,
+}
+
+impl<'a> TrafficPhase<'a> {
+    /// The simulator for the networks of phase `ph`, sized from its first placement's.
+    fn new(
+        ev: &GpuEvaluator,
+        ctx: &'static Context,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Self> {
+        let t = ph
+            .traffic
+            .as_ref()
+            .ok_or_else(|| Error::Invalid("a full-buffer phase has no traffic".into()))?;
+        let first = traffic::networks(ph, p, 0..p.len().min(1));
+        let Some((net, _)) = first.first() else {
+            return Err(Error::Invalid("a phase without placements".into()));
+        };
+        let sim = traffic::Simulator::new(ctx, net, t, ev.max_per_dispatch)?;
+        Ok(TrafficPhase { ctx, ph, p, sim })
+    }
+
+    fn dispatch_range(
+        &self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        let mut rows = Vec::with_capacity(range.len());
+        let mut first = range.start;
+        while first < range.end {
+            crate::interrupt::check()?;
+            let n = self.sim.chunk.min(range.end - first);
+            let nets = traffic::networks(self.ph, self.p, first..first + n);
+            rows.extend(traffic::kpis(self.ph, &self.sim, nets)?);
+            first += n;
+            progress(first - range.start);
+        }
+        Ok(rows)
+    }
+}
+
+impl PhaseEvaluator for TrafficPhase<'_> {
+    fn evaluate_range(
+        &mut self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        super::check_range(&range, self.p)?;
+        self.ctx.health()?;
+        guarded(self.ctx, || self.dispatch_range(range, progress))
+    }
+}
+
+impl GpuEvaluator {
+    /// The slot simulation of each network of `nets` under `t` on the GPU, in order: the
+    /// shader twin of `traffic::simulate` (all networks of one size: users, macro cells,
+    /// UAVs).
+    pub fn simulate_networks(
+        &self,
+        nets: &[crate::traffic::Network],
+        t: &crate::phase::PhaseTraffic,
+    ) -> Result<Vec<crate::traffic::Outcome>> {
+        let ctx = context().map_err(Error::Gpu)?;
+        ctx.health()?;
+        let Some(net) = nets.first() else {
+            return Ok(Vec::new());
+        };
+        guarded(ctx, || {
+            let sim = traffic::Simulator::new(ctx, net, t, self.max_per_dispatch)?;
+            let mut out = Vec::with_capacity(nets.len());
+            for c in nets.chunks(sim.chunk) {
+                out.extend(sim.run(c)?);
+            }
+            Ok(out)
+        })
+    }
+}
+
 impl Evaluator for GpuEvaluator {
     fn name(&self) -> &'static str {
         "gpu"
@@ -268,12 +354,12 @@ impl Evaluator for GpuEvaluator {
         ph: &'a Phase,
         p: &'a Placements,
     ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
-        // The kernel is the full-buffer model's; it must not stand in for dynamic traffic.
-        if ph.traffic.is_some() {
-            return Err(Error::Invalid(super::NO_GPU_TRAFFIC.into()));
-        }
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
+        if ph.traffic.is_some() {
+            let phase = guarded(ctx, || TrafficPhase::new(self, ctx, ph, p))?;
+            return Ok(Box::new(phase));
+        }
         let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;
         Ok(Box::new(phase))
     }

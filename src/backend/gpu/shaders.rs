@@ -4,7 +4,9 @@
 //! declarations generated from the Rust constants ([`constants`]), so that the shaders'
 //! array sizes, loop bounds and codes are the host's by construction. The `evaluate` kernel
 //! is `shaders/link/` (the stages, with the stems of `src/link/`) and `shaders/kpi.wgsl`; the
-//! `links` kernel is `shaders/links.wgsl` over the propagation and antenna twins.
+//! `links` kernel is `shaders/links.wgsl` over the propagation and antenna twins; the
+//! `simulate` kernel of the dynamic traffic model is `shaders/traffic/` (the stages, with the
+//! stems of `src/traffic/`).
 
 use std::fmt::Write;
 
@@ -35,6 +37,16 @@ pub const LINK_STAGES: [(&str, &str); 6] = [
     ("rates", include_str!("../../../shaders/link/rates.wgsl")),
 ];
 
+/// The stages of the `simulate` kernel by stem, as `shaders/traffic/<stem>.wgsl` and
+/// `src/traffic/<stem>.rs` name them, in the order they are joined.
+pub const TRAFFIC_STAGES: [(&str, &str); 2] = [
+    (
+        "network",
+        include_str!("../../../shaders/traffic/network.wgsl"),
+    ),
+    ("slots", include_str!("../../../shaders/traffic/slots.wgsl")),
+];
+
 /// Every file under `shaders/`, by its path there, with its source.
 pub fn files() -> Vec<(String, &'static str)> {
     let top = [
@@ -47,9 +59,11 @@ pub fn files() -> Vec<(String, &'static str)> {
         ("link/rates_private.wgsl", RATES_PRIVATE),
     ];
     let stages = LINK_STAGES.map(|(stem, src)| (format!("link/{stem}.wgsl"), src));
+    let traffic = TRAFFIC_STAGES.map(|(stem, src)| (format!("traffic/{stem}.wgsl"), src));
     top.into_iter()
         .map(|(name, src)| (name.to_string(), src))
         .chain(stages)
+        .chain(traffic)
         .collect()
 }
 
@@ -113,6 +127,75 @@ pub fn constants(uavs: usize) -> String {
     s
 }
 
+/// No open session (`GpuFlow::open`).
+pub const NO_SESSION: u32 = u32::MAX;
+/// Codes of the `simulate` kernel's session rows besides an end slot: still open after the
+/// last slot, an arrival ignored (its user was busy), a session dropped at its arrival.
+pub const SESSION_OPEN: u32 = u32::MAX - 1;
+pub const SESSION_IGNORED: u32 = u32::MAX - 2;
+pub const SESSION_DROPPED: u32 = u32::MAX - 3;
+/// A user's network word: its cell in the low bits, then its DL and UL drop flags.
+pub const DROP_DL_FLAG: u32 = 1 << 30;
+pub const CELL_MASK: u32 = DROP_DL_FLAG - 1;
+const _: () = assert!(crate::layout::MAX_MACRO + crate::layout::UAV_CELLS <= CELL_MASK as usize);
+// One invocation per cell fills the per-cell rows of a slot.
+const _: () =
+    assert!(crate::layout::MAX_MACRO + crate::layout::UAV_CELLS <= WORKGROUP_SIZE as usize);
+
+/// The u32 constants of the `simulate` kernel besides [`U32_CONSTANTS`], but the users per
+/// invocation (`traffic_module`).
+pub const TRAFFIC_U32_CONSTANTS: [(&str, u32); 6] = [
+    ("NO_SESSION", NO_SESSION),
+    ("SESSION_OPEN", SESSION_OPEN),
+    ("SESSION_IGNORED", SESSION_IGNORED),
+    ("SESSION_DROPPED", SESSION_DROPPED),
+    ("DROP_DL_FLAG", DROP_DL_FLAG),
+    ("CELL_MASK", CELL_MASK),
+];
+
+/// `traffic::FRAME` as two bits per slot, slot k at bits 2k..2k+2, the cases numbered in
+/// `Case` order (DL1 0, DL2 1, UL1 2, UL2 3): the kernel's `case_of`.
+pub fn frame_cases() -> u32 {
+    use crate::traffic::Case;
+    crate::traffic::FRAME
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let code = match c {
+                Case::Dl1 => 0,
+                Case::Dl2 => 1,
+                Case::Ul1 => 2,
+                Case::Ul2 => 3,
+            };
+            code << (2 * k)
+        })
+        .sum()
+}
+
+/// Users each invocation of the `simulate` kernel owns for `n_users` users:
+/// ⌈n_users / WORKGROUP_SIZE⌉ (at least 1), the size of its private arrays.
+pub fn user_rows(n_users: usize) -> usize {
+    n_users.div_ceil(WORKGROUP_SIZE as usize).max(1)
+}
+
+/// The module of the `simulate` kernel for `uavs` UAVs and `user_rows` users per invocation:
+/// one module per pair, so that the private arrays and the loops over an invocation's users
+/// are as short as the phase allows.
+pub fn traffic_module(uavs: usize, user_rows: usize) -> String {
+    let mut s = constants(uavs);
+    let rows = u32::try_from(user_rows).expect("a WGSL u32 constant");
+    let _ = writeln!(s, "const USER_ROWS: u32 = {rows}u;");
+    let _ = writeln!(s, "const FRAME_CASES: u32 = {}u;", frame_cases());
+    for (name, v) in TRAFFIC_U32_CONSTANTS {
+        let _ = writeln!(s, "const {name}: u32 = {v}u;");
+    }
+    for p in std::iter::once(TYPES).chain(TRAFFIC_STAGES.map(|(_, src)| src)) {
+        s.push('\n');
+        s.push_str(p);
+    }
+    s
+}
+
 /// Whether a phase with `n_mc` MC users runs the private-memory module.
 pub fn private_rates(n_mc: usize) -> bool {
     n_mc <= PRIVATE_MC
@@ -170,6 +253,19 @@ pub const EVALUATE_BINDINGS: [Binding; 9] = [
     Binding::ReadWrite, // out
     Binding::ReadWrite, // scratch
     Binding::Read,      // overlap
+];
+
+/// The bindings of the `simulate` kernel, binding i the i-th (`shaders/traffic/network.wgsl`
+/// 0-3, `shaders/traffic/slots.wgsl` 4-7).
+pub const TRAFFIC_BINDINGS: [Binding; 8] = [
+    Binding::Uniform,   // TP
+    Binding::Read,      // arrivals
+    Binding::Read,      // net_f
+    Binding::Read,      // net_u
+    Binding::ReadWrite, // flows
+    Binding::ReadWrite, // backhaul
+    Binding::ReadWrite, // sessions
+    Binding::ReadWrite, // complete
 ];
 
 /// The bindings of the `links` kernel (`shaders/links.wgsl`).

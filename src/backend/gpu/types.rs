@@ -197,3 +197,58 @@ pub struct GpuLinkResult {
     pub gain_dbi: f32,
     pub _pad: f32,
 }
+
+/// Uniform of the `simulate` kernel (shaders/traffic/): one dispatch's placements and slots
+/// and the phase's constants (docs/TRAFFIC.md §T1-T4).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct TrafficParams {
+    pub n_users: u32,
+    pub n_macro: u32,
+    /// Macro cells and UAV sectors.
+    pub n_cells: u32,
+    /// Placements (workgroups) in this dispatch.
+    pub n_placements: u32,
+    /// Arrivals of the phase.
+    pub n_arrivals: u32,
+    /// Slots simulated per placement.
+    pub slots: u32,
+    /// This dispatch simulates slots `k0..k1`; the first one starts every placement from
+    /// nothing, the one ending at `slots` records the sessions still open.
+    pub k0: u32,
+    pub k1: u32,
+    /// Index of the first arrival in a slot at or after `k0`.
+    pub first_arrival: u32,
+    /// f32 and u32 words of one placement's network (`traffic::pack`).
+    pub stride_f: u32,
+    pub stride_u: u32,
+    /// Trip count of the kernel's last loop, which proves that the adapter cut no loop short;
+    /// 2.
+    pub canary_len: u32,
+    /// Rate model: 0 Shannon, 1 truncated.
+    pub truncated: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
+    /// noise_mw, bandwidth_hz, slot length [s], 0.
+    pub link: [f32; 4],
+    /// DL and UL file [bit], 0, 0.
+    pub file_bits: [f32; 4],
+    /// Truncated Shannon: attenuation DL, UL, SINR floor DL, UL [linear].
+    pub trunc_att_min: [f32; 4],
+    /// Truncated Shannon: cap DL, UL, 0, 0.
+    pub trunc_max: [f32; 4],
+}
+
+/// One user's transfers between two dispatches of the `simulate` kernel (the rows of
+/// `traffic::slots::Flows`), DL then UL in each pair.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFlow {
+    /// Bits the first hop still has to carry (DL, UL), then bits waiting at the UAV (DL, UL).
+    pub hops: [f32; 4],
+    /// Bits of the open session delivered end to end.
+    pub done: [f32; 2],
+    /// Arrival index of the open session, or `shaders::NO_SESSION`.
+    pub open: [u32; 2],
+}

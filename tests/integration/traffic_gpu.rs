@@ -1,0 +1,365 @@
+//! The GPU twin of the dynamic traffic model (docs/TRAFFIC.md §T8) against the CPU's
+//! `traffic::simulate`: its module through naga, the sessions and KPIs of sampled placements
+//! of `paper` and of a 5 000-user case, the Opt placement of a small table, and the two-cell
+//! case of `traffic.rs` worked by hand.
+//!
+//! Every GPU test needs an adapter; where wgpu finds none it prints "SKIPPED: no GPU
+//! adapter: ..." straight to stderr (past the test harness's capture) and returns.
+
+use std::io::Write;
+use std::ops::Range;
+
+use skyhaul::backend::cpu::{global_candidates, CpuEvaluator};
+use skyhaul::backend::gpu::{shaders, GpuEvaluator};
+use skyhaul::backend::Evaluator;
+use skyhaul::kpi::{Kpis, PlacementKpis};
+use skyhaul::link::{evaluate, Scratch};
+use skyhaul::mobility::phase_users;
+use skyhaul::oracle::{argmax_reward, rows_from_kpis};
+use skyhaul::phase::Phase;
+use skyhaul::placement::Placements;
+use skyhaul::traffic::{simulate, Network, Outcome};
+use skyhaul::Scenario;
+
+/// SPEC.md 11: every KPI within 1e-3 relative or 1e-3 Mbps absolute ...
+const KPI_REL: f64 = 1e-3;
+const KPI_ABS_MBPS: f64 = 1e-3;
+/// ... and the GPU's Opt, scored on the CPU, within this of the CPU's Opt.
+const OPT_REWARD_TOL: f64 = 1e-4;
+/// docs/TRAFFIC.md §T8 [choice]: a session's end may move by one slot of its direction
+/// between f32 and f64 (its last bits arrive one slot of the direction later or earlier):
+/// the next slot of a direction is at most 4 slots away (DL: 3, UL: 4; `FRAME`).
+const MAX_END_SHIFT_SLOTS: u32 = 4;
+/// ... at most this fraction of the finished sessions shift so ...
+const MAX_SHIFTED_FRACTION: f64 = 0.01;
+/// ... and the KPIs over sessions within this relative error (a percentile's throughput
+/// moves by up to one slot of its span), 1e-3 Mbps absolute near 0.
+const DYNAMIC_KPI_REL: f64 = 2e-2;
+
+fn skip(why: &str) {
+    let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
+}
+
+fn gpu() -> Option<GpuEvaluator> {
+    match GpuEvaluator::new(false) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            skip(&e.to_string());
+            None
+        }
+    }
+}
+
+fn note(msg: &str) {
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+/// `paper` with dynamic traffic and `extra` TOML, its placements and phase 0.
+fn dynamic(traffic: &str, extra: &str) -> (Scenario, Placements, Phase) {
+    let toml = format!("{extra}\n[traffic]\nmodel = \"dynamic\"\n{traffic}");
+    let s = Scenario::from_toml(&toml).expect("scenario");
+    let p = Placements::new(&s);
+    let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    (s, p, ph)
+}
+
+/// `k` ranges of `len` placements spread over `n`, the first at 0 and the last at the end.
+fn spread(n: usize, k: usize, len: usize) -> Vec<Range<usize>> {
+    (0..k)
+        .map(|i| {
+            let start = (n - len) * i / (k - 1).max(1);
+            start..start + len
+        })
+        .collect()
+}
+
+/// The rows of `ranges` on evaluator `e`, phase prepared once.
+fn rows_of(
+    e: &dyn Evaluator,
+    ph: &Phase,
+    p: &Placements,
+    ranges: &[Range<usize>],
+) -> Vec<PlacementKpis> {
+    let mut prepared = e.prepare(ph, p).expect("prepare");
+    ranges
+        .iter()
+        .flat_map(|r| {
+            prepared
+                .evaluate_range(r.clone(), &|_| {})
+                .expect("evaluate_range")
+        })
+        .collect()
+}
+
+/// The named KPI columns of one placement.
+fn columns(k: &PlacementKpis) -> Vec<(String, f64)> {
+    let group = |name: &str, g: &Kpis| -> Vec<(String, f64)> {
+        Kpis::NAMES
+            .iter()
+            .zip(g.to_array())
+            .map(|(c, v)| (format!("{name}.{c}"), v))
+            .collect()
+    };
+    let mut out = group("mc", &k.mc);
+    for (r, g) in k.region.iter().enumerate() {
+        out.extend(group(&format!("region{}", r + 1), g));
+    }
+    for (m, (dl, ul)) in k.bh_dl.iter().zip(k.bh_ul.iter()).enumerate() {
+        out.push((format!("bh_dl{}", m + 1), *dl));
+        out.push((format!("bh_ul{}", m + 1), *ul));
+    }
+    out.push(("mean_dl_all".into(), k.mean_dl_all));
+    out.push(("mean_ul_all".into(), k.mean_ul_all));
+    out
+}
+
+/// Relative error of `b` against `a` (0 when both are 0).
+fn rel_err(a: f64, b: f64) -> f64 {
+    let scale = a.abs().max(b.abs());
+    if scale == 0.0 {
+        0.0
+    } else {
+        (a - b).abs() / scale
+    }
+}
+
+/// Relative error of `b` against `a` where it counts: 0 within 1e-3 absolute.
+fn rel_err_beyond_abs(a: f64, b: f64) -> f64 {
+    if (a - b).abs() <= KPI_ABS_MBPS {
+        0.0
+    } else {
+        rel_err(a, b)
+    }
+}
+
+/// Every column within `DYNAMIC_KPI_REL` (or 1e-3 Mbps), donors equal; prints the worst
+/// relative error per KPI and how many values exceed SPEC.md 11's tolerance; returns the
+/// worst relative error of all.
+fn assert_kpis(label: &str, cpu: &[PlacementKpis], gpu: &[PlacementKpis]) -> f64 {
+    assert_eq!(cpu.len(), gpu.len());
+    let names: Vec<String> = columns(&cpu[0]).into_iter().map(|(n, _)| n).collect();
+    let mut worst = vec![(0.0f64, 0usize); names.len()];
+    let mut over_spec = 0;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        assert_eq!(c.donor, g.donor, "{label} placement {i}: donors");
+        for (j, ((name, a), (_, b))) in columns(c).into_iter().zip(columns(g)).enumerate() {
+            let e = rel_err(a, b);
+            let counted = rel_err_beyond_abs(a, b);
+            assert!(
+                counted <= DYNAMIC_KPI_REL,
+                "{label} placement {i} {name}: cpu {a} gpu {b} (relative {e:.2e})"
+            );
+            over_spec += (counted > KPI_REL) as usize;
+            if e > worst[j].0 {
+                worst[j] = (e, i);
+            }
+        }
+    }
+    let report: Vec<String> = (names.iter().zip(&worst))
+        .map(|(n, (e, _))| format!("{n} {e:.1e}"))
+        .collect();
+    note(&format!(
+        "{label}: {} placements; worst relative error per KPI: {}; {over_spec} of {} values beyond \
+         1e-3 relative and 1e-3 Mbps",
+        cpu.len(),
+        report.join(", "),
+        cpu.len() * names.len()
+    ));
+    worst.iter().map(|w| w.0).fold(0.0, f64::max)
+}
+
+/// Each placement's network of `ranges`, as `traffic::evaluate` builds it.
+fn networks(ph: &Phase, p: &Placements, ranges: &[Range<usize>]) -> Vec<Network> {
+    let mut sc = Scratch::default();
+    ranges
+        .iter()
+        .flat_map(|r| r.clone())
+        .map(|i| {
+            let cand = global_candidates(p, i);
+            evaluate(ph, &cand, &mut sc);
+            Network::of_placement(&ph.gains, &cand, &sc)
+        })
+        .collect()
+}
+
+/// The same sessions in the same order (user, direction, start, dropped); ends within
+/// `MAX_END_SHIFT_SLOTS` and at most `MAX_SHIFTED_FRACTION` of them moved; the delivered
+/// bits of the unfinished ones within 1e-3 relative (or one slot's worth moved with the end);
+/// the backhaul bits within 1e-3. Returns (sessions, shifted, largest shift).
+fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, usize, u32) {
+    let (mut total, mut shifted, mut largest, mut worst_bits) = (0, 0, 0, 0.0f64);
+    let mut worst_bh = 0.0f64;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        assert_eq!(c.slots, g.slots);
+        assert_eq!(
+            c.sessions.len(),
+            g.sessions.len(),
+            "{label} placement {i}: sessions"
+        );
+        for (a, b) in c.sessions.iter().zip(&g.sessions) {
+            let key = |s: &skyhaul::traffic::Session| (s.user, s.dir, s.start, s.dropped);
+            assert_eq!(key(a), key(b), "{label} placement {i}: session order");
+            total += 1;
+            match (a.end, b.end) {
+                (Some(x), Some(y)) => {
+                    let d = x.abs_diff(y);
+                    assert!(
+                        d <= MAX_END_SHIFT_SLOTS,
+                        "{label} placement {i}: {a:?} vs {b:?}"
+                    );
+                    shifted += (d > 0) as usize;
+                    largest = largest.max(d);
+                }
+                (None, None) => {
+                    let e = rel_err(a.delivered_bits, b.delivered_bits);
+                    worst_bits = worst_bits.max(e);
+                    assert!(e <= 1e-3, "{label} placement {i}: {a:?} vs {b:?}");
+                }
+                // A session whose last bits land in or after the last slots.
+                _ => {
+                    let end = a.end.or(b.end).expect("one end");
+                    assert!(
+                        c.slots as u32 - end <= MAX_END_SHIFT_SLOTS,
+                        "{label} placement {i}: {a:?} vs {b:?}"
+                    );
+                    shifted += 1;
+                }
+            }
+        }
+        for (x, y) in c.backhaul_bits.iter().zip(&g.backhaul_bits) {
+            for d in 0..2 {
+                let e = rel_err(x[d], y[d]);
+                worst_bh = worst_bh.max(e);
+                assert!(e <= 1e-3, "{label} placement {i}: backhaul {x:?} vs {y:?}");
+            }
+        }
+    }
+    assert!(
+        shifted as f64 <= MAX_SHIFTED_FRACTION * total as f64,
+        "{label}: {shifted} of {total} sessions end in another slot"
+    );
+    note(&format!(
+        "{label}: {total} sessions, {shifted} end in another slot (at most {largest} slots); \
+         worst relative error of an open session's bits {worst_bits:.1e}, of a backhaul's {worst_bh:.1e}"
+    ));
+    (total, shifted, largest)
+}
+
+#[test]
+fn the_traffic_module_parses_and_validates_with_naga() {
+    // No UAV: a hand-made network.
+    for uavs in 0..=skyhaul::layout::MAX_UAVS {
+        for rows in [1, 8, 79] {
+            let src = shaders::traffic_module(uavs, rows);
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{uavs} UAVs, {rows} rows: {}", e.emit_to_string(&src)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::empty(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{uavs} UAVs, {rows} rows: {e:?}"));
+        }
+    }
+    assert_eq!(shaders::user_rows(500), 8);
+    assert_eq!(shaders::user_rows(5000), 79);
+    // FRAME: DL1 DL1 UL1 DL1 | DL2 DL2 UL2 DL2, two bits per slot.
+    assert_eq!(shaders::frame_cases(), 0b01_11_01_01_00_10_00_00);
+}
+
+#[test]
+fn gpu_sessions_and_kpis_match_the_cpu_on_paper_samples() {
+    let Some(ev) = gpu() else { return };
+    let (s, p, ph) = dynamic("", "");
+    assert_eq!(p.len(), 18_928);
+    let ranges = spread(p.len(), 4, 3);
+    let nets = networks(&ph, &p, &ranges);
+    let t = ph.traffic.as_ref().expect("dynamic");
+    let cpu_out: Vec<Outcome> = nets.iter().map(|n| simulate(n, t)).collect();
+    let gpu_out = ev.simulate_networks(&nets, t).expect("GPU simulation");
+    compare_outcomes("paper, 2 s", &cpu_out, &gpu_out);
+    let cpu = rows_of(&CpuEvaluator, &ph, &p, &ranges);
+    let gpu = rows_of(&ev, &ph, &p, &ranges);
+    assert_kpis("paper, 2 s", &cpu, &gpu);
+    let _ = s;
+}
+
+#[test]
+fn gpu_matches_the_cpu_with_5000_users_over_many_dispatches() {
+    let Some(ev) = gpu() else { return };
+    // 79 users per invocation; 0.2 s = 400 slots, cut into several dispatches.
+    let (_, p, ph) = dynamic(
+        "duration_s = 0.2\narrival_rate_per_s = 2700.0\n",
+        "[users]\ncount = 5000\n",
+    );
+    assert_eq!(ph.gains.n_users, 5000);
+    let ranges = spread(p.len(), 3, 1);
+    let nets = networks(&ph, &p, &ranges);
+    let t = ph.traffic.as_ref().expect("dynamic");
+    let cpu_out: Vec<Outcome> = nets.iter().map(|n| simulate(n, t)).collect();
+    // Two placements per dispatch: the chunking too.
+    let ev = ev.with_max_placements_per_dispatch(2);
+    let gpu_out = ev.simulate_networks(&nets, t).expect("GPU simulation");
+    compare_outcomes("5000 users, 0.2 s", &cpu_out, &gpu_out);
+    let cpu = rows_of(&CpuEvaluator, &ph, &p, &ranges);
+    let gpu = rows_of(&ev, &ph, &p, &ranges);
+    assert_kpis("5000 users, 0.2 s", &cpu, &gpu);
+}
+
+#[test]
+fn gpu_opt_of_a_small_dynamic_table_is_the_cpus() {
+    let Some(ev) = gpu() else { return };
+    // 32 placements (traffic.rs's SMALL grid), 1 s.
+    let grid = "[candidates]\n\
+        uav1 = { x_m = [257.0], y_m = [-342.0, -171.0] }\n\
+        uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
+        uav3 = { x_m = [-85.0, 85.0], y_m = [171.0] }\n";
+    let (s, p, ph) = dynamic("duration_s = 1.0\n", grid);
+    assert_eq!(p.len(), 32);
+    let cpu = CpuEvaluator.evaluate_all(&ph, &p, &|_| {}).expect("cpu");
+    let gpu = ev.evaluate_all(&ph, &p, &|_| {}).expect("gpu");
+    assert_kpis("small table, 1 s", &cpu, &gpu);
+    let (cpu_rows, _) = rows_from_kpis(&s, &p, &cpu);
+    let (gpu_rows, _) = rows_from_kpis(&s, &p, &gpu);
+    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
+    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
+    assert!(
+        gap <= OPT_REWARD_TOL,
+        "GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
+        cpu_rows[gi].reward,
+        cpu_rows[ci].reward
+    );
+    note(&format!(
+        "small table, 1 s: Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})"
+    ));
+}
+
+#[test]
+fn the_two_cell_case_worked_by_hand_on_the_gpu() {
+    let Some(ev) = gpu() else { return };
+    // traffic.rs's two macro cells: every slot carries 500 or 1000 bits, so the GPU's
+    // sessions are the CPU's (checked by hand there): the same ends, and the open sessions'
+    // bits to the f32 rounding of log2 (an adapter's log2(4) may be 2 + 1 ulp).
+    let net = crate::traffic::two_cells();
+    let t = skyhaul::phase::PhaseTraffic {
+        slots: 24,
+        file_bits: [3000.0, 2000.0],
+        arrivals: vec![(0, 0), (1, 1), (4, 0), (16, 0), (20, 1)],
+    };
+    let gpu = ev
+        .simulate_networks(std::slice::from_ref(&net), &t)
+        .expect("GPU simulation");
+    let cpu = simulate(&net, &t);
+    assert_eq!(gpu[0].sessions.len(), cpu.sessions.len());
+    for (g, c) in gpu[0].sessions.iter().zip(&cpu.sessions) {
+        assert!(
+            rel_err(g.delivered_bits, c.delivered_bits) <= 1e-6,
+            "{g:?} vs {c:?}"
+        );
+        let exact = skyhaul::traffic::Session {
+            delivered_bits: c.delivered_bits,
+            ..g.clone()
+        };
+        assert_eq!(&exact, c);
+    }
+}
