@@ -36,7 +36,6 @@
 // [placement] 1 while every loop of every dispatch ran to its end.
 @group(0) @binding(7) var<storage, read_write> complete: array<u32>;
 
-const MAX_CELLS: u32 = MAX_MACRO + UAV_CELLS;
 // Room for the per-UAV arrays: WGSL has no empty arrays, and a hand-made network may have no
 // UAV.
 const UAV_ROOM: u32 = max(UAVS, 1u);
@@ -53,16 +52,16 @@ var<workgroup> n_cell: array<atomic<u32>, MAX_CELLS>;
 var<workgroup> b_uav: array<atomic<u32>, UAV_ROOM>;
 // [c] active users behind the UAVs whose donor is c, in a backhaul slot.
 var<workgroup> b_donor: array<atomic<u32>, MAX_MACRO>;
-// [cell] on air in a DL slot.
-var<workgroup> on: array<u32, MAX_CELLS>;
+// [padded cell] its DL power when on air in a DL slot, else 0 [mW] (`dl_sinr`).
+var<workgroup> on_power: array<f32, CELL_ROW>;
 // [cell] UL interference at the cell [mW].
 var<workgroup> i_ul: array<f32, MAX_CELLS>;
 // [m] bits each active user behind UAV m gets over the backhaul in this slot [bit].
 var<workgroup> bh_per_user: array<f32, UAV_ROOM>;
 // [invocation][padded cell] its users' UL power at the cell [mW]; at the end, its users'
-// backhaul bits per UAV and direction. Padded cell: macro c at c, UAV sector s at
-// MAX_MACRO + s, so that the private sums are indexed by constants.
-var<workgroup> partial: array<array<f32, MAX_CELLS>, WORKGROUP_SIZE>;
+// backhaul bits per UAV and direction. Padded cells (`padded`), so that the private sums are
+// indexed by constants.
+var<workgroup> partial: array<array<f32, CELL_ROW>, WORKGROUP_SIZE>;
 // Nonzero once some invocation found a loop cut short.
 var<workgroup> cut: atomic<u32>;
 
@@ -124,10 +123,6 @@ fn record(a: u32, d: u32, code: u32, bits: f32) {
     sessions[session_at(a, d)] = vec2<u32>(code, bitcast<u32>(bits));
 }
 
-// The padded index of `cell` in `partial` (macro c at c, UAV sector s at MAX_MACRO + s).
-fn padded(cell: u32) -> u32 {
-    return select(cell, MAX_MACRO + cell - TP.n_macro, on_uav(cell));
-}
 
 // Simulates slots TP.k0..TP.k1 of placement `workgroup_id.x` of the dispatch.
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -142,6 +137,9 @@ fn simulate(@builtin(workgroup_id) wg: vec3<u32>,
     base_u = placement * TP.stride_u;
     if tid == 0u {
         atomicStore(&cut, 0u);
+    }
+    if tid < CELL_ROW {
+        on_power[tid] = 0.0;
     }
     load_flows();
     var next = TP.first_arrival;
@@ -283,22 +281,28 @@ fn slot_bits(share: f32, sinr: f32, d: u32) -> f32 {
     return TP.link.y * TP.link.z * share * spectral_efficiency(sinr, d);
 }
 
-// DL SINR of user `u` on `cell` with the cells `on` transmitting [linear]; the interferers
-// in cell order, as on the CPU.
+// DL SINR of user `u` on `cell` with the cells of `on_power` transmitting [linear]; the interferers
+// in cell order, as on the CPU (the cells off air and the padding add zeros).
 fn dl_sinr(cell: u32, u: u32) -> f32 {
+    let pc = padded(cell);
     var i = 0.0;
-    for (var j = 0u; j < MAX_MACRO; j++) {
-        if j < TP.n_macro && j != cell && on[j] != 0u {
-            i += p_tx_mw(j) * g(j, u);
+    var own = 0.0;
+    for (var r = 0u; r < GAIN_ROWS; r++) {
+        let row = gain_row(u, r);
+        for (var l = 0u; l < 4u; l++) {
+            let q = 4u * r + l;
+            i += select(on_power[q] * row[l], 0.0, q == pc);
+            own = select(own, row[l], q == pc);
         }
     }
-    for (var s = 0u; s < UAV_CELLS; s++) {
-        let j = TP.n_macro + s;
-        if j != cell && on[j] != 0u {
-            i += p_tx_mw(j) * g(j, u);
-        }
+    return p_tx_mw(cell) * own / (i + noise_mw());
+}
+
+// Cell `tid` on air or not in a DL slot (`on_power`).
+fn set_on(is_on: bool) {
+    if tid < n_cells() {
+        on_power[padded(tid)] = select(0.0, p_tx_mw(tid), is_on);
     }
-    return p_tx_mw(cell) * g(cell, u) / (i + noise_mw());
 }
 
 // A macro cell's band share in a backhaul slot: 1 / (n(c) + b(c)) over active users.
@@ -363,9 +367,7 @@ fn dl1_backhaul(m: u32) -> f32 {
 // DL1: macro cells with active users or active backhaul users behind them transmit; macro
 // users and the UAVs' backhaul are served, UAV users' bits go into their UAV.
 fn dl1(k: u32) {
-    if tid < n_cells() {
-        on[tid] = select(0u, 1u, tid < TP.n_macro && dl1_on(tid));
-    }
+    set_on(tid < TP.n_macro && dl1_on(tid));
     if tid < UAVS {
         bh_per_user[tid] = dl1_backhaul(tid);
     }
@@ -388,9 +390,7 @@ fn dl1(k: u32) {
 
 // DL2: every cell with an active user transmits; each active user gets 1/n of its cell.
 fn dl2(k: u32) {
-    if tid < n_cells() {
-        on[tid] = select(0u, 1u, atomicLoad(&n_cell[tid]) > 0u);
-    }
+    set_on(tid < n_cells() && atomicLoad(&n_cell[tid]) > 0u);
     workgroupBarrier();
     for (var j = 0u; j < USER_ROWS; j++) {
         if !is_active(j, 0u) {
@@ -406,7 +406,7 @@ fn dl2(k: u32) {
 // This invocation's active UL users' power at every cell outside their own, into its row of
 // `partial`: in UL1 the macro users at the macro cells, in UL2 every user at every cell.
 fn ul_partials(backhaul_slot: bool) {
-    var acc: array<f32, MAX_CELLS>;
+    var acc: array<f32, CELL_ROW>;
     for (var j = 0u; j < USER_ROWS; j++) {
         let c = cell_of(words[j]);
         if !is_active(j, 1u) || (backhaul_slot && on_uav(c)) {
@@ -414,22 +414,18 @@ fn ul_partials(backhaul_slot: bool) {
         }
         let u = user(j);
         let p = p_ul_mw(u);
-        for (var v = 0u; v < MAX_MACRO; v++) {
-            if v < TP.n_macro && v != c {
-                acc[v] += p * g(v, u);
-            }
-        }
-        if !backhaul_slot {
-            for (var s = 0u; s < UAV_CELLS; s++) {
-                let v = TP.n_macro + s;
-                if v != c {
-                    acc[MAX_MACRO + s] += p * g(v, u);
-                }
+        let pc = padded(c);
+        for (var r = 0u; r < GAIN_ROWS; r++) {
+            let row = gain_row(u, r);
+            for (var l = 0u; l < 4u; l++) {
+                let q = 4u * r + l;
+                let counted = q != pc && (!backhaul_slot || q < MAX_MACRO);
+                acc[q] += select(0.0, p * row[l], counted);
             }
         }
     }
-    for (var v = 0u; v < MAX_CELLS; v++) {
-        partial[tid][v] = acc[v];
+    for (var q = 0u; q < CELL_ROW; q++) {
+        partial[tid][q] = acc[q];
     }
 }
 

@@ -30,11 +30,8 @@ const OPT_REWARD_TOL: f64 = 1e-4;
 /// between f32 and f64 (its last bits arrive one slot of the direction later or earlier):
 /// the next slot of a direction is at most 4 slots away (DL: 3, UL: 4; `FRAME`).
 const MAX_END_SHIFT_SLOTS: u32 = 4;
-/// ... at most this fraction of the finished sessions shift so ...
+/// ... at most this fraction of the finished sessions shift so.
 const MAX_SHIFTED_FRACTION: f64 = 0.01;
-/// ... and the KPIs over sessions within this relative error (a percentile's throughput
-/// moves by up to one slot of its span), 1e-3 Mbps absolute near 0.
-const DYNAMIC_KPI_REL: f64 = 2e-2;
 
 fn skip(why: &str) {
     let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
@@ -132,24 +129,20 @@ fn rel_err_beyond_abs(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Every column within `DYNAMIC_KPI_REL` (or 1e-3 Mbps), donors equal; prints the worst
-/// relative error per KPI and how many values exceed SPEC.md 11's tolerance; returns the
-/// worst relative error of all.
+/// Every column within SPEC.md 11's 1e-3 relative (or 1e-3 Mbps), donors equal; prints the
+/// worst relative error per KPI; returns the worst relative error of all.
 fn assert_kpis(label: &str, cpu: &[PlacementKpis], gpu: &[PlacementKpis]) -> f64 {
     assert_eq!(cpu.len(), gpu.len());
     let names: Vec<String> = columns(&cpu[0]).into_iter().map(|(n, _)| n).collect();
     let mut worst = vec![(0.0f64, 0usize); names.len()];
-    let mut over_spec = 0;
     for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
         assert_eq!(c.donor, g.donor, "{label} placement {i}: donors");
         for (j, ((name, a), (_, b))) in columns(c).into_iter().zip(columns(g)).enumerate() {
             let e = rel_err(a, b);
-            let counted = rel_err_beyond_abs(a, b);
             assert!(
-                counted <= DYNAMIC_KPI_REL,
+                rel_err_beyond_abs(a, b) <= KPI_REL,
                 "{label} placement {i} {name}: cpu {a} gpu {b} (relative {e:.2e})"
             );
-            over_spec += (counted > KPI_REL) as usize;
             if e > worst[j].0 {
                 worst[j] = (e, i);
             }
@@ -159,11 +152,9 @@ fn assert_kpis(label: &str, cpu: &[PlacementKpis], gpu: &[PlacementKpis]) -> f64
         .map(|(n, (e, _))| format!("{n} {e:.1e}"))
         .collect();
     note(&format!(
-        "{label}: {} placements; worst relative error per KPI: {}; {over_spec} of {} values beyond \
-         1e-3 relative and 1e-3 Mbps",
+        "{label}: {} placements; worst relative error per KPI: {}",
         cpu.len(),
-        report.join(", "),
-        cpu.len() * names.len()
+        report.join(", ")
     ));
     worst.iter().map(|w| w.0).fold(0.0, f64::max)
 }

@@ -18,7 +18,7 @@ use super::shaders::{
 use super::types::{GpuFlow, TrafficParams};
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
-use crate::layout::{PerUav, MAX_UAVS};
+use crate::layout::{PerUav, MAX_MACRO, MAX_UAVS, SECTORS};
 use crate::link::Scratch;
 use crate::phase::{Phase, PhaseTraffic};
 use crate::placement::Placements;
@@ -55,14 +55,15 @@ impl Shape {
     }
 
     fn n_cells(&self) -> usize {
-        self.n_macro + crate::layout::SECTORS * self.uavs
+        self.n_macro + SECTORS * self.uavs
     }
 
-    /// f32 words of one packed network: gains, UL powers, DL powers, backhaul gains and
-    /// powers (shaders/traffic/network.wgsl).
+    /// f32 words of one packed network: gain rows, UL powers, DL powers, backhaul gains and
+    /// powers, to a multiple of 4 (shaders/traffic/network.wgsl).
     fn stride_f(&self) -> usize {
         let (n, cells) = (self.n_users, self.n_cells());
-        cells * n + n + cells + self.uavs * (self.n_macro + 1)
+        let words = n * cell_row(self.uavs) + n + cells + self.uavs * (self.n_macro + 1);
+        words.next_multiple_of(4)
     }
 
     /// u32 words of one packed network: the users' words, the donors.
@@ -71,15 +72,31 @@ impl Shape {
     }
 }
 
+/// Padded cells of a gain row with `uavs` UAVs: macro cell c at c, UAV sector s at
+/// MAX_MACRO + s, to a multiple of 4 (`CELL_ROW` of shaders/traffic/network.wgsl).
+fn cell_row(uavs: usize) -> usize {
+    (MAX_MACRO + SECTORS * uavs).next_multiple_of(4)
+}
+
 /// Appends `net` in the layout of shaders/traffic/network.wgsl.
 fn pack(net: &Network, f: &mut Vec<f32>, u: &mut Vec<u32>) {
-    f.extend(net.gain.iter().map(|&x| x as f32));
+    let (n, nc, uavs) = (net.n_users(), net.n_macro, net.uavs.len());
+    let start = f.len();
+    let mut row = vec![0.0f32; cell_row(uavs)];
+    for i in 0..n {
+        for c in 0..net.n_cells() {
+            let q = if c < nc { c } else { MAX_MACRO + c - nc };
+            row[q] = net.g(c, i) as f32;
+        }
+        f.extend_from_slice(&row);
+    }
     f.extend(net.p_ul_mw.iter().map(|&x| x as f32));
     f.extend(net.p_tx_mw.iter().map(|&x| x as f32));
     for b in &net.uavs {
         f.extend(b.g_bh.iter().map(|&x| x as f32));
     }
     f.extend(net.uavs.iter().map(|b| b.p_ul_mw as f32));
+    f.resize(start + Shape::of(net).stride_f(), 0.0);
     let word = |i: usize| {
         let drops = (0..2)
             .filter(|&d| net.dropped[d][i])
@@ -87,7 +104,7 @@ fn pack(net: &Network, f: &mut Vec<f32>, u: &mut Vec<u32>) {
             .sum::<u32>();
         net.cell[i] | drops
     };
-    u.extend((0..net.n_users()).map(word));
+    u.extend((0..n).map(word));
     u.extend(net.uavs.iter().map(|b| b.donor as u32));
 }
 
