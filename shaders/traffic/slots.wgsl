@@ -52,8 +52,13 @@ var<workgroup> n_cell: array<atomic<u32>, MAX_CELLS>;
 var<workgroup> b_uav: array<atomic<u32>, UAV_ROOM>;
 // [c] active users behind the UAVs whose donor is c, in a backhaul slot.
 var<workgroup> b_donor: array<atomic<u32>, MAX_MACRO>;
-// [padded cell] its DL power when on air in a DL slot, else 0 [mW] (`dl_sinr`).
-var<workgroup> on_power: array<f32, CELL_ROW>;
+// [DL1, DL2][padded cell] its DL power when on air in the last slot of the case, else 0
+// [mW] (`dl_sinr`).
+var<workgroup> on_power: array<array<f32, CELL_ROW>, 2>;
+// [DL1, DL2] bumped whenever a cell's `on_power` changes: a user's DL SINR in a case changes
+// only then (its cell and gains are the placement's), so it is recomputed only then
+// (`cached_dl_sinr`).
+var<workgroup> on_version: array<atomic<u32>, 2>;
 // [cell] UL interference at the cell [mW].
 var<workgroup> i_ul: array<f32, MAX_CELLS>;
 // [m] bits each active user behind UAV m gets over the backhaul in this slot [bit].
@@ -72,6 +77,9 @@ var<private> done: array<vec2<f32>, USER_ROWS>;
 var<private> open: array<vec2<u32>, USER_ROWS>;
 // Each user's cell and drop flags (`user_word`).
 var<private> words: array<u32, USER_ROWS>;
+// Each user's DL1 and DL2 SINR and the `on_version` it was computed at (NO_SESSION: never).
+var<private> dl_cache: array<vec2<f32>, USER_ROWS>;
+var<private> dl_seen: array<vec2<u32>, USER_ROWS>;
 // This invocation's users' backhaul bits per UAV in this dispatch, DL and UL [bit].
 var<private> bh_bits: array<vec2<f32>, UAV_ROOM>;
 var<private> tid: u32;
@@ -139,7 +147,11 @@ fn simulate(@builtin(workgroup_id) wg: vec3<u32>,
         atomicStore(&cut, 0u);
     }
     if tid < CELL_ROW {
-        on_power[tid] = 0.0;
+        on_power[0][tid] = 0.0;
+        on_power[1][tid] = 0.0;
+    }
+    if tid < 2u {
+        atomicStore(&on_version[tid], 0u);
     }
     load_flows();
     var next = TP.first_arrival;
@@ -171,6 +183,7 @@ fn load_flows() {
         let u = user(j);
         var f = GpuFlow(vec4<f32>(0.0), vec2<f32>(0.0), vec2<u32>(NO_SESSION));
         words[j] = 0u;
+        dl_seen[j] = vec2<u32>(NO_SESSION);
         if u < n_users() {
             words[j] = user_word(u);
             if TP.k0 > 0u {
@@ -281,9 +294,10 @@ fn slot_bits(share: f32, sinr: f32, d: u32) -> f32 {
     return TP.link.y * TP.link.z * share * spectral_efficiency(sinr, d);
 }
 
-// DL SINR of user `u` on `cell` with the cells of `on_power` transmitting [linear]; the interferers
-// in cell order, as on the CPU (the cells off air and the padding add zeros).
-fn dl_sinr(cell: u32, u: u32) -> f32 {
+// DL SINR of user `u` on `cell` in DL case `dl` (0 DL1, 1 DL2) with the cells of `on_power`
+// transmitting [linear]; the interferers in cell order, as on the CPU (the cells off air and
+// the padding add zeros).
+fn dl_sinr(dl: u32, cell: u32, u: u32) -> f32 {
     let pc = padded(cell);
     var i = 0.0;
     var own = 0.0;
@@ -291,17 +305,33 @@ fn dl_sinr(cell: u32, u: u32) -> f32 {
         let row = gain_row(u, r);
         for (var l = 0u; l < 4u; l++) {
             let q = 4u * r + l;
-            i += select(on_power[q] * row[l], 0.0, q == pc);
+            i += select(on_power[dl][q] * row[l], 0.0, q == pc);
             own = select(own, row[l], q == pc);
         }
     }
     return p_tx_mw(cell) * own / (i + noise_mw());
 }
 
-// Cell `tid` on air or not in a DL slot (`on_power`).
-fn set_on(is_on: bool) {
+// `dl_sinr` of row j, recomputed only when the cells on air changed since it last was: the
+// same numbers, without reloading the user's gains in every DL slot.
+fn cached_dl_sinr(dl: u32, j: u32) -> f32 {
+    let v = atomicLoad(&on_version[dl]);
+    if dl_seen[j][dl] != v {
+        dl_cache[j][dl] = dl_sinr(dl, cell_of(words[j]), user(j));
+        dl_seen[j][dl] = v;
+    }
+    return dl_cache[j][dl];
+}
+
+// Cell `tid` on air or not in DL case `dl` (`on_power`, `on_version`).
+fn set_on(dl: u32, is_on: bool) {
     if tid < n_cells() {
-        on_power[padded(tid)] = select(0.0, p_tx_mw(tid), is_on);
+        let q = padded(tid);
+        let p = select(0.0, p_tx_mw(tid), is_on);
+        if p != on_power[dl][q] {
+            on_power[dl][q] = p;
+            atomicAdd(&on_version[dl], 1u);
+        }
     }
 }
 
@@ -367,7 +397,7 @@ fn dl1_backhaul(m: u32) -> f32 {
 // DL1: macro cells with active users or active backhaul users behind them transmit; macro
 // users and the UAVs' backhaul are served, UAV users' bits go into their UAV.
 fn dl1(k: u32) {
-    set_on(tid < TP.n_macro && dl1_on(tid));
+    set_on(0u, tid < TP.n_macro && dl1_on(tid));
     if tid < UAVS {
         bh_per_user[tid] = dl1_backhaul(tid);
     }
@@ -381,7 +411,7 @@ fn dl1(k: u32) {
             let m = uav_of(c);
             bh_bits[m].x += deliver(CASE_DL1, j, bh_per_user[m]);
         } else {
-            let bits = slot_bits(backhaul_share(c), dl_sinr(c, user(j)), 0u);
+            let bits = slot_bits(backhaul_share(c), cached_dl_sinr(0u, j), 0u);
             deliver(CASE_DL1, j, bits);
         }
         close_finished(j, 0u, k);
@@ -390,14 +420,14 @@ fn dl1(k: u32) {
 
 // DL2: every cell with an active user transmits; each active user gets 1/n of its cell.
 fn dl2(k: u32) {
-    set_on(tid < n_cells() && atomicLoad(&n_cell[tid]) > 0u);
+    set_on(1u, tid < n_cells() && atomicLoad(&n_cell[tid]) > 0u);
     workgroupBarrier();
     for (var j = 0u; j < USER_ROWS; j++) {
         if !is_active(j, 0u) {
             continue;
         }
         let c = cell_of(words[j]);
-        let bits = slot_bits(access_share(c), dl_sinr(c, user(j)), 0u);
+        let bits = slot_bits(access_share(c), cached_dl_sinr(1u, j), 0u);
         deliver(CASE_DL2, j, bits);
         close_finished(j, 0u, k);
     }
