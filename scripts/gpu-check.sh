@@ -21,3 +21,16 @@ for s in four-uav fine-grid; do
     /usr/bin/time -v ./target/release/skyhaul table --scenario "examples/scenarios/$s.toml" \
         --backend gpu --top 100 --out "$out/$s" 2>&1 | grep -E "placements|Maximum resident"
 done
+# The dynamic traffic model (docs/TRAFFIC.md §T8): the GPU twin's parity tests, then the paper
+# table with dynamic traffic (2 s, 4 000 slots per placement) on the CPU and on the GPU, the
+# figures of docs/PERFORMANCE.md's dynamic-traffic subsection.
+out_t=$(cargo test --release --test integration traffic_gpu -- --nocapture --test-threads=1 2>&1 | tee /dev/stderr)
+if grep -q "SKIPPED: no GPU adapter" <<<"$out_t"; then
+    echo "gpu-check: no GPU adapter for the traffic tests" >&2
+    exit 1
+fi
+printf '[traffic]\nmodel = "dynamic"\n' > "$out/dynamic.toml"
+for b in cpu gpu; do
+    /usr/bin/time -v ./target/release/skyhaul table --scenario "$out/dynamic.toml" \
+        --backend "$b" --out "$out/dynamic-$b" 2>&1 | grep -E "placements|Elapsed|Maximum resident"
+done

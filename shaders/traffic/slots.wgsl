@@ -22,6 +22,12 @@
 //   backhaul bits wait in storage between dispatches (`flows`, `backhaul`). The canary at
 //   the end proves that no loop was cut short.
 // - The full-load association and drops come from the host (traffic/network.wgsl).
+// - Same numbers, less work: a user's DL SINR of a case changes only when a cell goes on or
+//   off air in that case (`on_version`), and everything of a UL case (interference, shares,
+//   bits) only when a UL session opens or closes (`ul_changed`); the kernel keeps them and
+//   recomputes them only then, where the CPU recomputes them in every slot. Reloading each
+//   active user's gains in every slot is what bounds the kernel (software adapters and,
+//   by the op count, an H100: docs/PERFORMANCE.md).
 //
 // Deviations from the CPU: the UL interference at a cell is summed invocation by
 // invocation, not in user order; the backhaul bits likewise.
@@ -59,10 +65,17 @@ var<workgroup> on_power: array<array<f32, CELL_ROW>, 2>;
 // only then (its cell and gains are the placement's), so it is recomputed only then
 // (`cached_dl_sinr`).
 var<workgroup> on_version: array<atomic<u32>, 2>;
-// [cell] UL interference at the cell [mW].
-var<workgroup> i_ul: array<f32, MAX_CELLS>;
-// [m] bits each active user behind UAV m gets over the backhaul in this slot [bit].
+// [UL1, UL2][cell] UL interference at the cell in the last slot of the case [mW].
+var<workgroup> i_ul: array<array<f32, MAX_CELLS>, 2>;
+// [UL1, UL2] set when a UL session opens or closes: the interference, shares and bits of a
+// UL case change only then, so they are recomputed only then.
+var<workgroup> ul_changed: array<atomic<u32>, 2>;
+// `ul_changed` of the slot's case, as invocation 0 read it.
+var<workgroup> ul_changed_now: u32;
+// [m] bits each active user behind UAV m gets over the backhaul in a DL1 slot, and in the
+// last UL1 slot [bit].
 var<workgroup> bh_per_user: array<f32, UAV_ROOM>;
+var<workgroup> bh_ul_per_user: array<f32, UAV_ROOM>;
 // [invocation][padded cell] its users' UL power at the cell [mW]; at the end, its users'
 // backhaul bits per UAV and direction. Padded cells (`padded`), so that the private sums are
 // indexed by constants.
@@ -80,6 +93,8 @@ var<private> words: array<u32, USER_ROWS>;
 // Each user's DL1 and DL2 SINR and the `on_version` it was computed at (NO_SESSION: never).
 var<private> dl_cache: array<vec2<f32>, USER_ROWS>;
 var<private> dl_seen: array<vec2<u32>, USER_ROWS>;
+// Each user's bits in the last UL1 and UL2 slot (`ul_bits`).
+var<private> ul_cache: array<vec2<f32>, USER_ROWS>;
 // This invocation's users' backhaul bits per UAV in this dispatch, DL and UL [bit].
 var<private> bh_bits: array<vec2<f32>, UAV_ROOM>;
 var<private> tid: u32;
@@ -152,6 +167,8 @@ fn simulate(@builtin(workgroup_id) wg: vec3<u32>,
     }
     if tid < 2u {
         atomicStore(&on_version[tid], 0u);
+        // Nothing is known of the last UL slots in a new dispatch.
+        atomicStore(&ul_changed[tid], 1u);
     }
     load_flows();
     var next = TP.first_arrival;
@@ -256,6 +273,9 @@ fn arrive(j: u32, a: u32) {
             open[j][d] = a;
             first[j][d] = TP.file_bits[d];
             done[j][d] = 0.0;
+            if d == 1u {
+                mark_ul_changed();
+            }
         }
     }
 }
@@ -370,6 +390,9 @@ fn close_finished(j: u32, d: u32, k: u32) {
     if first[j][d] <= 0.0 && relay[j][d] <= 0.0 {
         record(open[j][d], d, k, TP.file_bits[d]);
         open[j][d] = NO_SESSION;
+        if d == 1u {
+            mark_ul_changed();
+        }
     }
 }
 
@@ -477,27 +500,57 @@ fn ul1_backhaul(m: u32) -> f32 {
     }
     let d = donor(m);
     let share = f32(b) * backhaul_share(d);
-    let sinr = p_bh_ul_mw(m) * g_bh(m, d) / (share * (i_ul[d] + noise_mw()));
+    let sinr = p_bh_ul_mw(m) * g_bh(m, d) / (share * (i_ul[0][d] + noise_mw()));
     return slot_bits(share, sinr, 1u) / f32(b);
 }
 
+// Whether the UL users changed since the last slot of UL case `ul` (0 UL1, 1 UL2), cleared
+// for the next slot of the case. Uniform (`workgroupUniformLoad`), so that an adapter skips
+// the recomputation rather than running it masked.
+fn ul_changed_since(ul: u32) -> bool {
+    if tid == 0u {
+        ul_changed_now = atomicExchange(&ul_changed[ul], 0u);
+    }
+    return workgroupUniformLoad(&ul_changed_now) != 0u;
+}
+
+// A UL session opened or closed: both UL cases must recompute.
+fn mark_ul_changed() {
+    atomicStore(&ul_changed[0], 1u);
+    atomicStore(&ul_changed[1], 1u);
+}
+
+// Row j's bits in UL case `ul` from `fresh` when the UL users changed, else those of the last
+// slot of the case (the same interference, shares and SINR).
+fn ul_bits(ul: u32, j: u32, changed: bool, fresh: f32) -> f32 {
+    if changed {
+        ul_cache[j][ul] = fresh;
+    }
+    return ul_cache[j][ul];
+}
+
 // UL1: active macro users and the UAVs with active backhaul users transmit to the macro
-// cells; I at macro v = their power through their gain to v, from outside cell v.
+// cells; I at macro v = their power through their gain to v, from outside cell v. Only when
+// the UL users changed since the last UL1 slot: else the interference, the backhaul bits and
+// every user's bits are the last UL1 slot's.
 fn ul1(k: u32) {
-    ul_partials(true);
+    let changed = ul_changed_since(0u);
+    if changed {
+        ul_partials(true);
+    }
     workgroupBarrier();
-    if tid < TP.n_macro {
+    if changed && tid < TP.n_macro {
         var uavs = 0.0;
         for (var m = 0u; m < UAVS; m++) {
             if atomicLoad(&b_uav[m]) > 0u && donor(m) != tid {
                 uavs += p_bh_ul_mw(m) * g_bh(m, tid);
             }
         }
-        i_ul[tid] = ul_users_at(tid) + uavs;
+        i_ul[0][tid] = ul_users_at(tid) + uavs;
     }
     workgroupBarrier();
-    if tid < UAVS {
-        bh_per_user[tid] = ul1_backhaul(tid);
+    if changed && tid < UAVS {
+        bh_ul_per_user[tid] = ul1_backhaul(tid);
     }
     workgroupBarrier();
     for (var j = 0u; j < USER_ROWS; j++) {
@@ -507,35 +560,46 @@ fn ul1(k: u32) {
         let c = cell_of(words[j]);
         if on_uav(c) {
             let m = uav_of(c);
-            bh_bits[m].y += deliver(CASE_UL1, j, bh_per_user[m]);
+            bh_bits[m].y += deliver(CASE_UL1, j, bh_ul_per_user[m]);
         } else {
-            let u = user(j);
-            let share = backhaul_share(c);
-            let sinr = p_ul_mw(u) * g(c, u) / (share * (i_ul[c] + noise_mw()));
-            deliver(CASE_UL1, j, slot_bits(share, sinr, 1u));
+            var fresh = 0.0;
+            if changed {
+                let u = user(j);
+                let share = backhaul_share(c);
+                let sinr = p_ul_mw(u) * g(c, u) / (share * (i_ul[0][c] + noise_mw()));
+                fresh = slot_bits(share, sinr, 1u);
+            }
+            deliver(CASE_UL1, j, ul_bits(0u, j, changed, fresh));
         }
         close_finished(j, 1u, k);
     }
 }
 
 // UL2: every active user transmits to its own cell; I at a cell = the active users outside
-// it through their gain to it.
+// it through their gain to it. Only when the UL users changed, as in `ul1`.
 fn ul2(k: u32) {
-    ul_partials(false);
+    let changed = ul_changed_since(1u);
+    if changed {
+        ul_partials(false);
+    }
     workgroupBarrier();
-    if tid < n_cells() {
-        i_ul[tid] = select(0.0, ul_users_at(tid), atomicLoad(&n_cell[tid]) > 0u);
+    if changed && tid < n_cells() {
+        i_ul[1][tid] = select(0.0, ul_users_at(tid), atomicLoad(&n_cell[tid]) > 0u);
     }
     workgroupBarrier();
     for (var j = 0u; j < USER_ROWS; j++) {
         if !is_active(j, 1u) {
             continue;
         }
-        let c = cell_of(words[j]);
-        let u = user(j);
-        let share = access_share(c);
-        let sinr = p_ul_mw(u) * g(c, u) / (share * (i_ul[c] + noise_mw()));
-        deliver(CASE_UL2, j, slot_bits(share, sinr, 1u));
+        var fresh = 0.0;
+        if changed {
+            let c = cell_of(words[j]);
+            let u = user(j);
+            let share = access_share(c);
+            let sinr = p_ul_mw(u) * g(c, u) / (share * (i_ul[1][c] + noise_mw()));
+            fresh = slot_bits(share, sinr, 1u);
+        }
+        deliver(CASE_UL2, j, ul_bits(1u, j, changed, fresh));
         close_finished(j, 1u, k);
     }
 }

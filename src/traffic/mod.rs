@@ -4,8 +4,9 @@
 //! and only their cells on air; KPIs over the sessions.
 //!
 //! Steps, one file each: `network` (the placement as plain gain matrices), `slots` (the
-//! simulation), `sessions` (the KPIs). CPU only: the GPU backend refuses a dynamic
-//! scenario (`backend::check_traffic`).
+//! simulation), `sessions` (the KPIs). The GPU twins are `shaders/traffic/network.wgsl` and
+//! `shaders/traffic/slots.wgsl` (the `simulate` kernel, `backend::gpu`), which read the same
+//! `Network` and give back the same `Outcome`; `sessions` serves both (docs/TRAFFIC.md §T8).
 
 pub mod network;
 pub mod sessions;

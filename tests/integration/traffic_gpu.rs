@@ -180,6 +180,8 @@ fn networks(ph: &Phase, p: &Placements, ranges: &[Range<usize>]) -> Vec<Network>
 fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, usize, u32) {
     let (mut total, mut shifted, mut largest, mut worst_bits) = (0, 0, 0, 0.0f64);
     let mut worst_bh = 0.0f64;
+    // Active sessions per slot and direction, summed over the placements.
+    let mut active = [0.0f64; 2];
     for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
         assert_eq!(c.slots, g.slots);
         assert_eq!(
@@ -189,6 +191,10 @@ fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, us
         );
         for (a, b) in c.sessions.iter().zip(&g.sessions) {
             let key = |s: &skyhaul::traffic::Session| (s.user, s.dir, s.start, s.dropped);
+            if !a.dropped {
+                let last = a.end.map_or(c.slots as u32, |e| e + 1);
+                active[a.dir as usize] += (last - a.start) as f64 / c.slots as f64;
+            }
             assert_eq!(key(a), key(b), "{label} placement {i}: session order");
             total += 1;
             match (a.end, b.end) {
@@ -231,7 +237,10 @@ fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, us
     );
     note(&format!(
         "{label}: {total} sessions, {shifted} end in another slot (at most {largest} slots); \
-         worst relative error of an open session's bits {worst_bits:.1e}, of a backhaul's {worst_bh:.1e}"
+         worst relative error of an open session's bits {worst_bits:.1e}, of a backhaul's {worst_bh:.1e}; \
+         users active per slot DL {:.1}, UL {:.1}",
+        active[0] / cpu.len() as f64,
+        active[1] / cpu.len() as f64
     ));
     (total, shifted, largest)
 }

@@ -1,5 +1,7 @@
 //! The GPU backend: the `evaluate` kernel (`shaders/link/`, `shaders/kpi.wgsl`) through
-//! wgpu, one invocation per placement, in f32.
+//! wgpu, one invocation per placement, in f32; for a phase with dynamic traffic
+//! (docs/TRAFFIC.md) the `simulate` kernel (`shaders/traffic/`, `traffic`), one workgroup per
+//! placement, over the placements' full-load networks built on the host.
 //!
 //! One device context per process, built on first use (`device`). `prepare` uploads a
 //! phase's inputs once (`inputs`: f32 casts of `PhaseGains` and the candidates' sums); each
