@@ -268,6 +268,53 @@ fn the_traffic_module_parses_and_validates_with_naga() {
 }
 
 #[test]
+fn traffic_shaders_carry_the_rust_function_names() {
+    // The CPU/GPU twin rule (docs/DESIGN.md): each step of src/traffic/<stem>.rs has a WGSL
+    // function of its name in shaders/traffic/<stem>.wgsl.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let steps: [(&str, &[&str]); 2] = [
+        ("network", &["n_users", "n_cells", "g", "uav_of"]),
+        (
+            "slots",
+            &[
+                "simulate",
+                "arrive",
+                "serve",
+                "count_active",
+                "slot_bits",
+                "dl_sinr",
+                "backhaul_share",
+                "deliver",
+                "dl1",
+                "dl2",
+                "ul1",
+                "ul2",
+                "close_finished",
+                "record_unfinished",
+            ],
+        ),
+    ];
+    for (stem, fns) in steps {
+        let rust = std::fs::read_to_string(root.join(format!("src/traffic/{stem}.rs")))
+            .expect("the Rust twin");
+        let (_, wgsl) = shaders::TRAFFIC_STAGES
+            .iter()
+            .find(|(s, _)| *s == stem)
+            .expect("the stage");
+        for f in fns {
+            assert!(
+                rust.contains(&format!("fn {f}(")),
+                "src/traffic/{stem}.rs lacks {f}"
+            );
+            assert!(
+                wgsl.contains(&format!("fn {f}(")),
+                "shaders/traffic/{stem}.wgsl lacks {f}"
+            );
+        }
+    }
+}
+
+#[test]
 fn gpu_sessions_and_kpis_match_the_cpu_on_paper_samples() {
     let Some(ev) = gpu() else { return };
     let (s, p, ph) = dynamic("", "");

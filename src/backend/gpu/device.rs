@@ -16,6 +16,9 @@ use super::shaders::{
 use crate::error::{Error, Result};
 use crate::layout::PAPER_UAVS;
 
+/// Polls, 100 ms apart, before a mapping that has not come back is an error.
+const MAP_TRIES: usize = 100;
+
 /// A kernel's bind-group layout, built from its ordered binding kinds; [`Bindings::bind`]
 /// binds an ordered list of buffers to it, binding i the i-th.
 pub(super) struct Bindings {
@@ -390,13 +393,27 @@ impl Context {
             let _ = tx.send(r);
         });
         let label = self.report.label();
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(format!("{label}: waiting for the dispatch: {e}")))?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Gpu(format!("{label}: mapping the results: {e}"))),
-            Err(_) => {
+        // Another thread polling the same device (tests, `auto` beside a shard) may have
+        // collected the callback during its own poll: it fires it moments later, so wait a
+        // little and poll again rather than fail.
+        let mut mapped = None;
+        for _ in 0..MAP_TRIES {
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::Gpu(format!("{label}: waiting for the dispatch: {e}")))?;
+            match rx.recv_timeout(std::time::Duration::from_millis(100)) {
+                Ok(r) => {
+                    mapped = Some(r);
+                    break;
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        match mapped {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("{label}: mapping the results: {e}"))),
+            None => {
                 return Err(Error::Gpu(format!(
                     "{label}: the results were never mapped"
                 )))
