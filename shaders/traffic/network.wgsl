@@ -3,14 +3,15 @@
 // association, UL powers and drops from `link::evaluate`, and its gains), cast to f32, into
 // one stretch of `net_f` and one of `net_u` (`pack` in src/backend/gpu/traffic.rs):
 //
-//   net_f: gain rows [u][padded cell] (n_users · CELL_ROW), p_ul_mw[u], p_tx_mw[cell],
-//          g_bh[m][c] (UAVS · n_macro), p_bh_ul_mw[m], zeros to a multiple of 4
+//   net_f: gains [r][u] vec4 r of user u's row (GAIN_ROWS · n_users vec4s), p_ul_mw[u],
+//          p_tx_mw[cell], g_bh[m][c] (UAVS · n_macro), p_bh_ul_mw[m], zeros to a multiple of 4
 //   net_u: cell[u] | DROP_DL_FLAG | DROP_UL_FLAG, donor[m]
 //
 // Cells 0..n_macro are the macro cells, then UAV m's sector s is cell n_macro + 3m + s. A
 // user's gain row holds macro cell c at c and UAV sector s at MAX_MACRO + s (`padded`),
 // zeros elsewhere, in vec4s: a software adapter loads a vec4 at about the cost of a scalar,
-// and the loops over a row have constant bounds, so they unroll.
+// and the loops over a row have constant bounds, so they unroll. Vec4 r of consecutive users
+// is contiguous, so that the invocations of a warp (consecutive users) load one stretch.
 
 @group(0) @binding(0) var<uniform> TP: TrafficParams;
 // Every arrival as (slot, user), ascending by slot, then by user (`PhaseTraffic::arrivals`).
@@ -40,12 +41,13 @@ fn f_at(i: u32) -> f32 {
 
 // Vec4 r of user u's gain row.
 fn gain_row(u: u32, r: u32) -> vec4<f32> {
-    return net_f[base_f / 4u + u * GAIN_ROWS + r];
+    return net_f[base_f / 4u + r * TP.n_users + u];
 }
 
 // Gain between `cell` and user `u`, both ways [linear].
 fn g(cell: u32, u: u32) -> f32 {
-    return f_at(u * CELL_ROW + padded(cell));
+    let q = padded(cell);
+    return gain_row(u, q / 4u)[q % 4u];
 }
 
 // Where the scalar rows start, after the gain rows.

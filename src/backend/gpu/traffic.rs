@@ -82,13 +82,16 @@ fn cell_row(uavs: usize) -> usize {
 fn pack(net: &Network, f: &mut Vec<f32>, u: &mut Vec<u32>) {
     let (n, nc, uavs) = (net.n_users(), net.n_macro, net.uavs.len());
     let start = f.len();
-    let mut row = vec![0.0f32; cell_row(uavs)];
-    for i in 0..n {
-        for c in 0..net.n_cells() {
-            let q = if c < nc { c } else { MAX_MACRO + c - nc };
-            row[q] = net.g(c, i) as f32;
+    // Vec4 r of every user's padded row, then vec4 r + 1 (`gain_row`).
+    let cell_at = |q: usize| match q {
+        q if q < nc => Some(q),
+        q if q >= MAX_MACRO && q - MAX_MACRO < SECTORS * uavs => Some(nc + q - MAX_MACRO),
+        _ => None,
+    };
+    for r in 0..cell_row(uavs) / 4 {
+        for i in 0..n {
+            f.extend((4 * r..4 * r + 4).map(|q| cell_at(q).map_or(0.0, |c| net.g(c, i) as f32)));
         }
-        f.extend_from_slice(&row);
     }
     f.extend(net.p_ul_mw.iter().map(|&x| x as f32));
     f.extend(net.p_tx_mw.iter().map(|&x| x as f32));
