@@ -9,8 +9,9 @@
 //   its transfers (`Flows` of the CPU) in private memory, USER_ROWS users each: a slot
 //   touches only a user's own state, so the users' work needs no communication but the
 //   counts.
-// - The per-cell counts are workgroup atomics; the on-air flags, the UL interference and the
-//   backhaul bits per user are workgroup arrays one invocation per cell (or UAV) fills.
+// - The per-cell counts are workgroup atomics; the cells' on-air powers, the UL interference
+//   and the backhaul bits per user are workgroup arrays one invocation per cell (or UAV)
+//   fills.
 //   `workgroupBarrier` separates the count, interference and serve steps.
 // - UL interference: WGSL has no float atomics, so each invocation sums its own active
 //   users' power at every cell into its row of `partial`, and one invocation per cell sums
@@ -19,15 +20,15 @@
 // - Slots in dispatches: software adapters (llvmpipe/lavapipe) share one budget of 65 535
 //   loop iterations between all loops of an invocation; the host runs slots k0..k1 per
 //   dispatch (`slot_batches` in src/backend/gpu/traffic.rs) and the users' transfers and the
-//   backhaul bits wait in storage between dispatches (`flows`, `backhaul`). The canary at
+//   backhaul bits wait in storage between dispatches (`flows`, `backhaul_bits`). The canary at
 //   the end proves that no loop was cut short.
 // - The full-load association and drops come from the host (traffic/network.wgsl).
 // - Same numbers, less work: a user's DL SINR of a case changes only when a cell goes on or
 //   off air in that case (`on_version`), and everything of a UL case (interference, shares,
 //   bits) only when a UL session opens or closes (`ul_changed`); the kernel keeps them and
-//   recomputes them only then, where the CPU recomputes them in every slot. Reloading each
-//   active user's gains in every slot is what bounds the kernel (software adapters and,
-//   by the op count, an H100: docs/PERFORMANCE.md).
+//   recomputes them only then, where the CPU recomputes them in every slot. Reloading the
+//   active users' gains for the UL interference is what bounds the kernel by its op count
+//   (docs/PERFORMANCE.md).
 //
 // Deviations from the CPU: the UL interference at a cell is summed invocation by
 // invocation, not in user order; the backhaul bits likewise.
