@@ -58,6 +58,7 @@ fn table(s: &Scenario, p: &Placements, phase: usize) -> PhaseTable {
         eval_seconds: 0.0,
         fallback: None,
         degenerate: Vec::new(),
+        traffic_spread: None,
     };
     PhaseTable { meta, rows }
 }

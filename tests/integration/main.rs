@@ -15,5 +15,6 @@ mod readme;
 mod reproduce;
 mod tables;
 mod traffic;
+mod traffic_gpu;
 mod traffic_seeds;
 mod uavs;

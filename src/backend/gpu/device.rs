@@ -10,9 +10,14 @@ use std::sync::{mpsc, Arc, Mutex, OnceLock};
 use wgpu::util::DeviceExt;
 
 use super::adapter::{no_adapter, probe, AdapterReport};
-use super::shaders::{self, Binding, EVALUATE_BINDINGS, LINKS_BINDINGS, WORKGROUP_SIZE};
+use super::shaders::{
+    self, Binding, EVALUATE_BINDINGS, LINKS_BINDINGS, TRAFFIC_BINDINGS, WORKGROUP_SIZE,
+};
 use crate::error::{Error, Result};
 use crate::layout::PAPER_UAVS;
+
+/// Polls, 100 ms apart, before a mapping that has not come back is an error.
+const MAP_TRIES: usize = 100;
 
 /// A kernel's bind-group layout, built from its ordered binding kinds; [`Bindings::bind`]
 /// binds an ordered list of buffers to it, binding i the i-th.
@@ -85,6 +90,10 @@ pub(super) struct Context {
     eval_pipelines: Mutex<HashMap<usize, [wgpu::ComputePipeline; 2]>>,
     pub(super) links_bindings: Bindings,
     pub(super) links_pipeline: wgpu::ComputePipeline,
+    pub(super) traffic_bindings: Bindings,
+    /// The `simulate` kernel per (UAV count, users per invocation), built when a phase first
+    /// needs it (`traffic_pipeline`).
+    traffic_pipelines: Mutex<HashMap<(usize, usize), wgpu::ComputePipeline>>,
     /// Errors outside any error scope; wgpu's default handler would panic.
     uncaptured: Arc<Mutex<Vec<String>>>,
     /// Why the device was lost, once it is.
@@ -195,6 +204,7 @@ impl Context {
         let scopes = push_scopes(&device);
         let eval_bindings = Bindings::new(&device, "evaluate", &EVALUATE_BINDINGS);
         let links_bindings = Bindings::new(&device, "links", &LINKS_BINDINGS);
+        let traffic_bindings = Bindings::new(&device, "simulate", &TRAFFIC_BINDINGS);
         let paper = eval_pipelines_for(&device, &eval_bindings, PAPER_UAVS);
         let eval_pipelines = Mutex::new(HashMap::from([(PAPER_UAVS, paper)]));
         let links_pipeline = pipeline(&device, &links_bindings, shaders::links_module(), "links");
@@ -210,6 +220,8 @@ impl Context {
             eval_pipelines,
             links_bindings,
             links_pipeline,
+            traffic_bindings,
+            traffic_pipelines: Mutex::new(HashMap::new()),
             uncaptured,
             lost,
         })
@@ -232,6 +244,32 @@ impl Context {
             )));
         }
         map.insert(uavs, p.clone());
+        Ok(p)
+    }
+
+    /// The `simulate` pipeline for `uavs` UAVs and `user_rows` users per invocation, built on
+    /// first use.
+    pub(super) fn traffic_pipeline(
+        &self,
+        uavs: usize,
+        user_rows: usize,
+    ) -> Result<wgpu::ComputePipeline> {
+        let mut map = self
+            .traffic_pipelines
+            .lock()
+            .map_err(|_| Error::Gpu("the pipeline cache is poisoned".into()))?;
+        if let Some(p) = map.get(&(uavs, user_rows)) {
+            return Ok(p.clone());
+        }
+        let scopes = push_scopes(&self.device);
+        let source = shaders::traffic_module(uavs, user_rows);
+        let p = pipeline(&self.device, &self.traffic_bindings, source, "simulate");
+        if let Some(e) = pop_scopes(scopes) {
+            return Err(Error::Gpu(format!(
+                "building the traffic pipeline ({uavs} UAVs, {user_rows} users per invocation): {e}"
+            )));
+        }
+        map.insert((uavs, user_rows), p.clone());
         Ok(p)
     }
 
@@ -355,13 +393,27 @@ impl Context {
             let _ = tx.send(r);
         });
         let label = self.report.label();
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Gpu(format!("{label}: waiting for the dispatch: {e}")))?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(Error::Gpu(format!("{label}: mapping the results: {e}"))),
-            Err(_) => {
+        // Another thread polling the same device (tests, `auto` beside a shard) may have
+        // collected the callback during its own poll: it fires it moments later, so wait a
+        // little and poll again rather than fail.
+        let mut mapped = None;
+        for _ in 0..MAP_TRIES {
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::Gpu(format!("{label}: waiting for the dispatch: {e}")))?;
+            match rx.recv_timeout(std::time::Duration::from_millis(100)) {
+                Ok(r) => {
+                    mapped = Some(r);
+                    break;
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        match mapped {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("{label}: mapping the results: {e}"))),
+            None => {
                 return Err(Error::Gpu(format!(
                     "{label}: the results were never mapped"
                 )))

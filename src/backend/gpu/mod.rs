@@ -1,5 +1,7 @@
 //! The GPU backend: the `evaluate` kernel (`shaders/link/`, `shaders/kpi.wgsl`) through
-//! wgpu, one invocation per placement, in f32.
+//! wgpu, one invocation per placement, in f32; for a phase with dynamic traffic
+//! (docs/TRAFFIC.md) the `simulate` kernel (`shaders/traffic/`, `traffic`), one workgroup per
+//! placement, over the placements' full-load networks built on the host.
 //!
 //! One device context per process, built on first use (`device`). `prepare` uploads a
 //! phase's inputs once (`inputs`: f32 casts of `PhaseGains` and the candidates' sums); each
@@ -26,6 +28,7 @@ mod device;
 mod inputs;
 mod links;
 pub mod shaders;
+mod traffic;
 pub mod types;
 
 pub use adapter::{
@@ -252,6 +255,110 @@ fn to_kpis(k: &GpuKpis, uavs: usize) -> PlacementKpis {
     }
 }
 
+/// A phase with dynamic traffic on the GPU (docs/TRAFFIC.md §T8): the `simulate` kernel made
+/// ready for the phase's networks (`traffic::Simulator`), one per arrival sequence (§T9),
+/// chunk by chunk.
+struct TrafficPhase<'a> {
+    ctx: &'static Context,
+    ph: &'a Phase,
+    p: &'a Placements,
+    sims: Vec<traffic::Simulator<'a>>,
+    /// Placements per chunk: the smallest of the simulators' chunks.
+    chunk: usize,
+}
+
+impl<'a> TrafficPhase<'a> {
+    /// The simulator for the networks of phase `ph`, sized from its first placement's.
+    fn new(
+        ev: &GpuEvaluator,
+        ctx: &'static Context,
+        ph: &'a Phase,
+        p: &'a Placements,
+    ) -> Result<Self> {
+        if ph.traffic.is_none() {
+            return Err(Error::Invalid("a full-buffer phase has no traffic".into()));
+        }
+        let first = traffic::networks(ph, p, 0..p.len().min(1));
+        let Some((net, _)) = first.first() else {
+            return Err(Error::Invalid("a phase without placements".into()));
+        };
+        // N sequences share the device memory of one: chunks N times smaller.
+        let n = ph.traffic_sequences().count();
+        let cap = (traffic::MAX_CHUNK / n).max(1);
+        let cap = Some(ev.max_per_dispatch.map_or(cap, |c| c.min(cap)));
+        let sims = ph
+            .traffic_sequences()
+            .map(|t| traffic::Simulator::new(ctx, net, t, cap))
+            .collect::<Result<Vec<_>>>()?;
+        let chunk = sims.iter().map(|s| s.chunk).min().unwrap_or(1);
+        Ok(TrafficPhase {
+            ctx,
+            ph,
+            p,
+            sims,
+            chunk,
+        })
+    }
+
+    fn dispatch_range(
+        &self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        let mut rows = Vec::with_capacity(range.len());
+        let mut first = range.start;
+        while first < range.end {
+            crate::interrupt::check()?;
+            let n = self.chunk.min(range.end - first);
+            let (nets, donors): (Vec<_>, Vec<_>) =
+                traffic::networks(self.ph, self.p, first..first + n)
+                    .into_iter()
+                    .unzip();
+            rows.extend(traffic::kpis(self.ph, &self.sims, &nets, &donors)?);
+            first += n;
+            progress(first - range.start);
+        }
+        Ok(rows)
+    }
+}
+
+impl PhaseEvaluator for TrafficPhase<'_> {
+    fn evaluate_range(
+        &mut self,
+        range: Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<PlacementKpis>> {
+        super::check_range(&range, self.p)?;
+        self.ctx.health()?;
+        guarded(self.ctx, || self.dispatch_range(range, progress))
+    }
+}
+
+impl GpuEvaluator {
+    /// The slot simulation of each network of `nets` under `t` on the GPU, in order: the
+    /// shader twin of `traffic::simulate` (all networks of one size: users, macro cells,
+    /// UAVs).
+    pub fn simulate_networks(
+        &self,
+        nets: &[crate::traffic::Network],
+        t: &crate::phase::PhaseTraffic,
+    ) -> Result<Vec<crate::traffic::Outcome>> {
+        let ctx = context().map_err(Error::Gpu)?;
+        ctx.health()?;
+        let Some(net) = nets.first() else {
+            return Ok(Vec::new());
+        };
+        guarded(ctx, || {
+            let sim = traffic::Simulator::new(ctx, net, t, self.max_per_dispatch)?;
+            let mut out = Vec::with_capacity(nets.len());
+            for c in nets.chunks(sim.chunk) {
+                out.extend(sim.run(c)?);
+            }
+            Ok(out)
+        })
+    }
+}
+
 impl Evaluator for GpuEvaluator {
     fn name(&self) -> &'static str {
         "gpu"
@@ -268,12 +375,12 @@ impl Evaluator for GpuEvaluator {
         ph: &'a Phase,
         p: &'a Placements,
     ) -> Result<Box<dyn PhaseEvaluator + 'a>> {
-        // The kernel is the full-buffer model's; it must not stand in for dynamic traffic.
-        if ph.traffic.is_some() {
-            return Err(Error::Invalid(super::NO_GPU_TRAFFIC.into()));
-        }
         let ctx = context().map_err(Error::Gpu)?;
         ctx.health()?;
+        if ph.traffic.is_some() {
+            let phase = guarded(ctx, || TrafficPhase::new(self, ctx, ph, p))?;
+            return Ok(Box::new(phase));
+        }
         let phase = guarded(ctx, || GpuPhase::new(self, ctx, ph, p))?;
         Ok(Box::new(phase))
     }
