@@ -823,7 +823,7 @@ pub const MODEL_KEYS: &[Key] = &[
         unit: "",
         kind: Kind::Choice(&["full_buffer", "dynamic"]),
         why: "",
-        meaning: "Traffic of the tables: every user transmitting all the time (SPEC.md 6-8), or the paper's arrivals of finite files simulated slot by slot (docs/TRAFFIC.md; CPU backend only). The other `traffic` keys are read only with `dynamic`.",
+        meaning: "Traffic of the tables: every user transmitting all the time (SPEC.md 6-8), or the paper's arrivals of finite files simulated slot by slot on either backend (docs/TRAFFIC.md). The other `traffic` keys are read only with `dynamic`.",
     },
     Key {
         path: "traffic.arrival_rate_per_s",
