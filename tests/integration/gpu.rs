@@ -41,12 +41,12 @@ const LINK_DB_TOL: f64 = 2e-3;
 const LINK_REL_TOL: f64 = 1e-5;
 const LINK_PROB_TOL: f64 = 1e-5;
 
-fn skip(why: &str) {
+pub(crate) fn skip(why: &str) {
     let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
 }
 
 /// The GPU evaluator on any adapter (`--backend gpu`), or None after a visible skip.
-fn gpu() -> Option<GpuEvaluator> {
+pub(crate) fn gpu() -> Option<GpuEvaluator> {
     match GpuEvaluator::new(false) {
         Ok(g) => Some(g),
         Err(e) => {
@@ -56,7 +56,7 @@ fn gpu() -> Option<GpuEvaluator> {
     }
 }
 
-fn note(msg: &str) {
+pub(crate) fn note(msg: &str) {
     let _ = writeln!(std::io::stderr(), "{msg}");
 }
 

@@ -6,11 +6,10 @@
 //! Every GPU test needs an adapter; where wgpu finds none it prints "SKIPPED: no GPU
 //! adapter: ..." straight to stderr (past the test harness's capture) and returns.
 
-use std::io::Write;
 use std::ops::Range;
 
 use skyhaul::backend::cpu::{global_candidates, CpuEvaluator};
-use skyhaul::backend::gpu::{shaders, GpuEvaluator};
+use skyhaul::backend::gpu::shaders;
 use skyhaul::backend::Evaluator;
 use skyhaul::kpi::{Kpis, PlacementKpis};
 use skyhaul::link::{evaluate, Scratch};
@@ -26,30 +25,14 @@ const KPI_REL: f64 = 1e-3;
 const KPI_ABS_MBPS: f64 = 1e-3;
 /// ... and the GPU's Opt, scored on the CPU, within this of the CPU's Opt.
 const OPT_REWARD_TOL: f64 = 1e-4;
-/// docs/TRAFFIC.md §T8 [choice]: a session's end may move by one slot of its direction
+/// docs/TRAFFIC.md §T8 [choice]: the end of a session may move by one slot of its direction
 /// between f32 and f64 (its last bits arrive one slot of the direction later or earlier):
 /// the next slot of a direction is at most 4 slots away (DL: 3, UL: 4; `FRAME`).
 const MAX_END_SHIFT_SLOTS: u32 = 4;
 /// ... at most this fraction of the finished sessions shift so.
 const MAX_SHIFTED_FRACTION: f64 = 0.01;
 
-fn skip(why: &str) {
-    let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
-}
-
-fn gpu() -> Option<GpuEvaluator> {
-    match GpuEvaluator::new(false) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            skip(&e.to_string());
-            None
-        }
-    }
-}
-
-fn note(msg: &str) {
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
+use crate::gpu::{gpu, note};
 
 /// `paper` with dynamic traffic and `extra` TOML, its placements and phase 0.
 fn dynamic(traffic: &str, extra: &str) -> (Scenario, Placements, Phase) {
@@ -237,7 +220,7 @@ fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, us
     );
     note(&format!(
         "{label}: {total} sessions, {shifted} end in another slot (at most {largest} slots); \
-         worst relative error of an open session's bits {worst_bits:.1e}, of a backhaul's {worst_bh:.1e}; \
+         worst relative error of the bits of an open session {worst_bits:.1e}, of a backhaul's {worst_bh:.1e}; \
          users active per slot DL {:.1}, UL {:.1}",
         active[0] / cpu.len() as f64,
         active[1] / cpu.len() as f64
