@@ -20,12 +20,6 @@ pub struct PhaseTraffic {
 }
 
 impl PhaseTraffic {
-    /// The phase's traffic under `s` with `n_users` users (its first arrival sequence), or
-    /// None for full buffer.
-    pub fn of(s: &Scenario, phase: usize, n_users: usize) -> Option<Self> {
-        Self::sequences(s, phase, n_users).into_iter().next()
-    }
-
     /// The phase's `traffic.seeds` arrival sequences (docs/TRAFFIC.md §T9): sequence i from
     /// stream `arrival_stream` + i, so the first is the one-sequence table's; empty for full
     /// buffer.
