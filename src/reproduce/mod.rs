@@ -166,7 +166,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReproduceSummary> {
     let full_buffer = if scenario.traffic.is_dynamic() {
         let t = Instant::now();
         let claims = full_buffer_claims(&scenario, opts)?;
-        stages.push(stage_time("full-buffer claims", t));
+        stages.push(stage_time("full buffer", t));
         Some(claims)
     } else {
         None

@@ -82,6 +82,12 @@ impl fmt::Display for ReproduceSummary {
                 writeln!(f, "  {:<16} {}", c.id, c.verdict)?;
             }
         }
+        if let Some(fb) = &self.full_buffer_claims {
+            writeln!(f, "claims, {} preset, full buffer:", self.agents_preset)?;
+            for c in fb {
+                writeln!(f, "  {:<16} {}", c.id, c.verdict)?;
+            }
+        }
         writeln!(f, "wrote {} files:", self.files.len())?;
         for p in &self.files {
             writeln!(f, "  {}", p.display())?;
