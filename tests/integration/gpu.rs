@@ -182,16 +182,7 @@ fn assert_parity(label: &str, r: &Run) -> usize {
         r.cpu.len()
     );
 
-    let (cpu_rows, _) = rows_from_kpis(&r.s, &r.p, &r.cpu);
-    let (gpu_rows, _) = rows_from_kpis(&r.s, &r.p, &r.gpu);
-    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
-    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
-    assert!(
-        gap <= OPT_REWARD_TOL,
-        "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
-        cpu_rows[gi].reward,
-        cpu_rows[ci].reward
-    );
+    let (ci, gi, gap) = assert_opt_rule(label, &r.s, &r.p, &r.cpu, &r.gpu);
     note(&format!(
         "{label}: {} placements, {} users ({n_mc} MC, rates in {}), parity ok; worst relative error of bh/mean columns \
          {worst_rel:.2e}; {flipped_rows} placements with a drop flip; Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})",
@@ -200,6 +191,28 @@ fn assert_parity(label: &str, r: &Run) -> usize {
         if shaders::private_rates(n_mc) { "private memory" } else { "the scratch buffer" }
     ));
     flipped_rows
+}
+
+/// SPEC.md 11's Opt rule: the GPU's Opt placement, scored on the CPU, within
+/// `OPT_REWARD_TOL` of the CPU's Opt reward. Returns (CPU Opt, GPU Opt, reward gap).
+pub(crate) fn assert_opt_rule(
+    label: &str,
+    s: &Scenario,
+    p: &Placements,
+    cpu: &[PlacementKpis],
+    gpu: &[PlacementKpis],
+) -> (usize, usize, f64) {
+    let (cpu_rows, _) = rows_from_kpis(s, p, cpu);
+    let (gpu_rows, _) = rows_from_kpis(s, p, gpu);
+    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
+    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
+    assert!(
+        gap <= OPT_REWARD_TOL,
+        "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
+        cpu_rows[gi].reward,
+        cpu_rows[ci].reward
+    );
+    (ci, gi, gap)
 }
 
 /// `src` (a module: generated constants and files) parsed and validated by naga.

@@ -14,7 +14,6 @@ use skyhaul::backend::Evaluator;
 use skyhaul::kpi::{Kpis, PlacementKpis};
 use skyhaul::link::{evaluate, Scratch};
 use skyhaul::mobility::phase_users;
-use skyhaul::oracle::{argmax_reward, rows_from_kpis};
 use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::traffic::{simulate, Network, Outcome};
@@ -23,8 +22,8 @@ use skyhaul::Scenario;
 /// SPEC.md 11: every KPI within 1e-3 relative or 1e-3 Mbps absolute ...
 const KPI_REL: f64 = 1e-3;
 const KPI_ABS_MBPS: f64 = 1e-3;
-/// ... and the GPU's Opt, scored on the CPU, within this of the CPU's Opt.
-const OPT_REWARD_TOL: f64 = 1e-4;
+/// ... and the GPU's Opt, scored on the CPU, within 1e-4 of the CPU's Opt
+/// (`gpu::assert_opt_rule`).
 /// docs/TRAFFIC.md §T8 [choice]: the end of a session may move by one slot of its direction
 /// between f32 and f64 (its last bits arrive one slot of the direction later or earlier):
 /// the next slot of a direction is at most 4 slots away (DL: 3, UL: 4; `FRAME`).
@@ -32,7 +31,7 @@ const MAX_END_SHIFT_SLOTS: u32 = 4;
 /// ... at most this fraction of the finished sessions shift so.
 const MAX_SHIFTED_FRACTION: f64 = 0.01;
 
-use crate::gpu::{gpu, note};
+use crate::gpu::{assert_opt_rule, gpu, note};
 
 /// `paper` with dynamic traffic and `extra` TOML, its placements and phase 0.
 fn dynamic(traffic: &str, extra: &str) -> (Scenario, Placements, Phase) {
@@ -349,16 +348,7 @@ fn gpu_opt_of_a_small_dynamic_table_is_the_cpus() {
     let cpu = CpuEvaluator.evaluate_all(&ph, &p, &|_| {}).expect("cpu");
     let gpu = ev.evaluate_all(&ph, &p, &|_| {}).expect("gpu");
     assert_kpis("small table, 1 s", &cpu, &gpu);
-    let (cpu_rows, _) = rows_from_kpis(&s, &p, &cpu);
-    let (gpu_rows, _) = rows_from_kpis(&s, &p, &gpu);
-    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
-    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
-    assert!(
-        gap <= OPT_REWARD_TOL,
-        "GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
-        cpu_rows[gi].reward,
-        cpu_rows[ci].reward
-    );
+    let (ci, gi, gap) = assert_opt_rule("small table, 1 s", &s, &p, &cpu, &gpu);
     note(&format!(
         "small table, 1 s: Opt cpu {ci} gpu {gi} (reward gap {gap:.2e})"
     ));

@@ -125,14 +125,8 @@ fn params(g: &PhaseGains, p: &Placements, pairs: &PairIndex, n_takeable: usize) 
         power: [kc.p_macro_mw, kc.p_uav_mw, kc.noise_mw, kc.drop_sinr].map(|x| x as f32),
         tdd: kc.tdd.map(|x| x as f32),
         band: [kc.bandwidth_hz as f32, 0.0, 0.0, 0.0],
-        trunc_att_min: [
-            kc.trunc_att[0],
-            kc.trunc_att[1],
-            kc.trunc_min_sinr[0],
-            kc.trunc_min_sinr[1],
-        ]
-        .map(|x| x as f32),
-        trunc_max: [kc.trunc_max[0] as f32, kc.trunc_max[1] as f32, 0.0, 0.0],
+        trunc_att_min: truncation_rows(kc).0,
+        trunc_max: truncation_rows(kc).1,
         ul_macro_users: rows(&g.ul_macro_users_mw),
         macro_ids: std::array::from_fn(|r| {
             std::array::from_fn(|l| g.macro_ids.get(4 * r + l).copied().unwrap_or(0))
@@ -276,4 +270,17 @@ fn visit_order(g: &PhaseGains, takes: &[Vec<u32>]) -> VisitOrder {
     let n_takeable = users.len();
     users.append(&mut never);
     VisitOrder { users, n_takeable }
+}
+
+/// The truncated-Shannon parameters of both directions as the kernels' uniforms hold them:
+/// (attenuation DL, UL, minimum SINR DL, UL) and (maximum efficiency DL, UL, 0, 0), in f32.
+pub(super) fn truncation_rows(kc: &crate::phase::gains::LinkConsts) -> ([f32; 4], [f32; 4]) {
+    let att_min = [
+        kc.trunc_att[0],
+        kc.trunc_att[1],
+        kc.trunc_min_sinr[0],
+        kc.trunc_min_sinr[1],
+    ];
+    let max = [kc.trunc_max[0], kc.trunc_max[1], 0.0, 0.0];
+    (att_min.map(|x| x as f32), max.map(|x| x as f32))
 }

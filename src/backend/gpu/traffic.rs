@@ -276,14 +276,8 @@ impl<'t> Simulator<'t> {
             _pad3: 0,
             link: [kc.noise_mw, kc.bandwidth_hz, TDD_SLOT_S, 0.0].map(|x| x as f32),
             file_bits: [t.file_bits[0], t.file_bits[1], 0.0, 0.0].map(|x| x as f32),
-            trunc_att_min: [
-                kc.trunc_att[0],
-                kc.trunc_att[1],
-                kc.trunc_min_sinr[0],
-                kc.trunc_min_sinr[1],
-            ]
-            .map(|x| x as f32),
-            trunc_max: [kc.trunc_max[0], kc.trunc_max[1], 0.0, 0.0].map(|x| x as f32),
+            trunc_att_min: super::inputs::truncation_rows(kc).0,
+            trunc_max: super::inputs::truncation_rows(kc).1,
         };
         Ok(Simulator {
             ctx,
