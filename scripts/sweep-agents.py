@@ -14,11 +14,11 @@ revisits every knob, since an early choice (γ with eq. 10) may stop being best 
 knobs change. The score of a
 setting is the mean over the chain's phases of final R / Opt (mean over the runs); a setting
 is eligible only if its gradient work per agent and iteration (steps_per_iteration x
-gradient_steps x hidden width, relative to `paper`) is at most `--max-cost`, so that
-`skyhaul reproduce` keeps its time budget. Every tried setting and its outcome is written as a Markdown table (OUT/sweep.md)
-and as JSON (OUT/sweep.json).
+gradient_steps x batch size x the hidden layers' multiply-adds, relative to `paper`) is at
+most `--max-cost`, so that `skyhaul reproduce` keeps its time budget. Every tried setting and
+its outcome is written as a Markdown table (OUT/sweep.md) and as JSON (OUT/sweep.json).
 
-Usage: scripts/sweep-agents.py --drops 11,12,13,14,15,16 --out sweep [--runs 5]
+Usage: scripts/sweep-agents.py --drops 11,12,13,14,15,16 --out sweep [--runs 10]
 """
 
 import argparse
@@ -41,11 +41,25 @@ AXES = [
     ("stay_shaping", [True, False]),
     ("ae_upper_reference", ["best_ever", "since_restart"]),
     ("epsilon_end", [1e-4, 0.01, 0.03]),
+    ("epsilon_decay", [0.995, 0.99]),
+    ("epsilon_restart", [0.1, 0.3]),
+    ("ae_drop_threshold", [0.1, 0.05]),
     ("replay_capacity", [1000, 300]),
     ("double_dqn", [False, True]),
     ("target_sync", [100, 10]),
     ("averaging", [True, False]),
     ("hidden", [[16, 16], [32, 32]]),
+    ("batch_size", [32, 64]),
+]
+
+
+# The descents' starting points: the `paper` preset, and the setting an earlier sweep of
+# these drops chose with 5 runs per setting (a coordinate descent ends where its path leads,
+# so a second start guards against an early greedy choice).
+STARTS = [
+    {},
+    {"gamma": 0.0, "reward": "difference", "learning_rate": 3e-3, "steps_per_iteration": 3,
+     "stay_shaping": False, "epsilon_end": 0.01},
 ]
 
 
@@ -126,16 +140,26 @@ def train(skyhaul, scenario, chain, settings, runs, work, n):
 
 
 def cost(settings):
-    """Gradient work per agent and iteration relative to `paper` (1 step of a 16-16 net)."""
-    s = {"steps_per_iteration": 1, "gradient_steps": 1, "hidden": [16, 16], **settings}
-    return s["steps_per_iteration"] * s["gradient_steps"] * sum(s["hidden"]) / 32
+    """Gradient work per agent and iteration relative to `paper`: lookups x gradient steps x
+    batch size x the multiply-adds of one sample through the hidden layers (DecRL-AE&VAS's 7
+    inputs, one taken output), which is what a step's forward and backward passes scale with."""
+    s = {"steps_per_iteration": 1, "gradient_steps": 1, "hidden": [16, 16], "batch_size": 32,
+         **settings}
+
+    def madds(hidden):
+        widths = [7, *hidden, 1]
+        return sum(a * b for a, b in zip(widths, widths[1:]))
+
+    work = s["steps_per_iteration"] * s["gradient_steps"] * s["batch_size"] / 32
+    return work * madds(s["hidden"]) / madds([16, 16])
 
 
 def markdown(tried, chosen, runs, drops):
     lines = [
-        f"Chain of the phase-0 tables of user drops {', '.join(map(str, drops))}; "
+        f"Chain of the phase-0 tables of user drops {', '.join(drops.split(','))}; "
         f"DecRL-AE&VAS, {runs} runs per setting; score = mean over the phases of final "
-        "R / Opt. Each row changes one key from the best setting so far.",
+        "R / Opt. Each row changes one key from the best setting so far of its descent; "
+        "a descent's first row is its start.",
         "",
         "| # | setting (changes from `paper`) | score | final R / Opt per phase | "
         "95 % in phase 0 at (never) | cost | CPU s |",
@@ -154,17 +178,71 @@ def markdown(tried, chosen, runs, drops):
     return "\n".join(lines) + "\n"
 
 
+def descend(a, scenario, chain, work, start, tried):
+    """One coordinate descent from the settings `start`, adding every newly tried setting to
+    `tried` (a setting some earlier descent tried keeps its score and is not rerun)."""
+
+    def score(settings):
+        for t in tried:
+            if t["settings"] == settings:
+                return t
+        t = train(a.skyhaul, scenario, chain, settings, a.runs, work, len(tried))
+        t["eligible"] = cost(settings) <= a.max_cost
+        tried.append(t)
+        print(f"{t['score']:.4f} {'' if t['eligible'] else '(too costly) '}{settings}",
+              flush=True)
+        # Written after every setting, so that an interrupted sweep keeps its rows.
+        write(a, tried, None)
+        return t
+
+    best = dict(start)
+    best_score = score(best)["score"]
+    for key, values in AXES * a.passes:
+        for v in values:
+            candidate = {**best, key: v}
+            default = next(vals[0] for k, vals in AXES if k == key)
+            if v == default:
+                candidate.pop(key)
+            t = score(candidate)
+            if t["eligible"] and t["score"] > best_score:
+                best_score, best = t["score"], candidate
+
+
+def write(a, tried, chosen):
+    (a.out / "sweep.json").write_text(json.dumps(
+        {"drops": a.drops, "runs": a.runs, "max_cost": a.max_cost, "chosen": chosen,
+         "tried": tried}, indent=1))
+    (a.out / "sweep.md").write_text(markdown(tried, chosen, a.runs, a.drops))
+
+
+def reused(a):
+    """The rows of an earlier sweep.json (`--reuse`) made with the same drops, runs and cost
+    limit: the same settings would train to the same numbers (every draw is seeded)."""
+    if a.reuse is None:
+        return []
+    old = json.loads(Path(a.reuse).read_text())
+    same = (old.get("drops"), old.get("runs"), old.get("max_cost"))
+    if same != (a.drops, a.runs, a.max_cost):
+        sys.exit(f"sweep-agents: --reuse {a.reuse}: made with drops, runs, max cost {same}, "
+                 f"not {(a.drops, a.runs, a.max_cost)}")
+    return old["tried"]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drops", required=True,
                     help="comma-separated user-drop seeds, one per phase of the chain")
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--runs", type=int, default=5, help="training runs (seeds) per setting")
+    ap.add_argument("--runs", type=int, default=10, help="training runs (seeds) per setting")
     ap.add_argument("--passes", type=int, default=3,
                     help="passes over the knobs (a setting already tried is not rerun)")
-    ap.add_argument("--max-cost", type=float, default=3.0,
+    ap.add_argument("--max-cost", type=float, default=6.0,
                     help="most gradient work per agent and iteration of an eligible setting, "
-                         "in units of the paper preset's (steps x gradient steps x width)")
+                         "in units of the paper preset's (steps x gradient steps x hidden "
+                         "multiply-adds); 6 keeps `skyhaul reproduce` within its 30 s")
+    ap.add_argument("--reuse", type=Path,
+                    help="an earlier sweep.json of the same drops, runs and cost limit, whose "
+                         "rows are taken instead of retrained")
     ap.add_argument("--skyhaul", default=os.environ.get("SKYHAUL", "target/release/skyhaul"))
     a = ap.parse_args()
     try:
@@ -183,27 +261,13 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         scenario, chain = build_chain(a.skyhaul, drops, work)
-        best, tried = {}, []
-        best_score = None
-        for key, values in AXES * a.passes:
-            for v in values:
-                candidate = {**best, key: v}
-                default = next(vals[0] for k, vals in AXES if k == key)
-                if v == default:
-                    candidate.pop(key)
-                if any(t["settings"] == candidate for t in tried):
-                    continue
-                t = train(a.skyhaul, scenario, chain, candidate, a.runs, work, len(tried))
-                t["eligible"] = cost(candidate) <= a.max_cost
-                tried.append(t)
-                print(f"{t['score']:.4f} {'' if t['eligible'] else '(too costly) '}{candidate}",
-                      flush=True)
-                if t["eligible"] and (best_score is None or t["score"] > best_score):
-                    best_score, best = t["score"], candidate
-                # Written after every setting, so that an interrupted sweep keeps its rows.
-                (a.out / "sweep.json").write_text(json.dumps(
-                    {"drops": drops, "runs": a.runs, "chosen": best, "tried": tried}, indent=1))
-                (a.out / "sweep.md").write_text(markdown(tried, best, a.runs, drops))
+        tried = reused(a)
+        for start in STARTS:
+            descend(a, scenario, chain, work, start, tried)
+        eligible = [t for t in tried if t["eligible"]]
+        chosen = max(eligible, key=lambda t: t["score"])
+        best, best_score = chosen["settings"], chosen["score"]
+        write(a, tried, best)
         print(f"chosen: {best} (score {best_score:.4f}); table in {a.out / 'sweep.md'}")
 
 

@@ -9,6 +9,9 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::minibatch::Minibatch;
+use crate::simd::Simd;
+
 /// A fully connected network: ReLU on hidden layers, linear output. Parameters live in one
 /// flat vector (layer by layer: weights row-major `out × in`, then biases), which makes Adam
 /// and the weight averaging of Algorithm 3 plain element-wise loops.
@@ -64,6 +67,28 @@ impl Mlp {
     /// Output width.
     pub fn outputs(&self) -> usize {
         self.sizes[self.sizes.len() - 1]
+    }
+
+    /// Number of weight layers.
+    pub fn layers(&self) -> usize {
+        self.sizes.len() - 1
+    }
+
+    /// Width of layer boundary `l` (0: the input, `layers()`: the output).
+    pub fn width(&self, l: usize) -> usize {
+        self.sizes[l]
+    }
+
+    /// Start of layer `l`'s block in `params`.
+    pub fn offset(&self, l: usize) -> usize {
+        self.offsets[l]
+    }
+
+    /// Layer `l`: its weights (row-major `n_out × n_in`), biases, `n_in` and `n_out`.
+    pub fn layer(&self, l: usize) -> (&[f64], &[f64], usize, usize) {
+        let (off, n_in, n_out) = (self.offsets[l], self.sizes[l], self.sizes[l + 1]);
+        let (w, rest) = self.params[off..].split_at(n_in * n_out);
+        (w, &rest[..n_out], n_in, n_out)
     }
 
     /// All parameters, flat.
@@ -246,6 +271,7 @@ impl Adam {
     }
 
     /// One descent step of `params` along `grad`.
+    #[inline(always)]
     pub fn step(&mut self, params: &mut [f64], grad: &[f64]) {
         self.t += 1;
         let c1 = 1.0 - Self::B1.powi(self.t);
@@ -318,8 +344,9 @@ impl Replay {
         self.next = 0;
     }
 
-    fn sample<'a>(&'a self, rng: &mut ChaCha8Rng) -> &'a Transition {
-        &self.items[rng.random_range(0..self.items.len())]
+    /// The place of a uniformly drawn transition.
+    fn pick(&self, rng: &mut ChaCha8Rng) -> usize {
+        rng.random_range(0..self.items.len())
     }
 }
 
@@ -368,14 +395,18 @@ pub struct Dqn {
 #[derive(Debug, Clone, Default)]
 struct Scratch {
     grad: Vec<f64>,
-    acts: Vec<Vec<f64>>,
-    next_acts: Vec<Vec<f64>>,
-    dout: Vec<f64>,
-    back: (Vec<f64>, Vec<f64>),
+    /// The sampled transitions' places in the replay buffer.
+    picks: Vec<usize>,
+    /// The online network's pass over the states s (the taken moves' outputs only).
+    now: Minibatch,
+    /// The target network's pass over s' (bootstrap only).
+    next: Minibatch,
     /// The online network's pass over s' (double DQN only).
-    chooser: Vec<Vec<f64>>,
-    /// The outputs of the moves taken (one per branch).
+    chooser: Minibatch,
+    /// The outputs of the moves taken, one per branch, sample after sample.
     taken: Vec<usize>,
+    /// The loss's derivative at each taken output.
+    dout: Vec<f64>,
 }
 
 impl Dqn {
@@ -438,59 +469,80 @@ impl Dqn {
         if self.replay.len() < self.cfg.batch_size {
             return None;
         }
+        // The widest build this CPU runs (`Simd::detect`); no build fuses multiply-adds, so
+        // all give the same bits.
+        match Simd::detect() {
+            // SAFETY: `detect` has checked the CPU for the build's instruction set.
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => unsafe { self.learn_avx512(rng) },
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => unsafe { self.learn_avx2(rng) },
+            _ => self.learn_batch(rng),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn learn_avx512(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
+        self.learn_batch(rng)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn learn_avx2(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
+        self.learn_batch(rng)
+    }
+
+    /// The gradient step of `learn` on a full buffer.
+    #[inline(always)]
+    fn learn_batch(&mut self, rng: &mut ChaCha8Rng) -> Option<f64> {
         let (na, nb) = (self.cfg.actions, self.cfg.branches);
-        let n_params = self.online.params().len();
         let Scratch {
             grad,
-            acts,
-            next_acts,
-            dout,
-            back,
+            picks,
+            now,
+            next,
             chooser,
             taken,
+            dout,
         } = &mut self.scratch;
-        grad.clear();
-        grad.resize(n_params, 0.0);
-        dout.clear();
-        dout.resize(na * nb, 0.0);
-        let mut loss = 0.0;
-        let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
+        picks.clear();
+        picks.extend((0..self.cfg.batch_size).map(|_| self.replay.pick(rng)));
+        let batch = || picks.iter().map(|&i| &self.replay.items[i]);
         // With γ = 0 the target is the reward alone: the pass over s' would be multiplied by 0.
         let bootstrap = self.cfg.gamma != 0.0;
-        for _ in 0..self.cfg.batch_size {
-            let t = self.replay.sample(rng);
-            if bootstrap {
-                self.target.forward_cached(&t.s2, next_acts);
-                if self.cfg.double_dqn {
-                    self.online.forward_cached(&t.s2, chooser);
-                }
+        if bootstrap {
+            next.forward(&self.target, batch().map(|t| &t.s2[..]), None);
+            if self.cfg.double_dqn {
+                chooser.forward(&self.online, batch().map(|t| &t.s2[..]), None);
             }
-            // The loss reads only the taken moves' values at s.
-            taken.clear();
-            taken.extend((0..nb).map(|b| b * na + t.a[b]));
-            self.online.forward_outputs(&t.s, acts, Some(taken));
-            let q = &acts[acts.len() - 1];
-            dout.iter_mut().for_each(|d| *d = 0.0);
+        }
+        // The loss reads only the taken moves' values at s.
+        taken.clear();
+        taken.extend(batch().flat_map(|t| (0..nb).map(move |b| b * na + t.a[b])));
+        now.forward(&self.online, batch().map(|t| &t.s[..]), Some(taken));
+        let mut loss = 0.0;
+        let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
+        dout.clear();
+        for (j, t) in batch().enumerate() {
             for b in 0..nb {
                 let q_next = if bootstrap {
                     let branch = b * na..(b + 1) * na;
-                    let target = &next_acts[next_acts.len() - 1][branch.clone()];
-                    let online = self
-                        .cfg
-                        .double_dqn
-                        .then(|| &chooser[chooser.len() - 1][branch]);
+                    let target = &next.outputs(j)[branch.clone()];
+                    let online = self.cfg.double_dqn.then(|| &chooser.outputs(j)[branch]);
                     next_value(target, online)
                 } else {
                     0.0
                 };
                 let y = td_target(t, q_next, &self.cfg);
-                let k = b * na + t.a[b];
-                let (l, g) = huber(q[k] - y, self.cfg.huber_delta);
+                let (l, g) = huber(now.outputs(j)[b] - y, self.cfg.huber_delta);
                 loss += l * scale;
-                dout[k] = g * scale;
+                dout.push(g * scale);
             }
-            self.online.backward_with(acts, dout, grad, back);
         }
+        grad.clear();
+        grad.resize(self.online.params().len(), 0.0);
+        now.backward(&self.online, taken, dout, grad);
         self.adam.step(self.online.params_mut(), grad);
         self.updates += 1;
         if self.updates.is_multiple_of(self.cfg.target_sync.max(1)) {

@@ -2,6 +2,8 @@
 //! `[agents]` section (`crate::scenario::agents`); docs/AGENTS.md says why each default.
 //!
 //! - `dqn`: MLP, Adam, replay buffer, target network, ε-greedy.
+//! - `minibatch`: `dqn`'s mini-batch passes, the batch as vector lanes (bit for bit the
+//!   one-sample passes).
 //! - `env`: the environment over a scenario's phase tables (one step = one table lookup).
 //! - `episodes`: a batch of episodes over one `env` through a phase schedule (what the Python
 //!   environments step).
@@ -18,6 +20,7 @@ pub mod decrl;
 pub mod dqn;
 pub mod env;
 pub mod episodes;
+pub mod minibatch;
 pub mod rewards;
 pub mod runner;
 pub mod train;

@@ -146,10 +146,12 @@ impl AgentSettings {
             preset: Preset::Tuned,
             gamma: 0.0,
             reward: RewardSource::Difference,
-            learning_rate: 3e-3,
+            learning_rate: 1e-3,
             steps_per_iteration: 3,
+            gradient_steps: 2,
             stay_shaping: false,
             epsilon_end: 0.01,
+            ae_upper_reference: AeReference::SinceRestart,
             ..AgentSettings::default()
         }
     }
