@@ -121,7 +121,7 @@ impl Mlp {
     pub fn forward_outputs(&self, x: &[f64], acts: &mut Vec<Vec<f64>>, outputs: Option<&[usize]>) {
         debug_assert_eq!(x.len(), self.inputs());
         let layers = self.sizes.len() - 1;
-        // The buffers are reused between calls: a mini-batch makes thousands of passes.
+        // The buffers are reused between calls: every step of an agent makes a pass.
         acts.resize_with(layers + 1, Vec::new);
         acts[0].clear();
         acts[0].extend_from_slice(x);
@@ -159,7 +159,8 @@ impl Mlp {
         self.backward_with(acts, dout, grad, &mut scratch);
     }
 
-    /// `backward` with caller-owned scratch buffers (a mini-batch makes thousands of passes).
+    /// `backward` with caller-owned scratch buffers: the one-sample pass the batched one of
+    /// `minibatch` is tested against.
     /// Rows whose output error is exactly 0 are skipped: a DQN loss touches one output per
     /// branch, so the wide output layer costs almost nothing.
     pub fn backward_with(
@@ -209,7 +210,9 @@ impl Mlp {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// Σ a·b in order from −0.0 (the `Sum` of f64), the sum every pass's output is.
+#[inline(always)]
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
@@ -521,25 +524,7 @@ impl Dqn {
         taken.clear();
         taken.extend(batch().flat_map(|t| (0..nb).map(move |b| b * na + t.a[b])));
         now.forward(&self.online, batch().map(|t| &t.s[..]), Some(taken));
-        let mut loss = 0.0;
-        let scale = 1.0 / (self.cfg.batch_size * nb) as f64;
-        dout.clear();
-        for (j, t) in batch().enumerate() {
-            for b in 0..nb {
-                let q_next = if bootstrap {
-                    let branch = b * na..(b + 1) * na;
-                    let target = &next.outputs(j)[branch.clone()];
-                    let online = self.cfg.double_dqn.then(|| &chooser.outputs(j)[branch]);
-                    next_value(target, online)
-                } else {
-                    0.0
-                };
-                let y = td_target(t, q_next, &self.cfg);
-                let (l, g) = huber(now.outputs(j)[b] - y, self.cfg.huber_delta);
-                loss += l * scale;
-                dout.push(g * scale);
-            }
-        }
+        let loss = batch_loss(&self.cfg, batch(), [now, next, chooser], dout);
         grad.clear();
         grad.resize(self.online.params().len(), 0.0);
         now.backward(&self.online, taken, dout, grad);
@@ -552,6 +537,41 @@ impl Dqn {
         }
         Some(loss)
     }
+}
+
+/// The mean Huber loss of a batch against the targets y = κ·r + γ·Q'(s') of each branch, and
+/// its derivative at each taken output into `dout` (one per branch, sample after sample),
+/// from the passes `[now, next, chooser]`: the online net over s (the taken outputs), and,
+/// when γ ≠ 0, the target net over s' and (double DQN) the online net over s'.
+fn batch_loss<'a>(
+    cfg: &DqnConfig,
+    batch: impl Iterator<Item = &'a Transition>,
+    [now, next, chooser]: [&Minibatch; 3],
+    dout: &mut Vec<f64>,
+) -> f64 {
+    let (na, nb) = (cfg.actions, cfg.branches);
+    let scale = 1.0 / (cfg.batch_size * nb) as f64;
+    let mut loss = 0.0;
+    dout.clear();
+    for (j, t) in batch.enumerate() {
+        for b in 0..nb {
+            let q_next = if cfg.gamma != 0.0 {
+                let branch = b * na..(b + 1) * na;
+                let target = &next.outputs(j)[branch.clone()];
+                let online = cfg.double_dqn.then(|| &chooser.outputs(j)[branch]);
+                next_value(target, online)
+            } else {
+                0.0
+            };
+            let (l, g) = huber(
+                now.outputs(j)[b] - td_target(t, q_next, cfg),
+                cfg.huber_delta,
+            );
+            loss += l * scale;
+            dout.push(g * scale);
+        }
+    }
+    loss
 }
 
 /// The bootstrap value Q'(s') of one branch from the target network's values `target`:
@@ -720,6 +740,74 @@ mod tests {
     /// κ = 1, no shaping, batch 1. DQN: y = 0.5 + 0.5·max(1, 2) = 1.5, error Q(s, 0) − y =
     /// 5 − 1.5 = 3.5, loss 3.5²/2 = 6.125. Double DQN: the online net picks move 0 at s',
     /// valued by the target at 1: y = 1.0, error 4, loss 8.
+    /// `learn` against a step written out with the one-sample passes: γ = 0.9, double DQN,
+    /// shaping and three branches, so every part of the target and of the batch's bookkeeping
+    /// is used; the new weights and the loss are the same bit for bit.
+    #[test]
+    fn a_learn_step_is_the_one_sample_step_bit_for_bit() {
+        let cfg = DqnConfig {
+            sizes: vec![5, 16, 16, 12],
+            branches: 3,
+            actions: 4,
+            learning_rate: 1e-3,
+            gamma: 0.9,
+            replay_capacity: 100,
+            batch_size: 20,
+            target_sync: 1000,
+            huber_delta: 0.5,
+            reward_scale: 0.1,
+            output_gain: 1.0,
+            stay_shaping: true,
+            double_dqn: true,
+        };
+        let mut rng = stream(5, "test-learn", &[]);
+        let mut dqn = Dqn::new(cfg.clone(), &mut rng);
+        for p in dqn.target.params_mut() {
+            *p += rng.random_range(-0.1..0.1);
+        }
+        let state = |rng: &mut ChaCha8Rng| (0..5).map(|_| rng.random_range(-1.0..1.0)).collect();
+        for _ in 0..50 {
+            let (s, s2) = (state(&mut rng), state(&mut rng));
+            let a = (0..3).map(|_| rng.random_range(0..4)).collect();
+            let (r, r_s) = (rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+            dqn.remember(Transition { s, a, r, r_s, s2 });
+        }
+        let (online, target) = (dqn.online.clone(), dqn.target.clone());
+        let mut picks = stream(6, "test-learn", &[]);
+        let mut again = picks.clone();
+        let loss = dqn.learn(&mut picks).expect("a full batch");
+
+        let (mut grad, mut want_loss) = (vec![0.0; online.params().len()], 0.0);
+        let (scale, mut clipped) = (1.0 / 60.0, 0);
+        for _ in 0..20 {
+            let t = &dqn.replay.items[again.random_range(0..50)];
+            let (q_t, q_o) = (target.forward(&t.s2), online.forward(&t.s2));
+            let mut acts = Vec::new();
+            online.forward_cached(&t.s, &mut acts);
+            let mut d = vec![0.0; 12];
+            for b in 0..3 {
+                let k = b * 4 + t.a[b];
+                let q_next = next_value(&q_t[b * 4..b * 4 + 4], Some(&q_o[b * 4..b * 4 + 4]));
+                let e = acts[3][k] - td_target(t, q_next, &cfg);
+                let (l, g) = huber(e, cfg.huber_delta);
+                clipped += usize::from(e.abs() > cfg.huber_delta);
+                want_loss += l * scale;
+                d[k] = g * scale;
+            }
+            online.backward(&acts, &d, &mut grad);
+        }
+        let mut want = online.clone();
+        Adam::new(want.params().len(), cfg.learning_rate).step(want.params_mut(), &grad);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(dqn.online.params()), bits(want.params()));
+        assert_eq!(loss.to_bits(), want_loss.to_bits());
+        // Huber's clip was reached by some errors and not by others.
+        assert!(
+            clipped > 0 && clipped < 60,
+            "{clipped} of 60 errors clipped"
+        );
+    }
+
     #[test]
     fn double_dqn_values_the_online_choice_with_the_target() {
         assert_eq!(next_value(&[1.0, 2.0], None), 2.0);

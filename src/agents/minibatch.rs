@@ -15,7 +15,7 @@
 //!   and adding ±0 to a sum that started at +0 changes nothing (such a sum is never −0), so
 //!   the branch on the data is gone and the result is the same.
 
-use super::dqn::Mlp;
+use super::dqn::{dot, Mlp};
 
 /// Samples per block of the forward pass: four AVX2 registers of accumulators per weight row.
 const LANES: usize = 16;
@@ -285,11 +285,6 @@ fn back_transpose(x: &[f64], count: usize, n: usize, lanes: usize, out: &mut Vec
             *o = *v;
         }
     }
-}
-
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]
