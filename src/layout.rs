@@ -162,9 +162,12 @@ pub fn ground_points(s: &Scenario, m: usize) -> Vec<(usize, usize, DVec2)> {
 }
 
 /// Whether a 2-D point lies in the union of the seven hexagonal cells (SPEC.md 1): hexagons of
-/// inradius ISD/2 with vertices at 30° + 60k°, i.e. edge normals at 60k°.
+/// inradius ISD/2 with vertices at 30° + 60k°, i.e. edge normals at 60k°. A point on the edge
+/// two cells share belongs to both; the site positions carry rounding (750·cos 300° is
+/// 375.00000000000006), so each edge is given 1e-9 of the inradius, lest such a point fall
+/// out of both.
 pub fn in_layout(s: &Scenario, p: DVec2) -> bool {
-    let r = s.layout.isd_m / 2.0;
+    let r = s.layout.isd_m / 2.0 * (1.0 + 1e-9);
     site_positions(s).iter().any(|c| {
         let d = p - *c;
         (0..6).all(|k| {
@@ -244,5 +247,16 @@ mod tests {
         // Outer edge of site 1 (at 750, 0) is at x = 750 + 375.
         assert!(in_layout(&s, DVec2::new(1120.0, 0.0)));
         assert!(!in_layout(&s, DVec2::new(1130.0, 0.0)));
+    }
+
+    #[test]
+    fn points_on_the_edge_two_cells_share_are_inside() {
+        let s = Scenario::paper();
+        // x = 0 below the centre cell's vertex at (0, −433) is the edge between the sites at
+        // 240° and 300°, up to their common vertex at (0, −866).
+        for y in [-450.0, -550.0, -700.0, -860.0] {
+            assert!(in_layout(&s, DVec2::new(0.0, y)), "(0, {y})");
+        }
+        assert!(!in_layout(&s, DVec2::new(0.0, -870.0)));
     }
 }
