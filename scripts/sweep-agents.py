@@ -220,7 +220,10 @@ def reused(a):
     limit: the same settings would train to the same numbers (every draw is seeded)."""
     if a.reuse is None:
         return []
-    old = json.loads(Path(a.reuse).read_text())
+    try:
+        old = json.loads(Path(a.reuse).read_text())
+    except (OSError, ValueError) as e:
+        sys.exit(f"sweep-agents: --reuse {a.reuse}: cannot read it as a sweep.json ({e})")
     same = (old.get("drops"), old.get("runs"), old.get("max_cost"))
     if same != (a.drops, a.runs, a.max_cost):
         sys.exit(f"sweep-agents: --reuse {a.reuse}: made with drops, runs, max cost {same}, "
@@ -257,11 +260,12 @@ def main():
         sys.exit("sweep-agents: --drops needs 6 different seeds, one per phase of the chain")
     if a.out.exists():
         sys.exit(f"sweep-agents: --out {a.out} exists; choose a new folder")
+    earlier = reused(a)
     a.out.mkdir(parents=True)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         scenario, chain = build_chain(a.skyhaul, drops, work)
-        tried = reused(a)
+        tried = earlier
         for start in STARTS:
             descend(a, scenario, chain, work, start, tried)
         eligible = [t for t in tried if t["eligible"]]

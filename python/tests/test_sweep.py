@@ -1,7 +1,9 @@
-"""The sweep that chooses the `tuned` preset never sees the paper scenario (no peeking)."""
+"""The sweep that chooses the `tuned` preset never sees the paper scenario (no peeking), and
+refuses what it cannot use before it writes anything."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -38,3 +40,25 @@ def test_the_sweep_refuses_the_paper_scenarios_seed(skyhaul_bin, tmp_path):
 def test_the_sweep_refuses_a_chain_of_the_wrong_length(skyhaul_bin, tmp_path):
     r = sweep(skyhaul_bin, tmp_path / "out", "11,12,13")
     assert r.returncode == 1 and "6 different seeds" in r.stderr, r.stderr
+
+
+def test_the_sweep_refuses_rows_of_another_sweep_and_writes_nothing(skyhaul_bin, tmp_path):
+    earlier = tmp_path / "sweep.json"
+    earlier.write_text(json.dumps({"drops": "11,12,13,14,15,16", "runs": 5, "max_cost": 6.0,
+                                   "chosen": {}, "tried": []}))
+    r = subprocess.run(
+        [sys.executable, str(SWEEP), "--drops", "11,12,13,14,15,16", "--out",
+         str(tmp_path / "out"), "--runs", "10", "--reuse", str(earlier),
+         "--skyhaul", str(skyhaul_bin)],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert r.returncode == 1 and "--reuse" in r.stderr and "runs" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+    missing = subprocess.run(
+        [sys.executable, str(SWEEP), "--drops", "11,12,13,14,15,16", "--out",
+         str(tmp_path / "out"), "--reuse", str(tmp_path / "none.json"),
+         "--skyhaul", str(skyhaul_bin)],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert missing.returncode == 1 and "cannot read" in missing.stderr, missing.stderr
+    assert not (tmp_path / "out").exists()
