@@ -8,11 +8,12 @@ relabelled, its rows untouched). Every phase it sees is a training phase of anot
 drop; a change of phase redraws every user, which tests the same tracking a validation phase
 does. The paper scenario's seed is refused, so none of its tables can enter.
 
-It is a coordinate descent: starting from the `paper` preset, each knob in turn takes every
-value of its axis with the others at the best so far, and keeps the best; a second pass
-revisits every knob, since an early choice (γ with eq. 10) may stop being best once later
-knobs change. The score of a
-setting is the mean over the chain's phases of final R / Opt (mean over the runs); a setting
+It is a coordinate descent, run from each of `STARTS` (the `paper` preset and an earlier
+choice): each knob in turn takes every value of its axis with the others at the best so far,
+and keeps the best; further passes revisit every knob, since an early choice (γ with eq. 10)
+may stop being best once later knobs change. The best eligible setting of all descents is
+the preset. The score of a setting is the mean over the chain's phases of final R / Opt
+(mean over the runs); a setting
 is eligible only if its gradient work per agent and iteration (steps_per_iteration x
 gradient_steps x batch size x the hidden layers' multiply-adds, relative to `paper`) is at
 most `--max-cost`, so that `skyhaul reproduce` keeps its time budget. Every tried setting and

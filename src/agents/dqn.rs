@@ -117,7 +117,7 @@ impl Mlp {
     /// `forward_cached`, computing of the output layer only the rows `outputs` (the others
     /// are left at 0, each computed row is the same expression as in `forward_cached`): the
     /// loss of a transition needs the taken moves' values alone, and the output layer is the
-    /// widest.
+    /// widest. The one-sample twin of `Minibatch::forward`, which is tested against it.
     pub fn forward_outputs(&self, x: &[f64], acts: &mut Vec<Vec<f64>>, outputs: Option<&[usize]>) {
         debug_assert_eq!(x.len(), self.inputs());
         let layers = self.sizes.len() - 1;

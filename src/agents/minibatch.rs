@@ -36,6 +36,9 @@ pub struct Minibatch {
     out: Vec<f64>,
     /// Output width of `out`'s rows.
     width: usize,
+    /// Whether the last `forward` asked for rows, so that `sample_major` holds every layer's
+    /// input for `backward`.
+    for_backward: bool,
     /// The error at a layer's output and at its input (sample-major).
     delta: Vec<f64>,
     next: Vec<f64>,
@@ -66,17 +69,16 @@ impl Minibatch {
             x0.extend_from_slice(x);
         }
         transpose(x0, self.count, n0, self.lanes, &mut self.unit_major[0]);
+        // Only a pass that asks for rows is followed by `backward` and needs the layers'
+        // inputs sample-major too; a pass for every output (over s') reads the last layer alone.
+        self.for_backward = rows.is_some();
         for l in 0..layers - 1 {
             let (done, rest) = self.unit_major.split_at_mut(l + 1);
             affine_lanes(net, l, &done[l], self.lanes, true, &mut rest[0]);
-            let n = net.width(l + 1);
-            back_transpose(
-                &rest[0],
-                self.count,
-                n,
-                self.lanes,
-                &mut self.sample_major[l + 1],
-            );
+            if self.for_backward {
+                let (n, out) = (net.width(l + 1), &mut self.sample_major[l + 1]);
+                back_transpose(&rest[0], self.count, n, self.lanes, out);
+            }
         }
         match rows {
             Some(rows) => self.taken_outputs(net, rows),
@@ -124,6 +126,10 @@ impl Minibatch {
     /// derivative is 0.
     #[inline(always)]
     pub fn backward(&mut self, net: &Mlp, rows: &[usize], dout: &[f64], grad: &mut [f64]) {
+        assert!(
+            self.for_backward,
+            "backward follows a forward pass that asked for rows"
+        );
         debug_assert_eq!(rows.len(), dout.len());
         let layers = net.layers();
         let r = self.width.max(1);
