@@ -633,7 +633,7 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
     for m in &report.methods {
         for p in &m.phases {
             say!(
-                "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4} (best held {:.1} %, eq.-10 ceiling {:.1} %); average {:.4}; 95 % of Opt after {} ({} of {} seeds never)",
+                "  {:<16} phase {}: final {:.4} [{:.4}, {:.4}] = {:.1} % of Opt {:.4} (best held {:.1} %, eq.-10 ceiling {:.1} %); average {:.4}; 95 % of Opt after {} ({} of {} seeds never); {} seeds end within 6 % of Opt, {} start where climbing leads there",
                 m.method,
                 p.phase,
                 p.final_mean,
@@ -646,7 +646,9 @@ fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
                 p.average_mean,
                 if p.iterations_to_95_mean.is_nan() { "-".to_string() } else { format!("{:.0} it.", p.iterations_to_95_mean) },
                 p.never_reached_95,
-                p.seeds
+                p.seeds,
+                p.near_opt_seeds,
+                p.climb_seeds
             );
         }
     }

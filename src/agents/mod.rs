@@ -11,10 +11,13 @@
 //! - `baselines`: CRL, IRL, hill climbing with restarts, simulated annealing.
 //! - `rewards`: the reward each agent learns from and the objective of the searches.
 //! - `runner`: the `Runner` trait every method implements and the `Record` it reports.
+//! - `climb`: where the steepest ascent of R in the agents' moves ends, from every placement
+//!   (scoring only).
 //! - `curves`: a seed's trajectory and a method's mean curve with its band.
 //! - `train`: methods × seeds × phases, scored per phase; writing the runs is its own step.
 
 pub mod baselines;
+pub mod climb;
 pub mod curves;
 pub mod decrl;
 pub mod dqn;

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use serde::{Serialize, Serializer};
 
 use super::baselines::{irl, Annealing, Crl, HillClimb};
+use super::climb::{Climb, NEAR_OPT};
 use super::curves::{iterations_to, CurveRow, PhaseCurve, SeedRun};
 use super::decrl::{DecRl, Variant};
 use super::env::{Env, Observation};
@@ -162,6 +163,14 @@ pub struct PhaseSummary {
     /// every UAV a neighbour) over the whole table: what a perfect optimiser of the agents'
     /// own objective would score. Computed from the table after training, for scoring only.
     pub ceiling_ratio: f64,
+    /// Seeds whose final R is within 6 % of Opt (R ≥ `climb::NEAR_OPT` × Opt).
+    pub near_opt_seeds: usize,
+    /// Seeds whose placement at the phase's start (the run's start in phase 0, else where
+    /// the previous phase ended) lies where the steepest ascent of R in single moves ends
+    /// within 6 % of Opt (`climb`): the seeds that climbing alone would have brought there.
+    pub climb_seeds: usize,
+    /// The share of all placements whose climb ends within 6 % of Opt (`Climb::share_near_opt`).
+    pub climb_share: f64,
 }
 
 /// The scores of one method.
@@ -184,6 +193,8 @@ pub struct TrainReport {
     pub opt_reward: Vec<f64>,
     /// Per phase: see `PhaseSummary::ceiling_ratio`.
     pub ceiling_ratio: Vec<f64>,
+    /// Per phase: see `PhaseSummary::climb_share`.
+    pub climb_share: Vec<f64>,
     pub methods: Vec<MethodReport>,
     /// Wall time of the whole training [s].
     pub wall_seconds: f64,
@@ -302,7 +313,14 @@ pub fn train(
         .map(|p| phase_iterations(scenario, p))
         .collect();
     let opt: Vec<f64> = tables.iter().map(|t| t.meta.opt.reward).collect();
-    let ceiling: Vec<f64> = tables.iter().map(ceiling_ratio).collect();
+    let yardsticks = Yardsticks {
+        opt: opt.clone(),
+        ceiling: tables.iter().map(ceiling_ratio).collect(),
+        climbs: (0..tables.len()).map(|p| Climb::of(&env, p)).collect(),
+        starts: (0..seeds)
+            .map(|s| env.placements().index(start_of(&env, scenario, s)))
+            .collect(),
+    };
     let mut reports = Vec::new();
     let mut runs = Vec::new();
     // `done` is in job order: each method's seeds together, in seed order.
@@ -312,7 +330,7 @@ pub fn train(
             done.by_ref().take(seeds).map(|d| (d.1, d.2)).unzip();
         let mine = MethodRuns { method: *m, seeds };
         let seconds = times.iter().sum();
-        reports.push(summarise(&mine, &opt, &ceiling, seconds));
+        reports.push(summarise(&mine, &yardsticks, seconds));
         runs.push(mine);
     }
     let report = TrainReport {
@@ -320,7 +338,12 @@ pub fn train(
         seeds,
         iterations,
         opt_reward: opt,
-        ceiling_ratio: ceiling,
+        climb_share: yardsticks
+            .climbs
+            .iter()
+            .map(Climb::share_near_opt)
+            .collect(),
+        ceiling_ratio: yardsticks.ceiling,
         methods: reports,
         wall_seconds: started.elapsed().as_secs_f64(),
     };
@@ -361,12 +384,37 @@ pub fn ceiling_ratio(table: &PhaseTable) -> f64 {
     best.map_or(f64::NAN, |r| r.reward / table.meta.opt.reward)
 }
 
-/// The per-phase scores and mean curves of one method; `opt` and `ceiling` per phase.
-fn summarise(runs: &MethodRuns, opt: &[f64], ceiling: &[f64], seconds: f64) -> MethodReport {
+/// What every method's phase scores are read against, per phase, from the tables alone.
+struct Yardsticks {
+    opt: Vec<f64>,
+    /// `ceiling_ratio` of each phase.
+    ceiling: Vec<f64>,
+    climbs: Vec<Climb>,
+    /// Each seed's starting placement index (`start_of`).
+    starts: Vec<usize>,
+}
+
+impl Yardsticks {
+    /// How many of `seeds` start phase `p` where the climb ends within 6 % of Opt.
+    fn climb_seeds(&self, seeds: &[SeedRun], p: usize) -> usize {
+        let start = |r: &SeedRun| match p {
+            0 => Some(self.starts[r.seed]),
+            _ => r.last(p - 1).map(|c| c.record.obs.index),
+        };
+        seeds
+            .iter()
+            .filter_map(start)
+            .filter(|&i| self.climbs[p].ends_near_opt(i))
+            .count()
+    }
+}
+
+/// The per-phase scores and mean curves of one method.
+fn summarise(runs: &MethodRuns, y: &Yardsticks, seconds: f64) -> MethodReport {
     let seeds = &runs.seeds;
     let mut phases = Vec::new();
     let mut curves = Vec::new();
-    for (p, &opt_p) in opt.iter().enumerate() {
+    for (p, &opt_p) in y.opt.iter().enumerate() {
         let per_seed: Vec<Vec<f64>> = seeds.iter().map(|r| r.rewards(p)).collect();
         let finals: Vec<f64> = per_seed.iter().filter_map(|v| v.last().copied()).collect();
         let best_finals: Vec<f64> = seeds
@@ -400,7 +448,10 @@ fn summarise(runs: &MethodRuns, opt: &[f64], ceiling: &[f64], seconds: f64) -> M
             seeds: seeds.len(),
             best_final_mean: mean(&best_finals),
             best_final_ratio: mean(&best_finals) / opt_p,
-            ceiling_ratio: ceiling.get(p).copied().unwrap_or(f64::NAN),
+            ceiling_ratio: y.ceiling[p],
+            near_opt_seeds: finals.iter().filter(|&&f| f >= NEAR_OPT * opt_p).count(),
+            climb_seeds: y.climb_seeds(seeds, p),
+            climb_share: y.climbs[p].share_near_opt(),
         });
         curves.push(PhaseCurve::over(seeds, p, runs.method.learns()));
     }
@@ -474,6 +525,9 @@ fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
             "best_final_mean",
             "best_final_ratio",
             "ceiling_ratio",
+            "near_opt_seeds",
+            "climb_seeds",
+            "climb_share",
         ])?;
         for s in phases {
             let mut rec = vec![s.phase.to_string()];
@@ -499,6 +553,9 @@ fn write_summary(path: &Path, phases: &[PhaseSummary]) -> Result<()> {
                     .iter()
                     .map(|x| fmt_opt(*x)),
             );
+            rec.push(s.near_opt_seeds.to_string());
+            rec.push(s.climb_seeds.to_string());
+            rec.push(fmt_opt(s.climb_share));
             c.write_record(rec)?;
         }
         c.flush()
@@ -533,6 +590,53 @@ mod tests {
             })
             .collect();
         (s, tables)
+    }
+
+    /// A phase's climb and near-Opt counts, against the runs read directly: the start of
+    /// phase 0 is `start_of`, of phase 1 where phase 0 ended.
+    #[test]
+    fn the_climb_counts_follow_each_seeds_start_of_the_phase() {
+        let (s, _) = setup();
+        // Two peaks per UAV along x: a low one at ix = 0 and the high one at ix = 3 + phase.
+        let p = Placements::new(&s);
+        let tables: Vec<PhaseTable> = (0..2)
+            .map(|ph| {
+                synthetic_table(&s, ph, |c| {
+                    let m: [f64; UAVS] = std::array::from_fn(|u| {
+                        let k = &p.per_uav[u][c[u]];
+                        let peak = |x: f64, h: f64| h / (1.0 + (k.ix as f64 - x).abs());
+                        peak(0.0, 0.6).max(peak((3 + ph) as f64, 1.0))
+                    });
+                    (0.5 * m[0] + 0.3 * m[1] + 0.2 * m[2], m)
+                })
+            })
+            .collect();
+        let t = train(&s, &tables, &[Method::DecrlAeVas, Method::HillClimb], 4).unwrap();
+        let env = Env::new(&s, &tables).unwrap();
+        let climbs: Vec<Climb> = (0..2).map(|p| Climb::of(&env, p)).collect();
+        for (runs, m) in t.runs.iter().zip(&t.report.methods) {
+            for p in 0..2 {
+                let near = |i: usize| tables[p].rows[i].reward >= 0.94 * tables[p].meta.opt.reward;
+                let starts = runs.seeds.iter().map(|r| match p {
+                    0 => env.placements().index(start_of(&env, &s, r.seed)),
+                    _ => r.phase(0).last().unwrap().record.obs.index,
+                });
+                let climbing = starts.filter(|&i| near(climbs[p].end(i))).count();
+                let ending = runs
+                    .seeds
+                    .iter()
+                    .filter(|r| near(r.phase(p).last().unwrap().record.obs.index))
+                    .count();
+                let summary = &m.phases[p];
+                assert_eq!(summary.climb_seeds, climbing, "{} phase {p}", m.method);
+                assert_eq!(summary.near_opt_seeds, ending, "{} phase {p}", m.method);
+                assert_eq!(summary.climb_share, t.report.climb_share[p]);
+            }
+        }
+        // Some starts lie in a low basin and some not, so the counts can tell them apart.
+        for share in &t.report.climb_share {
+            assert!(*share > 0.0 && *share < 1.0, "{share}");
+        }
     }
 
     #[test]

@@ -131,19 +131,11 @@ fn validation_gap(ctx: &Context<'_>) -> Claim {
                 hi: gap(s.final_lo),
                 unit: "%".into(),
             });
-            if let Some(runs) = ctx.training.runs(Method::DecrlAeVas) {
-                let close = runs
-                    .seeds
-                    .iter()
-                    .filter_map(|r| r.last(s.phase))
-                    .filter(|l| gap(l.record.obs.reward) <= 6.0)
-                    .count();
-                numbers.push(Measured::exact(
-                    format!("phase {}: seeds ending within 6 % of Opt", s.phase),
-                    close as f64,
-                    &format!("of {}", runs.seeds.len()),
-                ));
-            }
+            numbers.push(Measured::exact(
+                format!("phase {}: seeds ending within 6 % of Opt", s.phase),
+                s.near_opt_seeds as f64,
+                &format!("of {}", s.seeds),
+            ));
             if gap(s.average_mean) <= 6.0 {
                 within += 1;
             }

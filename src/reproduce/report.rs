@@ -262,6 +262,31 @@ fn learners_section(o: &mut Markdown, preset: &str, report: &TrainReport) {
             cells.join(" | ")
         ));
     }
+    climb_table(o, report, &names);
+}
+
+/// Per phase and method: the seeds that end within 6 % of Opt against those that start where
+/// climbing alone leads there (`agents::climb`), so that a miss reads as the landscape's or
+/// the learner's.
+fn climb_table(o: &mut Markdown, report: &TrainReport, names: &[String]) {
+    o.line("");
+    o.line("Seeds ending within 6 % of Opt / seeds starting the phase where the steepest ascent of R in single moves ends within 6 % of Opt; \"climb\" is the share of all placements from which it does.");
+    o.line("");
+    o.line(&format!("| phase | climb | {} |", names.join(" | ")));
+    o.line(&format!("|---|---|{}", "---|".repeat(names.len())));
+    for (p, share) in report.climb_share.iter().enumerate() {
+        let cells: Vec<String> = report
+            .methods
+            .iter()
+            .map(|m| {
+                format!(
+                    "{} / {}",
+                    m.phases[p].near_opt_seeds, m.phases[p].climb_seeds
+                )
+            })
+            .collect();
+        o.line(&format!("| {p} | {share:.3} | {} |", cells.join(" | ")));
+    }
 }
 
 fn opt_section(o: &mut Markdown, tables: &[PhaseTable], report: &TrainReport) {
