@@ -5,8 +5,9 @@
 //! From a placement, each step goes to the placement of highest R among the 3 × 26 that one
 //! UAV's move reaches (`Env::successor`, the agents' move rule), while that R is higher than
 //! here. The climb ends at a placement that no single UAV's move improves: a local maximum of
-//! R, where every move's difference reward is negative. A team that moved only by its true
-//! difference rewards and never explored would end there. So a learner that ends a phase
+//! R, where no move has a positive difference reward. A team that made, one UAV at a time,
+//! the move of largest true difference reward and never explored would end there. So a
+//! learner that ends a phase
 //! below where the climb from its starting placement ends has lost ground that the landscape
 //! did not take from it; one that ends above it has escaped a basin by exploring.
 //!
