@@ -313,10 +313,12 @@ pub fn train(
         .map(|p| phase_iterations(scenario, p))
         .collect();
     let opt: Vec<f64> = tables.iter().map(|t| t.meta.opt.reward).collect();
+    let climbs: Vec<Climb> = (0..tables.len()).map(|p| Climb::of(&env, p)).collect();
     let yardsticks = Yardsticks {
         opt: opt.clone(),
         ceiling: tables.iter().map(ceiling_ratio).collect(),
-        climbs: (0..tables.len()).map(|p| Climb::of(&env, p)).collect(),
+        climb_share: climbs.iter().map(Climb::share_near_opt).collect(),
+        climbs,
         starts: (0..seeds)
             .map(|s| env.placements().index(start_of(&env, scenario, s)))
             .collect(),
@@ -338,11 +340,7 @@ pub fn train(
         seeds,
         iterations,
         opt_reward: opt,
-        climb_share: yardsticks
-            .climbs
-            .iter()
-            .map(Climb::share_near_opt)
-            .collect(),
+        climb_share: yardsticks.climb_share,
         ceiling_ratio: yardsticks.ceiling,
         methods: reports,
         wall_seconds: started.elapsed().as_secs_f64(),
@@ -390,6 +388,8 @@ struct Yardsticks {
     /// `ceiling_ratio` of each phase.
     ceiling: Vec<f64>,
     climbs: Vec<Climb>,
+    /// `Climb::share_near_opt` of each phase, counted once for every method.
+    climb_share: Vec<f64>,
     /// Each seed's starting placement index (`start_of`).
     starts: Vec<usize>,
 }
@@ -451,7 +451,7 @@ fn summarise(runs: &MethodRuns, y: &Yardsticks, seconds: f64) -> MethodReport {
             ceiling_ratio: y.ceiling[p],
             near_opt_seeds: finals.iter().filter(|&&f| f >= NEAR_OPT * opt_p).count(),
             climb_seeds: y.climb_seeds(seeds, p),
-            climb_share: y.climbs[p].share_near_opt(),
+            climb_share: y.climb_share[p],
         });
         curves.push(PhaseCurve::over(seeds, p, runs.method.learns()));
     }
