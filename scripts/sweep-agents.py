@@ -12,7 +12,8 @@ It is a coordinate descent, run from each of `STARTS` (the `paper` preset and an
 choice): each knob in turn takes every value of its axis with the others at the best so far,
 and keeps the best; further passes revisit every knob, since an early choice (γ with eq. 10)
 may stop being best once later knobs change. The best eligible setting of all descents is
-the preset. The score of a setting is the mean over the chain's phases of final R / Opt
+the sweep's choice; `compare-presets.py` then weighs it against other candidates on more
+chains, and on fresh ones held out (docs/AGENTS.md, "The tuned preset"). The score of a setting is the mean over the chain's phases of final R / Opt
 (mean over the runs); a setting
 is eligible only if its gradient work per agent and iteration (steps_per_iteration x
 gradient_steps x batch size x the hidden layers' multiply-adds, relative to `paper`) is at
@@ -179,21 +180,23 @@ def markdown(tried, chosen, runs, drops):
     return "\n".join(lines) + "\n"
 
 
-def descend(a, scenario, chain, work, start, tried):
+def descend(a, scenario, chain, work, start, tried, visited):
     """One coordinate descent from the settings `start`, adding every newly tried setting to
-    `tried` (a setting some earlier descent tried keeps its score and is not rerun)."""
+    `tried` (a setting tried before, by an earlier descent or a `--reuse`d sweep, keeps its
+    score and is not rerun) and every setting it visits to `visited`, in visiting order."""
 
     def score(settings):
-        for t in tried:
-            if t["settings"] == settings:
-                return t
-        t = train(a.skyhaul, scenario, chain, settings, a.runs, work, len(tried))
-        t["eligible"] = cost(settings) <= a.max_cost
-        tried.append(t)
-        print(f"{t['score']:.4f} {'' if t['eligible'] else '(too costly) '}{settings}",
-              flush=True)
-        # Written after every setting, so that an interrupted sweep keeps its rows.
-        write(a, tried, None)
+        t = next((t for t in tried if t["settings"] == settings), None)
+        if t is None:
+            t = train(a.skyhaul, scenario, chain, settings, a.runs, work, len(tried))
+            t["eligible"] = cost(settings) <= a.max_cost
+            tried.append(t)
+            print(f"{t['score']:.4f} {'' if t['eligible'] else '(too costly) '}{settings}",
+                  flush=True)
+        if all(v is not t for v in visited):
+            visited.append(t)
+            # Written after every setting, so that an interrupted sweep keeps its rows.
+            write(a, visited, None)
         return t
 
     best = dict(start)
@@ -217,19 +220,20 @@ def write(a, tried, chosen):
 
 
 def reused(a):
-    """The rows of an earlier sweep.json (`--reuse`) made with the same drops, runs and cost
-    limit: the same settings would train to the same numbers (every draw is seeded)."""
+    """The rows of an earlier sweep.json (`--reuse`) made with the same drops and runs: the
+    same settings would train to the same numbers (every draw is seeded). A row's score does
+    not depend on the cost limit, so its eligibility is judged again under this one."""
     if a.reuse is None:
         return []
     try:
         old = json.loads(Path(a.reuse).read_text())
     except (OSError, ValueError) as e:
         sys.exit(f"sweep-agents: --reuse {a.reuse}: cannot read it as a sweep.json ({e})")
-    same = (old.get("drops"), old.get("runs"), old.get("max_cost"))
-    if same != (a.drops, a.runs, a.max_cost):
-        sys.exit(f"sweep-agents: --reuse {a.reuse}: made with drops, runs, max cost {same}, "
-                 f"not {(a.drops, a.runs, a.max_cost)}")
-    return old["tried"]
+    same = (old.get("drops"), old.get("runs"))
+    if same != (a.drops, a.runs):
+        sys.exit(f"sweep-agents: --reuse {a.reuse}: made with drops, runs {same}, "
+                 f"not {(a.drops, a.runs)}")
+    return [{**t, "eligible": cost(t["settings"]) <= a.max_cost} for t in old["tried"]]
 
 
 def main():
@@ -240,10 +244,11 @@ def main():
     ap.add_argument("--runs", type=int, default=10, help="training runs (seeds) per setting")
     ap.add_argument("--passes", type=int, default=3,
                     help="passes over the knobs (a setting already tried is not rerun)")
-    ap.add_argument("--max-cost", type=float, default=6.0,
+    ap.add_argument("--max-cost", type=float, default=12.0,
                     help="most gradient work per agent and iteration of an eligible setting, "
-                         "in units of the paper preset's (steps x gradient steps x hidden "
-                         "multiply-adds); 6 keeps `skyhaul reproduce` within its 30 s")
+                         "in units of the paper preset's (steps x gradient steps x batch x "
+                         "hidden multiply-adds); 12 keeps `skyhaul reproduce` within its 30 s "
+                         "(docs/AGENTS.md)")
     ap.add_argument("--reuse", type=Path,
                     help="an earlier sweep.json of the same drops, runs and cost limit, whose "
                          "rows are taken instead of retrained")
@@ -266,13 +271,13 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         scenario, chain = build_chain(a.skyhaul, drops, work)
-        tried = earlier
+        visited = []
         for start in STARTS:
-            descend(a, scenario, chain, work, start, tried)
-        eligible = [t for t in tried if t["eligible"]]
+            descend(a, scenario, chain, work, start, earlier, visited)
+        eligible = [t for t in visited if t["eligible"]]
         chosen = max(eligible, key=lambda t: t["score"])
         best, best_score = chosen["settings"], chosen["score"]
-        write(a, tried, best)
+        write(a, visited, best)
         print(f"chosen: {best} (score {best_score:.4f}); table in {a.out / 'sweep.md'}")
 
 

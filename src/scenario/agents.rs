@@ -85,7 +85,8 @@ pub struct AgentSettings {
 pub enum Preset {
     /// The paper's published values; every value it does not publish as documented.
     Paper,
-    /// The values chosen by `scripts/sweep-agents.py` on other user drops' training phases.
+    /// The values chosen by `scripts/sweep-agents.py` and `scripts/compare-presets.py` on other
+    /// user drops' training phases.
     Tuned,
 }
 
@@ -140,7 +141,8 @@ pub enum AeReference {
 
 impl AgentSettings {
     /// The `tuned` preset: the paper's values where the sweep kept them, the sweep's choice
-    /// elsewhere (docs/AGENTS.md, "The tuned preset").
+    /// elsewhere, and the batch of 64 that the comparison on more chains of other drops chose
+    /// (docs/AGENTS.md, "The tuned preset").
     pub fn tuned() -> Self {
         AgentSettings {
             preset: Preset::Tuned,
@@ -149,6 +151,7 @@ impl AgentSettings {
             learning_rate: 1e-3,
             steps_per_iteration: 3,
             gradient_steps: 2,
+            batch_size: 64,
             stay_shaping: false,
             epsilon_end: 0.01,
             ae_upper_reference: AeReference::SinceRestart,
