@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Chooses the `tuned` agent preset (docs/AGENTS.md, "The tuned preset") without looking at
-the paper scenario.
+"""Sweeps the agent settings on one chain of other drops' training phases, without looking at
+the paper scenario: the first step of choosing the `tuned` preset (docs/AGENTS.md, "The tuned
+preset").
 
 The sweep trains DecRL-AE&VAS on a *chain of training phases*: the phase-0 table of user
 drop 1 of the list, then the phase-0 tables of the next drops as phases 1..5 (each
@@ -13,8 +14,8 @@ choice): each knob in turn takes every value of its axis with the others at the 
 and keeps the best; further passes revisit every knob, since an early choice (γ with eq. 10)
 may stop being best once later knobs change. The best eligible setting of all descents is
 the sweep's choice; `compare-presets.py` then weighs it against other candidates on more
-chains, and on fresh ones held out (docs/AGENTS.md, "The tuned preset"). The score of a setting is the mean over the chain's phases of final R / Opt
-(mean over the runs); a setting
+chains, and on fresh ones held out (docs/AGENTS.md, "The tuned preset"). The score of a
+setting is the mean over the chain's phases of final R / Opt (mean over the runs); a setting
 is eligible only if its gradient work per agent and iteration (steps_per_iteration x
 gradient_steps x batch size x the hidden layers' multiply-adds, relative to `paper`) is at
 most `--max-cost`, so that `skyhaul reproduce` keeps its time budget. Every tried setting and
@@ -250,8 +251,8 @@ def main():
                          "hidden multiply-adds); 12 keeps `skyhaul reproduce` within its 30 s "
                          "(docs/AGENTS.md)")
     ap.add_argument("--reuse", type=Path,
-                    help="an earlier sweep.json of the same drops, runs and cost limit, whose "
-                         "rows are taken instead of retrained")
+                    help="an earlier sweep.json of the same drops and runs, whose rows are "
+                         "taken instead of retrained (and judged under this cost limit)")
     ap.add_argument("--skyhaul", default=os.environ.get("SKYHAUL", "target/release/skyhaul"))
     a = ap.parse_args()
     try:
