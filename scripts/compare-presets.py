@@ -58,13 +58,9 @@ def read_candidates(path):
 
 
 def near_opt(skyhaul, scenario, chain, settings, runs, out):
-    """Phase ends within 6 % of Opt per phase, and the mean final R / Opt, of one training."""
-    sets = []
-    for k, v in settings.items():
-        sets += ["--set", f"{k}={sweep.toml_value(v)}"]
-    sweep.run([skyhaul, "train", "--scenario", scenario, "--tables", chain, "--method",
-               "decrl-ae-vas", "--seeds", str(runs), "--preset", "paper", *sets, "--out", out])
-    phases = json.loads((out / "train-report.json").read_text())["methods"][0]["phases"]
+    """Phase ends within 6 % of Opt and final R / Opt, per phase, of one training."""
+    report = sweep.train_report(skyhaul, scenario, chain, settings, runs, out)
+    phases = report["methods"][0]["phases"]
     return {"near_opt_seeds": [p["near_opt_seeds"] for p in phases],
             "final_ratio": [p["final_ratio"] for p in phases]}
 

@@ -117,18 +117,24 @@ def build_chain(skyhaul, drops, work):
     return work / f"drop-{drops[0]}.toml", chain
 
 
-def train(skyhaul, scenario, chain, settings, runs, work, n):
-    out = work / f"train-{n}"
+def train_report(skyhaul, scenario, chain, settings, runs, out):
+    """`train-report.json` of DecRL-AE&VAS trained for `runs` seeds on `chain` with `settings`
+    (the changes from `paper`); the training's folder `out` is removed afterwards."""
     sets = []
     for k, v in settings.items():
         sets += ["--set", f"{k}={toml_value(v)}"]
-    started = time.time()
     run([skyhaul, "train", "--scenario", scenario, "--tables", chain, "--method",
          "decrl-ae-vas", "--seeds", str(runs), "--preset", "paper", *sets, "--out", out])
-    wall = time.time() - started
     report = json.loads((out / "train-report.json").read_text())
-    phases = report["methods"][0]["phases"]
     shutil.rmtree(out)
+    return report
+
+
+def train(skyhaul, scenario, chain, settings, runs, work, n):
+    started = time.time()
+    report = train_report(skyhaul, scenario, chain, settings, runs, work / f"train-{n}")
+    wall = time.time() - started
+    phases = report["methods"][0]["phases"]
     finals = [p["final_ratio"] for p in phases]
     return {
         "settings": dict(settings),
