@@ -4,6 +4,7 @@
 
 mod cli;
 mod degenerate;
+mod design;
 mod fuzz_corpus;
 mod golden;
 mod gpu;
