@@ -4,9 +4,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::Rng;
-use skyhaul::agents::dqn::{Dqn, Mlp, Transition};
+use skyhaul::agents::dqn::{Dqn, DqnConfig, Transition};
 use skyhaul::agents::env::Env;
 use skyhaul::agents::minibatch::Minibatch;
+use skyhaul::agents::mlp::Mlp;
 use skyhaul::agents::train::run;
 use skyhaul::agents::Method;
 use skyhaul::kpi::PlacementKpis;
@@ -116,7 +117,7 @@ fn passes(c: &mut Criterion) {
         })
     });
     let settings = skyhaul::agents::AgentSettings::tuned();
-    let mut dqn = Dqn::new(skyhaul::agents::dqn_config(&settings, 7, 1), &mut rng);
+    let mut dqn = Dqn::new(DqnConfig::from_settings(&settings, 7, 1), &mut rng);
     for (s, &r) in states.iter().zip(&rows) {
         let (r_s, reward) = (rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
         let (s, s2, a) = (s.clone(), s.clone(), vec![r]);

@@ -604,7 +604,7 @@ pub struct ReproduceArgs {
 }
 
 fn train_cmd(a: TrainArgs, limit: &Limit) -> Result<()> {
-    use crate::agents::train::{train, write_training, Method};
+    use crate::agents::{train, write_training, Method};
     let mut s = load_scenario(&a.scenario)?;
     let preset = a.preset.as_deref().map(parse_preset).transpose()?;
     s.agents = crate::scenario::agents::with_overrides(&s.agents, preset, &a.set)?;
@@ -674,7 +674,7 @@ fn reproduce_cmd(a: ReproduceArgs, limit: &Limit) -> Result<()> {
         ..Default::default()
     };
     let s = opts.resolve_scenario()?;
-    let methods = crate::agents::train::Method::all().len();
+    let methods = crate::agents::Method::all().len();
     let presets = if a.no_tuned { 1 } else { 2 };
     memory::reproduce(&s, methods * presets, a.seeds).check(limit)?;
     let summary = crate::reproduce::reproduce(&opts)?;

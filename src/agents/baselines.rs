@@ -16,14 +16,13 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::decrl::{DecRl, Variant};
-use super::dqn::{Dqn, Transition};
+use super::dqn::{Dqn, DqnConfig, Transition};
 use super::env::{Env, Observation, MOVES, STAY};
 use super::rewards::{lookups_per_step, objective};
 use super::runner::{Record, Runner};
-use super::AgentSettings;
 // The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
 use crate::layout::PAPER_UAVS as UAVS;
-use crate::scenario::agents::RewardSource;
+use crate::scenario::agents::{AgentSettings, RewardSource};
 
 /// IRL: independent agents with their own local reward, no exchange, no AE/VAS.
 pub fn irl(settings: &AgentSettings, rng: ChaCha8Rng) -> DecRl {
@@ -44,7 +43,7 @@ pub struct Crl {
 impl Crl {
     /// A fresh central agent.
     pub fn new(settings: &AgentSettings, mut rng: ChaCha8Rng) -> Self {
-        let dqn = Dqn::new(super::dqn_config(settings, 3 * UAVS, UAVS), &mut rng);
+        let dqn = Dqn::new(DqnConfig::from_settings(settings, 3 * UAVS, UAVS), &mut rng);
         Crl {
             dqn,
             epsilon: 1.0,

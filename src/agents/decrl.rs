@@ -12,14 +12,13 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::dqn::{epsilon_greedy, Dqn, Transition};
+use super::dqn::{epsilon_greedy, Dqn, DqnConfig, Transition};
 use super::env::{move_vector, Env, MOVES, STAY};
 use super::rewards::{step_rewards, StepRewards};
 use super::runner::{Record, Runner};
-use super::AgentSettings;
 // The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
 use crate::layout::PAPER_UAVS as UAVS;
-use crate::scenario::agents::AeReference;
+use crate::scenario::agents::{AeReference, AgentSettings};
 
 /// Which parts of DecRL a runner uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,7 +91,7 @@ impl DecRl {
         } else {
             3
         };
-        let cfg = super::dqn_config(settings, inputs, 1);
+        let cfg = DqnConfig::from_settings(settings, inputs, 1);
         let agents = (0..UAVS)
             .map(|_| Agent {
                 dqn: Dqn::new(cfg.clone(), &mut rng),

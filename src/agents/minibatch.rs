@@ -15,7 +15,7 @@
 //!   and adding ±0 to a sum that started at +0 changes nothing (such a sum is never −0), so
 //!   the branch on the data is gone and the result is the same.
 
-use super::dqn::{dot, Mlp};
+use super::mlp::{dot, Mlp};
 
 /// Samples per block of the forward pass: four AVX2 registers of accumulators per weight row.
 const LANES: usize = 16;
