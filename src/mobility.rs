@@ -63,9 +63,9 @@ pub fn phase_users(s: &Scenario, phase: usize) -> Vec<User> {
 }
 
 /// Most waypoint legs `team_centre` walks: the bound on its work whatever the numbers. A
-/// validated scenario walks at most `keys::MAX_WALK_RADII` roaming radii, about 1 100 legs
-/// of 0.905 radii on average, so it never comes near; a scenario built in code past that
-/// stops at the waypoint it reached.
+/// validated scenario walks at most `model_keys::MAX_WALK_RADII` roaming radii, about 1 100
+/// legs of 0.905 radii on average, so it never comes near; a scenario built in code past
+/// that stops at the waypoint it reached.
 pub const MAX_WAYPOINT_LEGS: usize = 100_000;
 
 /// A team centre at the time of `phase` [m]: a random waypoint walk at the team speed.
@@ -146,7 +146,7 @@ impl McGroups {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::keys::MAX_WALK_RADII;
+    use crate::scenario::model_keys::MAX_WALK_RADII;
 
     #[test]
     fn the_longest_valid_walk_takes_the_expected_legs_far_below_the_cap() {

@@ -1,10 +1,14 @@
-//! The `[agents]` section of a scenario (SPEC.md 10): every learning hyper-parameter, with
-//! its validation. Part of the scenario schema so that a scenario file is one document; the
-//! learners (`crate::agents`) read these settings and build their networks from them. Not
-//! part of the model hash: changing a learning setting never invalidates a table.
+//! The `[agents]` section of a scenario (SPEC.md 10): every learning hyper-parameter, its
+//! presets, the `--set KEY=VALUE` overrides, and its validation against `AGENT_KEYS`
+//! (agent_keys.rs, the one table of its ranges). Part of the scenario schema so that a
+//! scenario file is one document; the learners (`crate::agents`) read these settings and
+//! build their networks from them. Not part of the model hash: changing a learning setting
+//! never invalidates a table.
 
 use serde::{Deserialize, Serialize};
 
+use super::agent_keys::AGENT_KEYS;
+use super::keys::{check_all, key};
 use crate::error::{Error, Result};
 
 /// Every learning hyper-parameter (SPEC.md 10). Values the paper gives are marked "paper";
@@ -234,35 +238,33 @@ pub fn with_overrides(
     let known = overlay(start.clone(), &toml::Table::new());
     let mut over = toml::Table::new();
     for kv in sets {
-        let Some((key, value)) = kv.split_once('=') else {
+        let Some((name, value)) = kv.split_once('=') else {
             return Err(Error::Invalid(format!(
                 "--set {kv:?}: expected KEY=VALUE, e.g. --set gamma=0.5"
             )));
         };
-        let key = key.trim().trim_start_matches("agents.");
-        if !known.contains_key(key) {
+        let name = name.trim().trim_start_matches("agents.");
+        if !known.contains_key(name) {
             let keys: Vec<&str> = known.keys().map(String::as_str).collect();
             return Err(Error::Invalid(format!(
-                "--set {kv:?}: `agents.{key}` is no agents setting; valid keys: {}",
+                "--set {kv:?}: `agents.{name}` is no agents setting; valid keys: {}",
                 keys.join(", ")
             )));
         }
-        over.insert(key.to_string(), parse_value(value.trim()));
+        over.insert(name.to_string(), parse_value(value.trim()));
     }
     let table = toml::Value::Table(overlay(start, &over));
     let settings: AgentSettings = serde_path_to_error::deserialize(table).map_err(|e| {
-        let key = format!("agents.{}", e.path());
-        let valid = crate::scenario::agents_ranges::AGENT_KEYS
-            .iter()
-            .find(|k| k.path == key)
+        let field = format!("agents.{}", e.path());
+        // `agents.hidden[1]` is an item of the list `agents.hidden`, as in a scenario file.
+        let valid = key(AGENT_KEYS, field.split('[').next().unwrap_or(&field))
             .map(|k| format!("; valid: {}", k.valid(None)))
             .unwrap_or_default();
         Error::Field {
-            field: key,
+            field,
             problem: format!("{}{valid}", e.inner()),
         }
     })?;
-    crate::scenario::agents_ranges::check_agent_ranges(&settings)?;
     settings.validate()?;
     Ok(settings)
 }
@@ -278,70 +280,18 @@ fn parse_value(text: &str) -> toml::Value {
 }
 
 impl AgentSettings {
-    /// Checks every field; errors name the field as `agents.<name>`.
+    /// Checks every key against its range in `AGENT_KEYS`, among them the settings that would
+    /// run but cannot train: `validation_iterations = 0` (a phase with no final reward: "NaN %
+    /// of Opt"), `gradient_steps = 0` (no learning), `batch_size` above `replay_capacity` (a
+    /// batch the buffer can never fill). Errors name the key as `agents.<name>` and give its
+    /// range, the same for a scenario file, `--set` and settings built in code.
     pub fn validate(&self) -> Result<()> {
-        let bad = |f: &str, p: &str| {
-            Err(Error::Field {
-                field: format!("agents.{f}"),
-                problem: p.into(),
-            })
-        };
-        let prob = |x: f64| (0.0..=1.0).contains(&x);
-        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
-            return bad("learning_rate", "must be > 0");
-        }
-        if !(0.0..1.0).contains(&self.gamma) {
-            // γ = 1 would make the Q-values of a never-ending task unbounded.
-            return bad("gamma", "must be in [0, 1)");
-        }
-        if !(self.epsilon_decay > 0.0 && self.epsilon_decay <= 1.0) {
-            return bad("epsilon_decay", "must be in (0, 1]");
-        }
-        for (f, v) in [
-            ("epsilon_restart", self.epsilon_restart),
-            ("epsilon_end", self.epsilon_end),
-            ("epsilon_floor", self.epsilon_floor),
-        ] {
-            if !prob(v) {
-                return bad(f, "must be in [0, 1]");
-            }
-        }
-        for (f, v) in [
-            ("train_iterations", self.train_iterations),
-            ("steps_per_iteration", self.steps_per_iteration),
-            ("replay_capacity", self.replay_capacity),
-            ("batch_size", self.batch_size),
-            ("target_sync", self.target_sync),
-            ("averaging_period", self.averaging_period),
-        ] {
-            if v == 0 {
-                return bad(f, "must be at least 1");
-            }
-        }
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return bad("hidden", "must list at least one layer, each of width >= 1");
-        }
-        for (f, v) in [
-            ("huber_delta", self.huber_delta),
-            ("anneal_t_start", self.anneal_t_start),
-            ("anneal_t_end", self.anneal_t_end),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                return bad(f, "must be > 0");
-            }
-        }
-        if !(self.output_gain >= 0.0 && self.output_gain.is_finite()) {
-            return bad("output_gain", "must be >= 0");
-        }
-        for (f, v) in [
-            ("ae_drop_threshold", self.ae_drop_threshold),
-            ("ae_upper_margin", self.ae_upper_margin),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return bad(f, "must be >= 0");
-            }
-        }
-        Ok(())
+        let v = toml::Value::try_from(self).map_err(|e| Error::Field {
+            field: "agents".into(),
+            problem: e.to_string(),
+        })?;
+        let root = toml::Value::Table(toml::Table::from_iter([("agents".to_string(), v)]));
+        check_all(AGENT_KEYS, &root)
     }
 }
 
@@ -370,27 +320,36 @@ mod tests {
     }
 
     #[test]
-    fn a_preset_fills_the_keys_not_given() {
-        let text = "[agents]\npreset = \"tuned\"\nlearning_rate = 0.01\n";
-        let s = crate::scenario::Scenario::from_toml(text).unwrap();
-        let tuned = AgentSettings::tuned();
-        assert_eq!(s.agents.learning_rate, 0.01);
-        assert_eq!(s.agents.preset, Preset::Tuned);
-        assert_eq!(
-            AgentSettings {
-                learning_rate: tuned.learning_rate,
-                ..s.agents.clone()
-            },
-            tuned
+    fn settings_that_cannot_train_are_refused_with_their_range() {
+        let d = AgentSettings::default();
+        let err = |a: AgentSettings| a.validate().unwrap_err().to_string();
+        let e = err(AgentSettings {
+            validation_iterations: 0,
+            ..d.clone()
+        });
+        assert!(
+            e.contains("agents.validation_iterations") && e.contains("≥ 1"),
+            "{e}"
         );
-        // An explicit `paper` is the defaults.
-        let s = crate::scenario::Scenario::from_toml("[agents]\npreset = \"paper\"\n").unwrap();
-        assert_eq!(s.agents, AgentSettings::default());
-        // An unknown preset is an error naming the key.
-        let e = crate::scenario::Scenario::from_toml("[agents]\npreset = \"best\"\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("agents.preset"), "{e}");
+        let e = err(AgentSettings {
+            gradient_steps: 0,
+            ..d.clone()
+        });
+        assert!(e.contains("agents.gradient_steps"), "{e}");
+        let e = err(AgentSettings {
+            batch_size: d.replay_capacity + 1,
+            ..d.clone()
+        });
+        assert!(
+            e.contains("agents.batch_size") && e.contains("agents.replay_capacity = 1000"),
+            "{e}"
+        );
+        // The largest batch the buffer holds is fine.
+        let full = AgentSettings {
+            batch_size: d.replay_capacity,
+            ..d
+        };
+        assert!(full.validate().is_ok());
     }
 
     #[test]

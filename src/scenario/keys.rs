@@ -1,27 +1,16 @@
-//! The table of every scenario key: unit, valid range, why that range, meaning. This one
-//! table drives the per-key validation (`Scenario::validate`), the comment next to each key
-//! of `skyhaul scenario show`, and the reference docs/SCENARIO.md (a test checks that file
-//! against `reference_markdown`, so the three cannot drift apart). Rules that tie several
-//! keys together are in `RULES` (checked in `validate.rs`).
+//! The key engine: what a scenario key is (`Key`: path, unit, `Kind` with its `Range`, why,
+//! meaning), how a value is checked against it (`check_all`), how `scenario show` comments
+//! it (`annotate`) and how docs/SCENARIO.md lists it (`reference_markdown`). The tables
+//! themselves are `model_keys::MODEL_KEYS` and `agent_keys::AGENT_KEYS`; this file knows no
+//! key and imports nothing else of `scenario`, so every other file of it may use it.
 //!
 //! Keys are looked up by their dotted TOML path in the scenario serialised as a
-//! `toml::Value`, so the table names exactly what a file writes.
+//! `toml::Value`, so a table names exactly what a file writes. A path segment ending in `N`
+//! (`candidates.uavN.x_m`) stands for that segment with any number (`candidates.uav2.x_m`).
 
 use toml::Value;
 
-use super::schema::MAX_UAVS;
 use crate::error::{Error, Result};
-
-/// Lowest UT height of the UMa model [m] (TR 38.901 Table 7.4.1-1: 1.5 ≤ h_UT ≤ 22.5 m).
-pub const UMA_MIN_UT_HEIGHT_M: f64 = 1.5;
-/// Highest UT height of the UMa model [m]; above it TR 36.777's UMa-AV would be needed.
-pub const UMA_MAX_UT_HEIGHT_M: f64 = 22.5;
-/// Largest 2-D distance of the UMa model [m] (TR 38.901 Table 7.4.1-1: d2D ≤ 5 km).
-pub const UMA_MAX_D2D_M: f64 = 5000.0;
-/// Largest ISD [m]: the layout's farthest point lies √(19/3)·ISD from the opposite outer
-/// site (an outer vertex of one outer hexagon seen from the site across the layout), so
-/// ISD ≤ 5 km / √(19/3) = 1986.8 m keeps every link within the UMa model; rounded down.
-pub const MAX_ISD_M: f64 = 1980.0;
 
 /// One end of a numeric range.
 #[derive(Debug, Clone, Copy)]
@@ -84,7 +73,8 @@ pub struct Key {
     pub meaning: &'static str,
 }
 
-/// A rule between keys, checked in `validate.rs`; `field` is the key its error names.
+/// A rule between keys, as the docs and the error give it; `field` is the key its error
+/// names. The check itself is code (`validate.rs`) or a derived end of a range (`End::Of`).
 #[derive(Debug, Clone, Copy)]
 pub struct Rule {
     pub field: &'static str,
@@ -408,560 +398,31 @@ pub fn check_all(keys: &[Key], root: &Value) -> Result<()> {
     Ok(())
 }
 
-fn isd(v: &Value) -> Option<f64> {
-    number(v, "layout.isd_m")
+/// Whether the file path `path` is the table path `pattern`: segment by segment equal, but
+/// that a pattern segment ending in `N` (not the last) matches its stem followed by digits.
+fn matches(pattern: &str, path: &str) -> bool {
+    let want: Vec<&str> = pattern.split('.').collect();
+    let got: Vec<&str> = path.split('.').collect();
+    let numbered = |w: &str, g: &str| {
+        let digits = w.strip_suffix('N').and_then(|stem| g.strip_prefix(stem));
+        digits.is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+    };
+    want.len() == got.len()
+        && (want.iter().zip(&got).enumerate())
+            .all(|(i, (w, g))| w == g || (i + 1 < want.len() && numbered(w, g)))
 }
 
-/// Inradius of a hexagonal cell: the users' distance to their site stays below it.
-const HALF_ISD: End = End::Of("layout.isd_m/2", |v| isd(v).map(|d| d / 2.0));
-/// Radius of the largest disc around the failed site inside the layout (its concave corners
-/// lie 2·ISD/√3 from the centre).
-const INSCRIBED: End = End::Of("2·layout.isd_m/√3", |v| {
-    isd(v).map(|d| 2.0 * d / 3f64.sqrt())
-});
-const ISD: End = End::Of("layout.isd_m", isd);
-const HEIGHT: Range = closed(UMA_MIN_UT_HEIGHT_M, UMA_MAX_UT_HEIGHT_M);
-const BS_POWER: Range = closed(0.0, 60.0);
-const TILT: Range = closed(-90.0, 90.0);
-const FRACTION: Range = closed(0.0, 1.0);
-const ANY: Range = Range { lo: None, hi: None };
-/// One TDD frame of the dynamic traffic model: two 2 ms DDUD periods (SPEC.md 6) [s].
-pub const TRAFFIC_FRAME_S: f64 = 4e-3;
-/// Most arrivals a dynamic-traffic phase may draw (expected count), what its arrival list
-/// holds in memory (8 bytes each).
-pub const MAX_ARRIVALS: f64 = 1e7;
+/// The key at `path` in `keys` (`candidates.uav2.x_m` is `candidates.uavN.x_m`).
+pub fn key<'a>(keys: &'a [Key], path: &str) -> Option<&'a Key> {
+    keys.iter().find(|k| matches(k.path, path))
+}
 
-/// Every key of the model sections, in `scenario show` order.
-pub const MODEL_KEYS: &[Key] = &[
-    Key {
-        path: "name",
-        unit: "",
-        kind: Kind::Text,
-        why: "",
-        meaning: "Free-form name, carried into the tables' metadata (not part of the model hash).",
-    },
-    Key {
-        path: "seed",
-        unit: "",
-        kind: Kind::Int(at_least(0.0)),
-        why: "",
-        meaning: "Seed of every random draw: static users, team walks and members, shadow fading, agents.",
-    },
-    Key {
-        path: "layout.isd_m",
-        unit: "m",
-        kind: Kind::Real(closed(200.0, MAX_ISD_M)),
-        why: "38.901's smallest ISD; every link within UMa's 5 km",
-        meaning: "Inter-site distance of the seven hexagonal sites.",
-    },
-    Key {
-        path: "layout.sector_azimuths_deg",
-        unit: "deg",
-        kind: Kind::Fixed(3, closed(-360.0, 360.0)),
-        why: "one per sector",
-        meaning: "Boresight azimuths of the three sectors of every site, macro and UAV.",
-    },
-    Key {
-        path: "layout.carrier_ghz",
-        unit: "GHz",
-        kind: Kind::Real(closed(0.5, 100.0)),
-        why: "TR 38.901 validity",
-        meaning: "Carrier frequency fc.",
-    },
-    Key {
-        path: "layout.bandwidth_hz",
-        unit: "Hz",
-        kind: Kind::Real(closed(180e3, 2e9)),
-        why: "one resource block to NR's widest channel",
-        meaning: "System bandwidth W (reuse 1, every cell on the whole band).",
-    },
-    Key {
-        path: "layout.noise_psd_dbm_hz",
-        unit: "dBm/Hz",
-        kind: Kind::Real(closed(-200.0, -150.0)),
-        why: "thermal noise kT from 1 K to 10⁴ K",
-        meaning: "Thermal noise density (−174 dBm/Hz at 290 K).",
-    },
-    Key {
-        path: "layout.noise_figure_db",
-        unit: "dB",
-        kind: Kind::Real(closed(0.0, 30.0)),
-        why: "a receiver adds noise, never removes it",
-        meaning: "Noise figure of every receiver.",
-    },
-    Key {
-        path: "macro_bs.height_m",
-        unit: "m",
-        kind: Kind::Real(closed(10.0, 50.0)),
-        why: "UMa: 25 m nominal; its NLOS fit has no h_BS term",
-        meaning: "Antenna height of the macro sites; must also exceed every UAV height (the macro is the BS end of the backhaul).",
-    },
-    Key {
-        path: "macro_bs.power_dbm",
-        unit: "dBm",
-        kind: Kind::Real(BS_POWER),
-        why: "1 mW to 1 kW per sector",
-        meaning: "Transmit power per macro sector.",
-    },
-    Key {
-        path: "macro_bs.downtilt_deg",
-        unit: "deg",
-        kind: Kind::Real(TILT),
-        why: "zenith tilt 0° to 180°",
-        meaning: "Electrical downtilt of the macro sectors (negative: uptilt).",
-    },
-    Key {
-        path: "uav.power_dbm",
-        unit: "dBm",
-        kind: Kind::Real(BS_POWER),
-        why: "1 mW to 1 kW per sector",
-        meaning: "Access transmit power per UAV sector.",
-    },
-    Key {
-        path: "uav.downtilt_deg",
-        unit: "deg",
-        kind: Kind::Real(TILT),
-        why: "zenith tilt 0° to 180°",
-        meaning: "Electrical downtilt of every UAV sector (90: straight down).",
-    },
-    Key {
-        path: "uav.backhaul_max_power_dbm",
-        unit: "dBm",
-        kind: Kind::Real(BS_POWER),
-        why: "1 mW to 1 kW",
-        meaning: "Maximum UL backhaul transmit power of a UAV (fractional power control below it).",
-    },
-    Key {
-        path: "uav.range_expansion_bias_db",
-        unit: "dB",
-        kind: Kind::Real(closed(-24.0, 24.0)),
-        why: "TS 38.331 Q-OffsetRange",
-        meaning: "Bias added to UAV cells' RSRP for association (cell range expansion).",
-    },
-    Key {
-        path: "antenna.max_gain_dbi",
-        unit: "dBi",
-        kind: Kind::Real(closed(0.0, 30.0)),
-        why: "element to large panel",
-        meaning: "Maximum directional gain of a BS sector (38.901 Table 7.3-1: 8 dBi).",
-    },
-    Key {
-        path: "antenna.beamwidth_deg",
-        unit: "deg",
-        kind: Kind::Real(open_closed(0.0, 360.0)),
-        why: "a beam narrower than a full turn",
-        meaning: "Vertical and horizontal 3 dB beamwidth (38.901: 65°).",
-    },
-    Key {
-        path: "antenna.max_attenuation_db",
-        unit: "dB",
-        kind: Kind::Real(closed(0.0, 60.0)),
-        why: "real front-to-back ratios",
-        meaning: "Side-lobe level and front-to-back limit of the pattern (38.901: 30 dB).",
-    },
-    Key {
-        path: "antenna.mechanical_tilt",
-        unit: "",
-        kind: Kind::Bool,
-        why: "",
-        meaning: "Profile `38901` only: tilt by mechanical rotation (38.901 eq. 7.1-7/8) instead of the electrical-tilt form.",
-    },
-    Key {
-        path: "users.count",
-        unit: "",
-        kind: Kind::Int(at_least(1.0)),
-        why: "the upper end is the memory limit",
-        meaning: "Users in total, first responders included.",
-    },
-    Key {
-        path: "users.height_m",
-        unit: "m",
-        kind: Kind::Real(HEIGHT),
-        why: "UMa h_UT, TR 38.901 Table 7.4.1-1",
-        meaning: "Antenna height of every user; below every UAV height (the UAV is the BS end of its access links).",
-    },
-    Key {
-        path: "users.max_power_dbm",
-        unit: "dBm",
-        kind: Kind::Real(closed(-40.0, 33.0)),
-        why: "NR UE minimum output to above power class 1",
-        meaning: "Maximum UL transmit power of a user.",
-    },
-    Key {
-        path: "users.min_site_distance_m",
-        unit: "m",
-        kind: Kind::Real(up_to(0.0, true, HALF_ISD, false)),
-        why: "every cell keeps room for users",
-        meaning: "Minimum 2-D distance of every user from every one of the seven macro sites.",
-    },
-    Key {
-        path: "mc_area.radius_m",
-        unit: "m",
-        kind: Kind::Real(up_to(0.0, false, INSCRIBED, true)),
-        why: "the MC disc inside the layout",
-        meaning: "Radius of the mission-critical disc around the failed site.",
-    },
-    Key {
-        path: "teams.count",
-        unit: "",
-        kind: Kind::Int(at_least(0.0)),
-        why: "",
-        meaning: "Number of first-responder teams (their members count in `users.count`).",
-    },
-    Key {
-        path: "teams.size",
-        unit: "",
-        kind: Kind::Int(at_least(1.0)),
-        why: "",
-        meaning: "Members per team.",
-    },
-    Key {
-        path: "teams.speed_kmh",
-        unit: "km/h",
-        kind: Kind::Real(closed(0.0, 200.0)),
-        why: "standing to a road vehicle",
-        meaning: "Speed of a team centre along its random waypoints (paper: 3).",
-    },
-    Key {
-        path: "teams.member_radius_m",
-        unit: "m",
-        kind: Kind::Real(at_least(0.0)),
-        why: "below mc_area.radius_m when there are teams",
-        meaning: "Members stay within this distance of their team centre.",
-    },
-    Key {
-        path: "phases.count",
-        unit: "",
-        kind: Kind::Int(closed(1.0, 1000.0)),
-        why: "a table and a training stage each",
-        meaning: "Number of phases: phase 0 trains, the others validate.",
-    },
-    Key {
-        path: "phases.interval_s",
-        unit: "s",
-        kind: Kind::Real(closed(0.0, 86400.0)),
-        why: "up to a day between snapshots",
-        meaning: "Time between consecutive phases.",
-    },
-    Key {
-        path: "candidates.z_m",
-        unit: "m",
-        kind: Kind::Ascending(HEIGHT),
-        why: "UMa h_UT: the UAV is the UT of its backhaul",
-        meaning: "Candidate heights of every UAV; each above `users.height_m` and below `macro_bs.height_m`.",
-    },
-    Key {
-        path: "candidates.min_site_separation_m",
-        unit: "m",
-        kind: Kind::Real(up_to(0.0, true, ISD, true)),
-        why: "farther excludes every point of the layout",
-        meaning: "A ground point closer than this (2-D) to a surviving macro site is no candidate; 0 turns the rule off.",
-    },
-    Key {
-        path: "candidates.uavs",
-        unit: "",
-        kind: Kind::Int(closed(1.0, MAX_UAVS as f64)),
-        why: "one grid per UAV, `[candidates.uav1]` to `[candidates.uav8]`",
-        meaning: "Number of UAVs; UAV N's grid is `[candidates.uavN]`.",
-    },
-    Key {
-        path: UAV_X,
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV N's candidate x values (N = 1..`uavs`); UAV1..UAV3 default to the paper's grids (unless `points_m` is given), UAV4..UAV8 have none.",
-    },
-    Key {
-        path: UAV_Y,
-        unit: "m",
-        kind: Kind::Ascending(ANY),
-        why: "every point inside the layout",
-        meaning: "UAV N's candidate y values.",
-    },
-    Key {
-        path: UAV_POINTS,
-        unit: "m",
-        kind: Kind::Points(ANY),
-        why: "every point inside the layout; instead of x_m and y_m",
-        meaning: "Optional: UAV N's ground points as an explicit list, in index order, instead of the grid `x_m` × `y_m` (then neither is given); crossed with `z_m` and the downtilts like a grid.",
-    },
-    Key {
-        path: UAV_TILT,
-        unit: "deg",
-        kind: Kind::Ascending(TILT),
-        why: "zenith tilt 0° to 180°",
-        meaning: "Optional: the sector downtilts UAV N tries at every point and height, a candidate axis (fastest); absent, `uav.downtilt_deg` only.",
-    },
-    Key {
-        path: "propagation.profile",
-        unit: "",
-        kind: Kind::Choice(&["paper", "38901"]),
-        why: "",
-        meaning: "Path-loss profile: the paper's eqs. 1-5, or TR 38.901 UMa in full (SPEC.md 4).",
-    },
-    Key {
-        path: "propagation.shadow_fading",
-        unit: "",
-        kind: Kind::Bool,
-        why: "",
-        meaning: "Log-normal shadow fading, one draw per link and phase (profile `38901` only).",
-    },
-    Key {
-        path: "propagation.sigma_los_db",
-        unit: "dB",
-        kind: Kind::Real(closed(0.0, 20.0)),
-        why: "38.901's σ_SF are 4 to 8.2 dB",
-        meaning: "Shadow-fading standard deviation in LOS (UMa: 4 dB).",
-    },
-    Key {
-        path: "propagation.sigma_nlos_db",
-        unit: "dB",
-        kind: Kind::Real(closed(0.0, 20.0)),
-        why: "38.901's σ_SF are 4 to 8.2 dB",
-        meaning: "Shadow-fading standard deviation in NLOS (UMa: 6 dB).",
-    },
-    Key {
-        path: "tdd.dl1",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a time fraction; the four sum to 1",
-        meaning: "Time fraction of case DL1 (macros → users and UAV backhaul).",
-    },
-    Key {
-        path: "tdd.dl2",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a time fraction; the four sum to 1",
-        meaning: "Time fraction of case DL2 (macros and UAVs → users).",
-    },
-    Key {
-        path: "tdd.ul1",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a time fraction; the four sum to 1",
-        meaning: "Time fraction of case UL1 (macro users → macros, UAVs → donors).",
-    },
-    Key {
-        path: "tdd.ul2",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a time fraction; the four sum to 1",
-        meaning: "Time fraction of case UL2 (every user → its own cell).",
-    },
-    Key {
-        path: "power_control.p0_dbm",
-        unit: "dBm",
-        kind: Kind::Real(closed(-202.0, 24.0)),
-        why: "TS 38.331 p0-NominalPUSCH",
-        meaning: "Target received power P0 of open-loop fractional UL power control.",
-    },
-    Key {
-        path: "power_control.alpha",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "TS 38.213: no to full compensation",
-        meaning: "Path-loss compensation factor α.",
-    },
-    Key {
-        path: "link.drop_threshold_db",
-        unit: "dB",
-        kind: Kind::Real(closed(-30.0, 30.0)),
-        why: "past NR's lowest and highest MCS",
-        meaning: "Υmin: a user whose access or backhaul SINR is below it is dropped.",
-    },
-    Key {
-        path: "link.rate",
-        unit: "",
-        kind: Kind::Choice(&["shannon", "truncated"]),
-        why: "",
-        meaning: "Spectral efficiency: log2(1 + SINR) (eq. 7), or truncated Shannon (TR 36.942 A.2).",
-    },
-    Key {
-        path: "link.truncated_attenuation",
-        unit: "",
-        kind: Kind::Fixed(2, open_closed(0.0, 1.0)),
-        why: "DL, UL; a share of Shannon",
-        meaning: "Truncated Shannon: attenuation α (36.942: 0.6 DL, 0.4 UL).",
-    },
-    Key {
-        path: "link.truncated_sinr_min_db",
-        unit: "dB",
-        kind: Kind::Fixed(2, closed(-30.0, 30.0)),
-        why: "DL, UL; as link.drop_threshold_db",
-        meaning: "Truncated Shannon: SINR below which the rate is 0 (36.942: −10 dB).",
-    },
-    Key {
-        path: "link.truncated_max_bps_hz",
-        unit: "bit/s/Hz",
-        kind: Kind::Fixed(2, open_closed(0.0, 10.0)),
-        why: "DL, UL; 1024QAM's 9.26 per layer",
-        meaning: "Truncated Shannon: maximum efficiency (36.942: 4.4 DL, 2.0 UL).",
-    },
-    Key {
-        path: "reward.drop",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a weight; the three sum to 1",
-        meaning: "ω1 of eq. 9, on the drop rates.",
-    },
-    Key {
-        path: "reward.p5",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a weight; the three sum to 1",
-        meaning: "ω2 of eq. 9, on the 5th-percentile throughputs.",
-    },
-    Key {
-        path: "reward.p50",
-        unit: "",
-        kind: Kind::Real(FRACTION),
-        why: "a weight; the three sum to 1",
-        meaning: "ω3 of eq. 9, on the median throughputs.",
-    },
-    Key {
-        path: "traffic.model",
-        unit: "",
-        kind: Kind::Choice(&["full_buffer", "dynamic"]),
-        why: "",
-        meaning: "Traffic of the tables: every user transmitting all the time (SPEC.md 6-8), or the paper's arrivals of finite files simulated slot by slot on either backend (docs/TRAFFIC.md). The other `traffic` keys are read only with `dynamic`.",
-    },
-    Key {
-        path: "traffic.arrival_rate_per_s",
-        unit: "1/s",
-        kind: Kind::Real(open_closed(0.0, 1e12)),
-        why: "any positive rate; per user and slot it is a probability 1 − e^(−rate·slot/users)",
-        meaning: "Session arrivals over the whole area (the paper's 270 users/s); each arrival brings one DL and one UL file.",
-    },
-    Key {
-        path: "traffic.file_dl_bytes",
-        unit: "bytes",
-        kind: Kind::Int(closed(1.0, 1e10)),
-        why: "one byte to 10 GB",
-        meaning: "File each arrival downloads (the paper gives none: 3GPP FTP model 1, TR 36.814 Table A.2.1.3.1-1, 0.5 MB).",
-    },
-    Key {
-        path: "traffic.file_ul_bytes",
-        unit: "bytes",
-        kind: Kind::Int(closed(1.0, 1e10)),
-        why: "one byte to 10 GB",
-        meaning: "File each arrival uploads (FTP model 1's 0.5 MB, as DL).",
-    },
-    Key {
-        path: "traffic.duration_s",
-        unit: "s",
-        kind: Kind::Real(closed(TRAFFIC_FRAME_S, 60.0)),
-        why: "at least one 8-slot TDD frame (4 ms), at most a minute of slots per placement",
-        meaning: "Simulated time per placement and phase (the paper's 2 s): ⌈duration / 0.5 ms⌉ slots.",
-    },
-    Key {
-        path: "traffic.arrival_stream",
-        unit: "",
-        kind: Kind::Int(closed(0.0, 4294967295.0)),
-        why: "a 32-bit stream number",
-        meaning: "Which arrival sequence of the scenario's seed the tables use (named stream `arrivals` with the phase and this number); every placement of a phase sees the same one.",
-    },
-    Key {
-        path: "traffic.seeds",
-        unit: "",
-        kind: Kind::Int(closed(1.0, 64.0)),
-        why: "1 to 64 arrival sequences; each one multiplies the table's work",
-        meaning: "Arrival sequences per phase, streams `arrival_stream` to `arrival_stream` + seeds − 1: every placement is simulated under each, its KPIs are their mean, and each phase's JSON gives the Opt's reward under every sequence (docs/TRAFFIC.md §T9). `skyhaul table --traffic-seeds N` sets it.",
-    },
-];
-
-/// Most roaming-disc radii a team centre walks by the last phase: a waypoint leg is 0.905
-/// radii on average, so this keeps the walk near 1 100 legs, far below the step cap of
-/// `mobility::team_centre`; past a few legs the position is already independent of the
-/// start, so a longer walk adds nothing but work.
-pub const MAX_WALK_RADII: f64 = 1000.0;
-
-/// The rules between keys, in the order `validate.rs` checks them.
-pub const RULES: &[Rule] = &[
-    Rule {
-        field: "teams.count",
-        rule: "teams.count × teams.size ≤ users.count",
-    },
-    Rule {
-        field: "teams.member_radius_m",
-        rule: "teams.member_radius_m < mc_area.radius_m when teams.count > 0 (members stay in the MC disc)",
-    },
-    Rule {
-        field: "teams.speed_kmh",
-        rule: "a team centre walks at most 1000 roaming radii by the last phase: teams.speed_kmh / 3.6 × phases.interval_s × (phases.count − 1) ≤ 1000 × (mc_area.radius_m − teams.member_radius_m) when teams.count > 0",
-    },
-    Rule {
-        field: "candidates.z_m",
-        rule: "users.height_m < every candidates.z_m < macro_bs.height_m (SPEC.md 4: the higher end of a link is its BS end)",
-    },
-    Rule {
-        field: "candidates.uavN",
-        rule: "every grid point (x, y) of candidates.uavN lies inside the layout (the seven hexagons of inradius layout.isd_m/2)",
-    },
-    Rule {
-        field: "candidates.min_site_separation_m",
-        rule: "the separation rule leaves every UAV at least one candidate",
-    },
-    Rule {
-        field: "propagation.shadow_fading",
-        rule: "shadow fading only with profile \"38901\"",
-    },
-    Rule {
-        field: "antenna.mechanical_tilt",
-        rule: "mechanical tilt only with profile \"38901\"",
-    },
-    Rule {
-        field: "tdd",
-        rule: "tdd.dl1 + tdd.dl2 + tdd.ul1 + tdd.ul2 = 1 (within 1e-9)",
-    },
-    Rule {
-        field: "reward",
-        rule: "reward.drop + reward.p5 + reward.p50 = 1 (within 1e-9)",
-    },
-    Rule {
-        field: "traffic.model",
-        rule: "`dynamic` simulates the DDUD slots of SPEC.md 6, so [tdd] must be their fractions 3/8, 3/8, 1/8, 1/8",
-    },
-    Rule {
-        field: "traffic.arrival_rate_per_s",
-        rule: "with `dynamic`, the expected arrivals traffic.seeds × users.count × slots × (1 − e^(−rate·0.5 ms/users.count)) ≤ 10^7 per phase",
-    },
-    Rule {
-        field: "agents.batch_size",
-        rule: "agents.batch_size ≤ agents.replay_capacity",
-    },
-];
-
-/// The rule whose error names `field`.
-pub fn rule(field: &str) -> &'static str {
-    RULES
+/// The rule of `rules` whose error names `field` ("" when there is none).
+pub fn rule(rules: &[Rule], field: &str) -> &'static str {
+    rules
         .iter()
         .find(|r| r.field == field)
         .map_or("", |r| r.rule)
-}
-
-/// The keys of every UAV's grid: `candidates.uav1.x_m` and the others are this key with
-/// `N` replaced (`uav_key`).
-pub const UAV_X: &str = "candidates.uavN.x_m";
-pub const UAV_Y: &str = "candidates.uavN.y_m";
-pub const UAV_TILT: &str = "candidates.uavN.downtilt_deg";
-pub const UAV_POINTS: &str = "candidates.uavN.points_m";
-
-/// The table's path of a file's path: `candidates.uav<digits>.` read as `candidates.uavN.`.
-pub fn uav_key(path: &str) -> std::borrow::Cow<'_, str> {
-    let Some(rest) = path.strip_prefix("candidates.uav") else {
-        return path.into();
-    };
-    let digits = rest.bytes().take_while(u8::is_ascii_digit).count();
-    match rest[digits..].strip_prefix('.') {
-        Some(tail) if digits > 0 => format!("candidates.uavN.{tail}").into(),
-        _ => path.into(),
-    }
-}
-
-/// The key at `path` in `keys` (a UAV's grid axis by `uav_key`).
-pub fn key<'a>(keys: &'a [Key], path: &str) -> Option<&'a Key> {
-    let path = uav_key(path);
-    keys.iter().find(|k| k.path == path)
 }
 
 /// `text` (a TOML document from `toml::to_string`) with a comment after every key `keys`
@@ -1004,7 +465,7 @@ fn cell(s: &str) -> String {
 /// The generated part of docs/SCENARIO.md: one table per section (key, unit, default,
 /// valid values, why, meaning), defaults and derived ends taken from `defaults`, then the
 /// rules between keys.
-pub fn reference_markdown(keys: &[Key], defaults: &Value) -> String {
+pub fn reference_markdown(keys: &[Key], rules: &[Rule], defaults: &Value) -> String {
     let mut out = String::new();
     let mut section: Option<String> = None;
     for k in keys {
@@ -1035,8 +496,42 @@ pub fn reference_markdown(keys: &[Key], defaults: &Value) -> String {
         ));
     }
     out.push_str("\n### Rules between keys\n\n| error names | rule |\n|---|---|\n");
-    for r in RULES {
+    for r in rules {
         out.push_str(&format!("| `{}` | {} |\n", r.field, cell(r.rule)));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_segment_ending_in_n_stands_for_any_number() {
+        let table = [Key {
+            path: "a.itemN.x",
+            unit: "",
+            kind: Kind::Bool,
+            why: "",
+            meaning: "",
+        }];
+        for (path, found) in [
+            ("a.itemN.x", true),
+            ("a.item1.x", true),
+            ("a.item12.x", true),
+            ("a.item.x", false),
+            ("a.item1b.x", false),
+            ("a.item1", false),
+            ("a.item1.x.y", false),
+            ("b.item1.x", false),
+        ] {
+            assert_eq!(key(&table, path).is_some(), found, "{path}");
+        }
+        // The last segment is a key's own name, never a number pattern.
+        let leaf = [Key {
+            path: "a.itemN",
+            ..table[0]
+        }];
+        assert!(key(&leaf, "a.item1").is_none());
+    }
 }

@@ -4,16 +4,25 @@
 //! A scenario file may be partial: every missing key takes the `paper` value, so a user can
 //! start from `skyhaul scenario show` and keep only what they change. Unknown keys are errors.
 //! Units are in each field's name (`_m`, `_db`, `_dbm`, `_deg`, `_hz`, `_s`, `_kmh`); every
-//! key's unit, range and meaning is in `keys` (docs/SCENARIO.md), and `scenario show` prints
-//! them as comments.
+//! key's unit, range and meaning is in the tables `model_keys` and `agent_keys`, which the
+//! engine `keys` checks, prints as `scenario show`'s comments and writes into
+//! docs/SCENARIO.md.
+//!
+//! Imports within `scenario` run one way, down this list: this file, `validate`, `schema`,
+//! `agents`, then the tables `agent_keys` and `model_keys`, then `keys` (the engine), which
+//! imports none of them.
 
 use std::path::Path;
 
+pub mod agent_keys;
 pub mod agents;
-pub mod agents_ranges;
 pub mod keys;
+pub mod model_keys;
 pub mod schema;
 mod validate;
+
+#[cfg(test)]
+mod ranges_agree;
 
 use sha2::{Digest, Sha256};
 
@@ -22,13 +31,22 @@ pub use agents::AgentSettings;
 pub use schema::*;
 
 /// Heights above this are outside the UMa model (TR 36.777 UMa-AV would be needed) [m].
-pub const MAX_UAV_HEIGHT_M: f64 = keys::UMA_MAX_UT_HEIGHT_M;
+pub const MAX_UAV_HEIGHT_M: f64 = model_keys::UMA_MAX_UT_HEIGHT_M;
 
 /// Every key a scenario file has: the model's, then `[agents]`.
 pub fn all_keys() -> Vec<keys::Key> {
-    keys::MODEL_KEYS
+    model_keys::MODEL_KEYS
         .iter()
-        .chain(agents_ranges::AGENT_KEYS)
+        .chain(agent_keys::AGENT_KEYS)
+        .copied()
+        .collect()
+}
+
+/// Every rule between keys: the model's, then `[agents]`'.
+pub fn all_rules() -> Vec<keys::Rule> {
+    model_keys::RULES
+        .iter()
+        .chain(agent_keys::AGENT_RULES)
         .copied()
         .collect()
 }
@@ -109,7 +127,7 @@ impl Scenario {
             let traffic = toml::Value::try_from(Traffic::default()).expect("traffic serialises");
             t.insert("traffic".into(), traffic);
         }
-        keys::reference_markdown(&all_keys(), &defaults)
+        keys::reference_markdown(&all_keys(), &all_rules(), &defaults)
     }
 
     /// SHA-256 of the model part of the scenario (everything but `agents`), hex.
@@ -175,14 +193,16 @@ mod tests {
         // `candidates.uavs` is written only where it is not the paper's 3, a downtilt axis
         // only where a UAV has one, a point list only where a UAV has one, `[traffic]` only
         // where it is not the full buffer, `traffic.seeds` only where it is not 1; the grids'
-        // keys are one per axis for every UAV (`keys::uav_key`).
+        // keys are one per axis for every UAV (`candidates.uavN.x_m` in the table).
         let tilted = Scenario::from_toml("[candidates.uav1]\ndowntilt_deg = [5.0]\n").unwrap();
         let mut have = Vec::new();
         for s in [Scenario::paper(), two_uavs(), tilted, listed(), dynamic()] {
             leaves(&toml::Value::try_from(s).unwrap(), "", &mut have);
         }
-        let mut have: Vec<String> = have.iter().map(|k| keys::uav_key(k).into_owned()).collect();
-        let mut listed: Vec<String> = all_keys().iter().map(|k| k.path.to_string()).collect();
+        let table = all_keys();
+        let table_path = |k: &String| keys::key(&table, k).map_or(k.clone(), |k| k.path.into());
+        let mut have: Vec<String> = have.iter().map(table_path).collect();
+        let mut listed: Vec<String> = table.iter().map(|k| k.path.to_string()).collect();
         let n = listed.len();
         have.sort();
         have.dedup();
@@ -254,6 +274,30 @@ mod tests {
             );
         }
         assert!(text.contains("carrier_ghz = 3.5  # [0.5, 100] GHz (TR 38.901 validity)"));
+    }
+
+    #[test]
+    fn a_preset_fills_the_keys_not_given() {
+        let text = "[agents]\npreset = \"tuned\"\nlearning_rate = 0.01\n";
+        let s = Scenario::from_toml(text).unwrap();
+        let tuned = AgentSettings::tuned();
+        assert_eq!(s.agents.learning_rate, 0.01);
+        assert_eq!(s.agents.preset, agents::Preset::Tuned);
+        assert_eq!(
+            AgentSettings {
+                learning_rate: tuned.learning_rate,
+                ..s.agents.clone()
+            },
+            tuned
+        );
+        // An explicit `paper` is the defaults.
+        let s = Scenario::from_toml("[agents]\npreset = \"paper\"\n").unwrap();
+        assert_eq!(s.agents, AgentSettings::default());
+        // An unknown preset is an error naming the key.
+        let e = Scenario::from_toml("[agents]\npreset = \"best\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("agents.preset"), "{e}");
     }
 
     #[test]

@@ -1,17 +1,16 @@
 //! The scenario's schema: every section of SPEC.md as a struct, and its `Default`, which is
 //! the built-in `paper` scenario (exactly SPEC.md's defaults). Pure data: loading, hashing
 //! and validation live in `scenario` (mod.rs) and `scenario::validate`; every key's unit and
-//! valid range in `scenario::keys` (docs/SCENARIO.md).
+//! valid range in `scenario::model_keys` and `scenario::agent_keys` (docs/SCENARIO.md).
 
 use glam::DVec2;
 use serde::{de::Error as _, Deserialize, Deserializer, Serialize};
 
 use super::agents::AgentSettings;
+/// Most UAV base stations a scenario can have, defined with the range of `candidates.uavs`
+/// that it bounds.
+pub use super::model_keys::MAX_UAVS;
 
-/// Most UAV base stations a scenario can have (`candidates.uavs`). Per-UAV rows of a
-/// placement are fixed-capacity arrays of this length (`layout::PerUav`), so that a
-/// placement allocates nothing whatever its UAV count.
-pub const MAX_UAVS: usize = 8;
 /// The paper's UAV count (SPEC.md 1), the default of `candidates.uavs`.
 pub const PAPER_UAVS: usize = 3;
 

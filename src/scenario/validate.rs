@@ -1,13 +1,13 @@
-//! Validation of a scenario: every key against its range in `keys::MODEL_KEYS` and
-//! `agents_ranges::AGENT_KEYS`, then the rules between keys (`keys::RULES`). Errors name the
-//! field and give the valid range or the rule (`Error::Field`).
+//! Validation of a scenario: every key against its range in `model_keys::MODEL_KEYS`, the
+//! rules between keys (`model_keys::RULES`), then `[agents]` against
+//! `agent_keys::AGENT_KEYS` (`AgentSettings::validate`). Errors name the field and give the
+//! valid range or the rule (`Error::Field`).
 
 use toml::Value;
 
-use super::agents_ranges::check_agent_ranges;
-use super::keys::{
-    check_all, fmt_num, key, rule, MAX_ARRIVALS, MAX_WALK_RADII, MODEL_KEYS, UAV_POINTS, UAV_TILT,
-    UAV_X, UAV_Y,
+use super::keys::{check_all, fmt_num, key, rule};
+use super::model_keys::{
+    MAX_ARRIVALS, MAX_WALK_RADII, MODEL_KEYS, RULES, UAV_POINTS, UAV_TILT, UAV_X, UAV_Y,
 };
 use super::schema::{Profile, Scenario};
 use crate::error::{Error, Result};
@@ -24,9 +24,7 @@ impl Scenario {
         self.validate_options()?;
         self.validate_sums()?;
         self.validate_traffic()?;
-        check_agent_ranges(&self.agents)?;
-        self.agents.validate()?;
-        Ok(())
+        self.agents.validate()
     }
 
     /// Team sizes against the user count, the member disc against the MC disc, and the
@@ -223,9 +221,9 @@ fn field(name: &str, problem: &str) -> Error {
     }
 }
 
-/// A broken rule between keys: what was found, then the rule (`keys::RULES`).
+/// A broken rule between keys: what was found, then the rule (`model_keys::RULES`).
 fn broken(name: &str, got: &str) -> Error {
-    field(name, &format!("{got}; the rule: {}", rule(name)))
+    field(name, &format!("{got}; the rule: {}", rule(RULES, name)))
 }
 
 /// The error with another field name (one rule for the three UAV grids).

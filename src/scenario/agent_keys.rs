@@ -1,18 +1,18 @@
-//! The ranges of the `[agents]` keys (SPEC.md 10), in the form of `keys::MODEL_KEYS`, so
-//! that `scenario show` and docs/SCENARIO.md list them and `check_agent_ranges` refuses a
-//! setting that cannot train. Why each default is what it is: docs/AGENTS.md.
+//! The table of the `[agents]` keys (SPEC.md 10), in the form of `model_keys::MODEL_KEYS`:
+//! unit, valid range, why, meaning (`AGENT_KEYS`), and their rule between keys
+//! (`AGENT_RULES`). It is the one definition of these ranges: `AgentSettings::validate`
+//! checks them, whether the settings come from a scenario file, `--set` or code, and
+//! `scenario show` and docs/SCENARIO.md list them. Why each default is what it is:
+//! docs/AGENTS.md.
 //!
-//! The keys are read by name from the settings serialised as TOML, so this file compiles
-//! whatever fields `AgentSettings` has; the test `every_key_has_a_range` (scenario/mod.rs)
-//! fails when a field has no row here or a row no field.
+//! It imports only the engine (`keys`): the keys are read by name from the settings
+//! serialised as TOML, so this file needs no `AgentSettings`; the test
+//! `every_key_has_a_range_and_every_range_a_key` (scenario/mod.rs) fails when a field has
+//! no row here or a row no field.
 
-use toml::Value;
-
-use super::agents::AgentSettings;
 use super::keys::{
-    above, at_least, check_all, closed, closed_open, number, open_closed, up_to, End, Key, Kind,
+    above, at_least, closed, closed_open, number, open_closed, up_to, End, Key, Kind, Rule,
 };
-use crate::error::{Error, Result};
 
 const PROB: Kind = Kind::Real(closed(0.0, 1.0));
 const COUNT: Kind = Kind::Int(at_least(1.0));
@@ -227,58 +227,12 @@ pub const AGENT_KEYS: &[Key] = &[
     },
 ];
 
-/// Checks every `[agents]` key against `AGENT_KEYS`: among them the settings that would run
-/// but cannot train — `validation_iterations = 0` (a phase with no final reward: "NaN % of
-/// Opt"), `gradient_steps = 0` (no learning), `batch_size` above `replay_capacity` (a batch
-/// the buffer can never fill). Errors name the key as `agents.<name>` and give its range.
-pub fn check_agent_ranges(a: &AgentSettings) -> Result<()> {
-    let v = Value::try_from(a).map_err(|e| Error::Field {
-        field: "agents".into(),
-        problem: e.to_string(),
-    })?;
-    let mut root = toml::Table::new();
-    root.insert("agents".into(), v);
-    check_all(AGENT_KEYS, &Value::Table(root))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn err(a: AgentSettings) -> String {
-        check_agent_ranges(&a).unwrap_err().to_string()
-    }
-
-    #[test]
-    fn settings_that_cannot_train_are_refused_with_their_range() {
-        let d = AgentSettings::default();
-        assert!(check_agent_ranges(&d).is_ok());
-        let e = err(AgentSettings {
-            validation_iterations: 0,
-            ..d.clone()
-        });
-        assert!(
-            e.contains("agents.validation_iterations") && e.contains("≥ 1"),
-            "{e}"
-        );
-        let e = err(AgentSettings {
-            gradient_steps: 0,
-            ..d.clone()
-        });
-        assert!(e.contains("agents.gradient_steps"), "{e}");
-        let e = err(AgentSettings {
-            batch_size: d.replay_capacity + 1,
-            ..d.clone()
-        });
-        assert!(
-            e.contains("agents.batch_size") && e.contains("agents.replay_capacity = 1000"),
-            "{e}"
-        );
-        // The largest batch the buffer holds is fine.
-        assert!(check_agent_ranges(&AgentSettings {
-            batch_size: d.replay_capacity,
-            ..d
-        })
-        .is_ok());
-    }
-}
+/// The rule between `[agents]` keys, listed after the model's (`model_keys::RULES`). Its
+/// check is the derived upper end of `agents.batch_size`'s range above; this row is what the
+/// rules table of docs/SCENARIO.md says of it (the test
+/// `every_agent_rule_is_a_derived_end_of_the_key_it_names`
+/// in ranges_agree.rs holds the two together).
+pub const AGENT_RULES: &[Rule] = &[Rule {
+    field: "agents.batch_size",
+    rule: "agents.batch_size ≤ agents.replay_capacity",
+}];
