@@ -23,6 +23,7 @@ from ._skyhaul import (
     evaluate,
     merge_shards,
     move_vector,
+    paper_schedule,
     read_table,
     version,
 )
@@ -41,6 +42,7 @@ __all__ = [
     "evaluate",
     "merge_shards",
     "move_vector",
+    "paper_schedule",
     "read_table",
     "__version__",
 ]

@@ -7,7 +7,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-CONSTANTS: Dict[str, int]
+CONSTANTS: Dict[str, Any]  # "uavs", "moves" (int), "reward_sources" (list of str)
 
 def version() -> str: ...
 def agent_reward(local: Tuple[float, float, float], agent: int, neighbours: List[int]) -> float:
@@ -95,9 +95,18 @@ def read_table(folder: Union[str, "os.PathLike[str]"], phase: int, scenario: Sce
     """The CLI's table with its checks (hash: ValueError naming both; missing:
     FileNotFoundError)."""
 def evaluate(
-    scenario: Scenario, phase: int, placements: Sequence[int], table: Optional[Table] = None
+    scenario: Scenario,
+    phase: int,
+    placements: Sequence[int],
+    table: Optional[Table] = None,
+    backend: str = "cpu",
 ) -> Dict[str, npt.NDArray[Any]]:
-    """KPI columns of the given placements only (with ``table``: reward and m1..m3 too)."""
+    """KPI columns of the given placements only, on ``backend`` (``"auto"``, ``"cpu"``,
+    ``"gpu"``): those rows of ``build_table``'s table on that backend (with ``table``:
+    reward and m1..m3 too, under its bounds)."""
+def paper_schedule(scenario: Scenario) -> List[Tuple[int, int]]:
+    """``skyhaul train``'s schedule: (phase, environment steps) of every phase, from the
+    scenario's ``[agents]`` iterations × ``steps_per_iteration``."""
 
 def build_shard(
     scenario: Scenario,
@@ -132,6 +141,7 @@ class _Episodes:
         num_envs: int,
         seed: int,
         reward: str,
+        exchange: bool,
         observe_phase: bool,
     ) -> None: ...
     num_envs: int

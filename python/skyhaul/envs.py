@@ -21,20 +21,28 @@ Options shared by all three:
     of :class:`skyhaul.Table` for phases 0, 1, ... in order, or None: built in memory on the
     CPU (once per process and scenario).
 ``schedule``
-    ``"paper"``: phase 0 for ``train_iterations`` steps, then each further phase for
-    ``validation_iterations`` steps (the scenario's ``[agents]``, times
-    ``steps_per_iteration``); or a list whose items are a phase (lasting ``episode_length``
-    steps) or a ``(phase, steps)`` pair.
+    ``"paper"``: the schedule ``skyhaul train`` runs its learners through
+    (:func:`skyhaul.paper_schedule`): phase 0 for ``train_iterations`` iterations, then each
+    further phase for ``validation_iterations``, each iteration ``steps_per_iteration``
+    environment steps (the scenario's ``[agents]``); or a list whose items are a phase
+    (lasting ``episode_length`` steps) or a ``(phase, steps)`` pair.
 ``episode_length``
-    steps of each bare phase of a list schedule (default: ``validation_iterations``); with
-    ``"paper"`` it replaces every phase's steps.
+    steps of each bare phase of a list schedule (default: ``validation_iterations`` ×
+    ``steps_per_iteration``); with ``"paper"`` it replaces every phase's steps.
 ``start``
     ``"random"`` (uniform per UAV, from the seeded stream), a placement index, or three
     per-UAV candidate indices.
 ``reward``
-    ``"global"``: R (eq. 9); ``"local"``: eq. 10 with every other UAV a registered
-    neighbour (SPEC.md 10: what DecRL learns from); ``"own"``: the agent's own M_m (IRL).
-    The centralised views take the mean over the agents of the per-agent reward.
+    what each agent learns from, the sources of the scenario's ``[agents] reward``:
+    ``"eq10"``: eq. 10 (with ``exchange``, every other UAV a registered neighbour: what DecRL
+    learns from; without, the agent's own M_m: IRL); ``"global"``: R (eq. 9);
+    ``"difference"``: R minus R of the placement where that UAV had stayed and the others
+    moved as they did. ``"local"`` is ``"eq10"`` with exchange, ``"own"`` ``"eq10"``
+    without. The rewards are the Rust learners' (``rewards::step_rewards``). The
+    centralised views get CRL's: the mean of M1..M3 under ``"eq10"``, else R.
+``exchange``
+    whether the agents exchange their metrics (DecRL, CRL: True; IRL: False); it changes
+    only ``"eq10"``. Default: True, False for ``"own"``.
 ``observe_phase``
     append the phase index to each observation.
 ``render_mode``
@@ -68,6 +76,7 @@ __all__ = [
     "aec_env",
     "AGENTS",
     "MOVES",
+    "REWARD_SOURCES",
 ]
 
 #: The agents of the multi-agent view, one per UAV.
@@ -90,15 +99,14 @@ def _schedule(s: Scenario, schedule: Any, episode_length: Optional[int]) -> List
     if episode_length is not None:
         episode_length = _positive_int(episode_length, "episode_length")
     a = s.agents
-    spi = int(a["steps_per_iteration"])
     if isinstance(schedule, str):
         if schedule != "paper":
             raise ValueError(f'schedule {schedule!r}: expected "paper" or a list of phases / (phase, steps) pairs')
-        out = [(0, int(a["train_iterations"]) * spi)]
-        out += [(p, int(a["validation_iterations"]) * spi) for p in range(1, s.phases)]
+        out = [tuple(e) for e in _skyhaul.paper_schedule(s)]
         if episode_length is not None:
             out = [(p, episode_length) for p, _ in out]
         return out
+    spi = int(a["steps_per_iteration"])
     default = episode_length if episode_length is not None else int(a["validation_iterations"]) * spi
     try:
         items = list(schedule)
@@ -118,6 +126,27 @@ def _schedule(s: Scenario, schedule: Any, episode_length: Optional[int]) -> List
             raise ValueError(f"schedule entry {i}: phase {p} does not exist: the scenario has phases 0..={s.phases - 1}")
         out.append((p, n))
     return out
+
+
+#: The sources of ``[agents] reward``, as the scenario spells them.
+REWARD_SOURCES = tuple(_skyhaul.CONSTANTS["reward_sources"])
+#: Spellings of eq. 10 with and without the agents' exchange of metrics.
+_EQ10_ALIASES = {"local": True, "own": False}
+
+
+def _reward(reward: Any, exchange: Optional[bool]) -> Tuple[str, bool]:
+    """(``[agents] reward`` source, exchange) of the ``reward`` and ``exchange`` options."""
+    if exchange is not None and not isinstance(exchange, (bool, np.bool_)):
+        raise ValueError(f"exchange {exchange!r}: expected True, False or None")
+    if isinstance(reward, str) and reward in _EQ10_ALIASES:
+        implied = _EQ10_ALIASES[reward]
+        if exchange is not None and bool(exchange) != implied:
+            raise ValueError(f"reward {reward!r} is eq10 with exchange={implied}; exchange={exchange} contradicts it")
+        return "eq10", implied
+    if not isinstance(reward, str) or reward not in REWARD_SOURCES:
+        names = ", ".join(repr(r) for r in REWARD_SOURCES + tuple(_EQ10_ALIASES))
+        raise ValueError(f"reward {reward!r}: expected one of {names}")
+    return reward, True if exchange is None else bool(exchange)
 
 
 def _index(v: Any, what: str) -> int:
@@ -190,20 +219,19 @@ class _Setup:
         episode_length: Optional[int],
         start: Any,
         reward: str,
+        exchange: Optional[bool],
         observe_phase: bool,
         render_mode: Optional[str],
         num_envs: int,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f'render_mode {render_mode!r}: expected None or "rgb_array"')
-        if reward not in ("global", "local", "own"):
-            raise ValueError(f'reward {reward!r}: expected "global" (eq. 9), "local" (eq. 10) or "own" (M_m)')
+        self.reward, self.exchange = _reward(reward, exchange)
         self.scenario = _scenario(scenario)
         self.schedule = _schedule(self.scenario, schedule, episode_length)
         last = max(p for p, _ in self.schedule)
         self.tables = _tables(self.scenario, tables, last)
         self.start = _start(self.scenario, start)
-        self.reward = reward
         self.observe_phase = bool(observe_phase)
         self.render_mode = render_mode
         self.core = _skyhaul._Episodes(
@@ -213,7 +241,8 @@ class _Setup:
             self.start,
             num_envs,
             0,
-            reward,
+            self.reward,
+            self.exchange,
             self.observe_phase,
         )
 
@@ -238,8 +267,8 @@ class PlacementEnv(gym.Env):
 
     Action: ``MultiDiscrete([27, 27, 27])``, one move per UAV (move a is
     ``skyhaul.move_vector(a)``). Observation: ``Box(0, 1, (9,))`` float64, each UAV's
-    normalised (x, y, z) (10 values with ``observe_phase``). Reward: R (eq. 9) with
-    ``reward="global"``, the mean of eq. 10 over the agents with ``"local"``. Never
+    normalised (x, y, z) (10 values with ``observe_phase``). Reward: CRL's, R (eq. 9) with
+    ``reward="global"`` or ``"difference"``, the mean of M1..M3 with ``"eq10"``. Never
     terminated; truncated after the schedule's last step. Options: see the module.
     """
 
@@ -253,10 +282,11 @@ class PlacementEnv(gym.Env):
         episode_length: Optional[int] = None,
         start: Any = "random",
         reward: str = "global",
+        exchange: Optional[bool] = None,
         observe_phase: bool = False,
         render_mode: Optional[str] = None,
     ) -> None:
-        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, observe_phase, render_mode, 1)
+        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, exchange, observe_phase, render_mode, 1)
         self._core = self._setup.core
         self.scenario = self._setup.scenario
         self.schedule = self._setup.schedule
@@ -295,9 +325,9 @@ class SkyhaulParallelEnv(ParallelEnv):
     Agents ``uav1..uav3``, each ``Discrete(27)``. Agent m's observation is what the paper's
     DecRL agent sees (Algorithm 3): its own normalised (x, y, z) and the other UAVs'
     normalised (x, y), 7 float64 values (8 with ``observe_phase``). Its reward: eq. 10 with
-    every other UAV a registered neighbour (``reward="local"``, the default), its own M_m
-    (``"own"``) or R (``"global"``). ``state()`` is the joint observation of
-    :class:`PlacementEnv`.
+    every other UAV a registered neighbour (``reward="eq10"``, the default; with
+    ``exchange=False`` or ``"own"`` its own M_m), R (``"global"``) or the difference reward
+    (``"difference"``). ``state()`` is the joint observation of :class:`PlacementEnv`.
     """
 
     metadata = {"render_modes": ["rgb_array"], "name": "skyhaul_placement_v0", "is_parallelizable": True, "render_fps": 4}
@@ -309,11 +339,12 @@ class SkyhaulParallelEnv(ParallelEnv):
         schedule: Any = "paper",
         episode_length: Optional[int] = None,
         start: Any = "random",
-        reward: str = "local",
+        reward: str = "eq10",
+        exchange: Optional[bool] = None,
         observe_phase: bool = False,
         render_mode: Optional[str] = None,
     ) -> None:
-        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, observe_phase, render_mode, 1)
+        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, exchange, observe_phase, render_mode, 1)
         self._core = self._setup.core
         self.scenario = self._setup.scenario
         self.schedule = self._setup.schedule
@@ -439,11 +470,12 @@ class VectorPlacementEnv(gym.vector.VectorEnv):
         episode_length: Optional[int] = None,
         start: Any = "random",
         reward: str = "global",
+        exchange: Optional[bool] = None,
         observe_phase: bool = False,
         render_mode: Optional[str] = None,
     ) -> None:
         n = _positive_int(num_envs, "num_envs")
-        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, observe_phase, render_mode, n)
+        self._setup = _Setup(scenario, tables, schedule, episode_length, start, reward, exchange, observe_phase, render_mode, n)
         self._core = self._setup.core
         self.scenario = self._setup.scenario
         self.schedule = self._setup.schedule

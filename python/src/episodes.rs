@@ -1,12 +1,15 @@
 //! The environments' Rust side: `_Episodes` steps `skyhaul::agents::episodes::Episodes` (one
 //! episode for `PlacementEnv` and `parallel_env`, N for `VectorPlacementEnv`) and builds the
 //! observations, rewards and infos; `_RustEnv` is `skyhaul::agents::env::Env` itself, as
-//! `skyhaul train` drives it, for the replay tests.
+//! `skyhaul train` drives it, for the replay tests; `paper_schedule` is the schedule
+//! `skyhaul train` runs through.
 //!
-//! Observations are the common-frame states of the Rust environment (SPEC.md 10,
-//! `Env::normalised_of`): the joint view is every UAV's normalised (x, y, z) (9 values), an
-//! agent's view its own (x, y, z) and the other UAVs' (x, y) in UAV order (7 values); with
-//! `observe_phase`, the phase index is appended as a float.
+//! Observations are the learners' states (`Env::agent_state_into`, `Env::joint_state_into`,
+//! SPEC.md 10): the joint view is every UAV's normalised (x, y, z) (9 values), an agent's view
+//! its own (x, y, z) and the other UAVs' (x, y) in UAV order (7 values); with
+//! `observe_phase`, the phase index is appended as a float. Rewards are the learners'
+//! (`Episodes::rewards`, `rewards::step_rewards`; the joint view's `rewards::objective`, what
+//! CRL learns from).
 
 use std::sync::Arc;
 
@@ -15,11 +18,12 @@ use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use skyhaul::agents::env::{Env, Observation, MOVES};
-use skyhaul::agents::episodes::{Episodes, Start, Step};
+use skyhaul::agents::env::{agent_state_len, Env, Observation, JOINT_STATE_LEN, MOVES, STAY};
+use skyhaul::agents::episodes::{paper_schedule as schedule_of, Episodes, Start, Step};
+use skyhaul::agents::rewards::objective;
 // The environments are the paper's three UAVs' (`Env` refuses other counts).
 use skyhaul::layout::PAPER_UAVS as UAVS;
-use skyhaul::reward::agent_reward;
+use skyhaul::scenario::agents::RewardSource;
 use skyhaul::table::PhaseTable;
 use skyhaul::Scenario;
 
@@ -27,48 +31,39 @@ use crate::errors::{guard, to_py};
 use crate::table::PyTable;
 use crate::{check_candidates, PyScenario};
 
-/// What each agent learns from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum RewardKind {
-    /// R (eq. 9) for every agent.
-    Global,
-    /// Eq. 10 with every other UAV a registered neighbour (SPEC.md 10, DecRL).
-    Local,
-    /// The agent's own M_m (eq. 10 without neighbours, IRL).
-    Own,
+/// The `[agents] reward` sources, as the scenario spells them.
+pub(crate) const REWARD_SOURCES: [RewardSource; 3] = [
+    RewardSource::Eq10,
+    RewardSource::Global,
+    RewardSource::Difference,
+];
+
+/// The spelling of `source` in a scenario file (its serde name).
+pub(crate) fn source_name(source: RewardSource) -> String {
+    serde_json::to_value(source)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
-impl RewardKind {
-    fn parse(s: &str) -> PyResult<Self> {
-        match s {
-            "global" => Ok(RewardKind::Global),
-            "local" => Ok(RewardKind::Local),
-            "own" => Ok(RewardKind::Own),
-            other => Err(PyValueError::new_err(format!(
-                "reward {other:?}: expected \"global\" (eq. 9), \"local\" (eq. 10 with every other UAV a neighbour) or \"own\" (M_m)"
-            ))),
-        }
-    }
-
-    fn per_agent(self, o: &Observation) -> [f64; UAVS] {
-        std::array::from_fn(|m| match self {
-            RewardKind::Global => o.reward,
-            RewardKind::Local => {
-                let n: Vec<usize> = (0..UAVS).filter(|c| *c != m).collect();
-                agent_reward(&o.m, m, &n)
-            }
-            RewardKind::Own => o.m[m],
+fn parse_source(s: &str) -> PyResult<RewardSource> {
+    REWARD_SOURCES
+        .into_iter()
+        .find(|r| source_name(*r) == s)
+        .ok_or_else(|| {
+            let names: Vec<String> = REWARD_SOURCES
+                .iter()
+                .map(|r| format!("{:?}", source_name(*r)))
+                .collect();
+            PyValueError::new_err(format!(
+                "reward {s:?}: expected one of {} (the scenario's [agents] reward)",
+                names.join(", ")
+            ))
         })
-    }
-
-    /// The centralised view's reward: R, or the mean of the agents' rewards.
-    fn joint(self, o: &Observation) -> f64 {
-        match self {
-            RewardKind::Global => o.reward,
-            _ => self.per_agent(o).iter().sum::<f64>() / UAVS as f64,
-        }
-    }
 }
+
+/// Agents' state values with every other UAV a neighbour (the Python agents' view).
+const AGENT_LEN: usize = agent_state_len(true);
 
 /// Tables from Python `Table`s, phase p at position p (the `Env`'s checks follow).
 fn shared_tables(tables: &[PyRef<'_, PyTable>]) -> Arc<[PhaseTable]> {
@@ -121,7 +116,9 @@ fn check_moves(v: &[i64], what: &str) -> PyResult<[usize; UAVS]> {
 pub struct PyEpisodes {
     e: Episodes<'static>,
     scenario: Arc<Scenario>,
-    reward: RewardKind,
+    source: RewardSource,
+    /// Whether the agents exchange metrics (eq. 10 over every UAV; without: the own M_m).
+    exchange: bool,
     observe_phase: bool,
     /// Opt's reward of each phase.
     opt: Vec<f64>,
@@ -131,34 +128,35 @@ pub struct PyEpisodes {
 
 impl PyEpisodes {
     fn joint_obs(&self, cand: [usize; UAVS], phase: usize, out: &mut [f64]) {
-        let env = self.e.env();
-        for m in 0..UAVS {
-            out[3 * m..3 * m + 3].copy_from_slice(&env.normalised_of(m, cand[m]));
-        }
+        self.e.env().joint_state_into(cand, out);
         if self.observe_phase {
-            out[3 * UAVS] = phase as f64;
+            out[JOINT_STATE_LEN] = phase as f64;
         }
     }
 
     fn agent_obs(&self, cand: [usize; UAVS], phase: usize, m: usize, out: &mut [f64]) {
-        let env = self.e.env();
-        out[..3].copy_from_slice(&env.normalised_of(m, cand[m]));
-        let mut k = 3;
-        for c in (0..UAVS).filter(|c| *c != m) {
-            out[k..k + 2].copy_from_slice(&env.normalised_of(c, cand[c])[..2]);
-            k += 2;
-        }
+        self.e.env().agent_state_into(cand, m, true, out);
         if self.observe_phase {
-            out[k] = phase as f64;
+            out[AGENT_LEN] = phase as f64;
         }
     }
 
     fn jdim(&self) -> usize {
-        3 * UAVS + self.observe_phase as usize
+        JOINT_STATE_LEN + self.observe_phase as usize
     }
 
     fn adim(&self) -> usize {
-        3 + 2 * (UAVS - 1) + self.observe_phase as usize
+        AGENT_LEN + self.observe_phase as usize
+    }
+
+    /// Each agent's reward for step `s`: what the learners learn from.
+    fn per_agent(&self, s: &Step) -> [f64; UAVS] {
+        self.e.rewards(s, self.source, self.exchange).learn
+    }
+
+    /// The centralised view's reward: CRL's, the team objective of the placement reached.
+    fn joint(&self, s: &Step) -> f64 {
+        objective(self.source, &s.obs)
     }
 
     fn check_env(&self, i: i64) -> PyResult<usize> {
@@ -226,9 +224,10 @@ impl PyEpisodes {
 impl PyEpisodes {
     /// `num_envs` episodes of `scenario` over `tables` (the Tables of phases 0, 1, … in
     /// order) through `schedule` ((phase, steps) pairs), from `start` (3 candidate indices,
-    /// or None for uniformly random starts), rewards `reward`.
+    /// or None for uniformly random starts), rewards from `reward` (an `[agents] reward`
+    /// source) with or without the agents' `exchange` of metrics.
     #[new]
-    #[pyo3(signature = (scenario, tables, schedule, start, num_envs, seed, reward, observe_phase))]
+    #[pyo3(signature = (scenario, tables, schedule, start, num_envs, seed, reward, exchange, observe_phase))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         scenario: PyRef<'_, PyScenario>,
@@ -238,9 +237,10 @@ impl PyEpisodes {
         num_envs: i64,
         seed: u64,
         reward: &str,
+        exchange: bool,
         observe_phase: bool,
     ) -> PyResult<Self> {
-        let reward = RewardKind::parse(reward)?;
+        let source = parse_source(reward)?;
         if !(1..=1 << 24).contains(&num_envs) {
             return Err(PyValueError::new_err(format!(
                 "num_envs {num_envs} is out of range; valid: 1..={}",
@@ -274,7 +274,8 @@ impl PyEpisodes {
             Ok(PyEpisodes {
                 e,
                 scenario: s,
-                reward,
+                source,
+                exchange,
                 observe_phase,
                 opt,
                 out: Vec::new(),
@@ -359,7 +360,7 @@ impl PyEpisodes {
         let moves = moves_of(action)?;
         let s = guard(|| self.e.step(0, moves).map_err(to_py))?;
         let (o, info) = self.joint_result(py, &s)?;
-        Ok((o, self.reward.joint(&s.obs), false, s.truncated, info))
+        Ok((o, self.joint(&s), false, s.truncated, info))
     }
 
     /// Resets episode 0 for the agents' view: (obs (3, D), info).
@@ -388,7 +389,7 @@ impl PyEpisodes {
     )> {
         let moves = check_moves(&moves, "actions")?;
         let s = guard(|| self.e.step(0, moves).map_err(to_py))?;
-        let r = self.reward.per_agent(&s.obs);
+        let r = self.per_agent(&s);
         let (o, info) = self.agents_result(py, &s)?;
         Ok((o, (r[0], r[1], r[2]), s.truncated, info))
     }
@@ -460,6 +461,8 @@ impl PyEpisodes {
                     m: [0.0; UAVS],
                 },
                 cand: [0; UAVS],
+                before: [0; UAVS],
+                moves: [STAY; UAVS],
                 phase: 0,
                 t: 0,
                 truncated: false,
@@ -528,11 +531,7 @@ impl PyEpisodes {
         let mut ratio = Vec::with_capacity(n);
         for (i, s) in self.out.iter().enumerate() {
             self.joint_obs(s.cand, s.phase, &mut obs[i * d..(i + 1) * d]);
-            rew.push(if s.reset {
-                0.0
-            } else {
-                self.reward.joint(&s.obs)
-            });
+            rew.push(if s.reset { 0.0 } else { self.joint(s) });
             trunc.push(s.truncated);
             placement.push(s.obs.index as i64);
             phase.push(s.phase as i64);
@@ -616,4 +615,11 @@ impl PyRustEnv {
 
 fn obs_tuple(o: Observation) -> (usize, f64, (f64, f64, f64)) {
     (o.index, o.reward, (o.m[0], o.m[1], o.m[2]))
+}
+
+/// The schedule `skyhaul train` runs its learners through: (phase, environment steps) of
+/// every phase of `scenario`, from its `[agents]` iterations and steps per iteration.
+#[pyfunction]
+pub fn paper_schedule(scenario: PyRef<'_, PyScenario>) -> Vec<(usize, usize)> {
+    schedule_of(&scenario.inner)
 }

@@ -333,9 +333,15 @@ fn _skyhaul(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(table::build_shard, m)?)?;
     m.add_function(wrap_pyfunction!(table::check_shard, m)?)?;
     m.add_function(wrap_pyfunction!(table::merge_shards, m)?)?;
+    m.add_function(wrap_pyfunction!(episodes::paper_schedule, m)?)?;
     let d = PyDict::new(m.py());
     d.set_item("uavs", UAVS)?;
     d.set_item("moves", skyhaul::agents::env::MOVES)?;
+    let sources: Vec<String> = episodes::REWARD_SOURCES
+        .into_iter()
+        .map(episodes::source_name)
+        .collect();
+    d.set_item("reward_sources", sources)?;
     m.add("CONSTANTS", d)?;
     Ok(())
 }

@@ -15,19 +15,14 @@ use pyo3::exceptions::{PyImportError, PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::GILOnceCell;
 use pyo3::types::{PyDict, PyList};
-use rayon::prelude::*;
 
-use skyhaul::backend::{cpu::global_candidates, select_for, BackendChoice};
-use skyhaul::link::Scratch;
-use skyhaul::mobility::phase_users;
+use skyhaul::backend::{select_for, BackendChoice};
 use skyhaul::oracle::stream::{shard_phase, CHUNK_ROWS};
-use skyhaul::oracle::{build_phase, check_phase};
-use skyhaul::phase::Phase;
-use skyhaul::reward::rewards;
+use skyhaul::oracle::{build_phase, check_phase, evaluate_placements, table_row};
+use skyhaul::reward::Normalisation;
 use skyhaul::scenario::RewardWeights;
 use skyhaul::table::shard::{check_shard as check_shard_files, merge};
 use skyhaul::table::{header_for, kpis::values, Format, Output, PhaseTable, TableRow};
-use skyhaul::traffic::evaluate as evaluate_one;
 
 use crate::errors::{guard, to_py};
 use crate::{indices, json_loads, PyScenario};
@@ -305,23 +300,25 @@ pub fn read_table(
     Ok(PyTable::new(t, scenario.inner.reward.clone()))
 }
 
-/// The KPIs of the placements `placements` (indices) of phase `phase` only, on the CPU
-/// (the numbers of the table's rows): dict of NumPy arrays, the table's columns but the
-/// rewards. With `table` (a `Table` of the same scenario and phase), also `reward` and
-/// `m1..m3` under that table's normalisation bounds.
+/// The KPIs of the placements `placements` (indices) of phase `phase` only, on `backend`
+/// (the numbers of those rows of the table `build_table` makes on that backend): dict of
+/// NumPy arrays, the table's columns but the rewards. With `table` (a `Table` of the same
+/// scenario and phase), also `reward` and `m1..m3` under that table's normalisation bounds.
 #[pyfunction]
-#[pyo3(signature = (scenario, phase, placements, table = None))]
+#[pyo3(signature = (scenario, phase, placements, table = None, backend = "cpu"))]
 pub fn evaluate<'py>(
     py: Python<'py>,
     scenario: PyRef<'_, PyScenario>,
     phase: i64,
     placements: Vec<i64>,
     table: Option<PyRef<'_, PyTable>>,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario.inner.clone();
     let p = phase_of(&s, phase)?;
     let pl = scenario.placements.clone();
     let idx = indices(&placements, pl.len(), "placement index")?;
+    let choice = BackendChoice::from_str(backend).map_err(to_py)?;
     if let Some(t) = &table {
         if t.inner.meta.scenario_hash != s.model_hash() || t.inner.meta.phase != p {
             return Err(PyValueError::new_err(format!(
@@ -335,27 +332,16 @@ pub fn evaluate<'py>(
     let norm = table.as_ref().map(|t| t.inner.meta.normalisation.clone());
     let rows: Vec<TableRow> = py.allow_threads(|| {
         guard(|| {
-            let users = phase_users(&s, p);
-            let ph = Phase::new(&s, p, &users, false, Some(&pl));
+            let ev = select_for(choice, &s).map_err(to_py)?;
+            let auto = choice == BackendChoice::Auto;
+            let kpis = evaluate_placements(&s, p, &idx, ev.as_ref(), auto).map_err(to_py)?;
+            // Without a table there are no bounds to score by; these stand in, and the
+            // reward columns they give are dropped below.
+            let norm = norm.unwrap_or_else(|| Normalisation::over(&kpis));
             Ok(idx
-                .par_iter()
-                .map_init(Scratch::default, |sc, &i| {
-                    let k = evaluate_one(&ph, &global_candidates(&pl, i), sc);
-                    let c = pl.decode(i);
-                    let (reward, m) = match &norm {
-                        Some(n) => rewards(&k, n, &s.reward),
-                        None => (f64::NAN, [f64::NAN; 3]),
-                    };
-                    TableRow {
-                        index: i,
-                        pos: skyhaul::layout::PerUav::from_fn(c.len(), |u| {
-                            pl.per_uav[u][c[u]].pos.to_array()
-                        }),
-                        kpi: k,
-                        reward,
-                        m,
-                    }
-                })
+                .iter()
+                .zip(&kpis)
+                .map(|(&i, k)| table_row(&s, &pl, i, k, &norm))
                 .collect())
         })
     })?;

@@ -120,16 +120,45 @@ def test_missing_files_are_file_not_found_and_bad_phases_value_errors(small, tmp
 
 def test_evaluate_gives_the_rows_of_the_table(small, small_tables):
     t = small_tables[1]
-    idx = [0, 7, 255, 511, 7]
-    ev = skyhaul.evaluate(small, 1, idx, table=t)
+    # Repeats, any order, and indices far apart (separate ranges) and close (one range).
+    idx = [0, 7, 255, 511, 7, 300, 3]
+    ev = skyhaul.evaluate(small, 1, idx, table=t, backend="cpu")
     for name in t.column_names:
         assert np.array_equal(ev[name], t[name][idx]), name
+    assert skyhaul.evaluate(small, 1, idx, table=t).keys() == ev.keys()
     bare = skyhaul.evaluate(small, 1, idx)
     assert "reward" not in bare and np.array_equal(bare["dl_p5"], t["dl_p5"][idx])
+    assert all(len(v) == 0 for v in skyhaul.evaluate(small, 1, []).values())
     with pytest.raises(IndexError, match="placement index 512 is out of range; valid: 0..=511"):
         skyhaul.evaluate(small, 1, [512])
     with pytest.raises(ValueError, match="expected phase 0"):
         skyhaul.evaluate(small, 0, [1], table=t)
+    with pytest.raises(ValueError, match="unknown backend"):
+        skyhaul.evaluate(small, 1, [1], backend="tpu")
+
+
+@pytest.fixture(scope="module")
+def gpu_table(small):
+    """Phase 0 of SMALL on the GPU; skipped where wgpu finds no adapter (lavapipe counts)."""
+    try:
+        return skyhaul.build_table(small, 0, backend="gpu")
+    except RuntimeError as e:
+        pytest.skip(f"no GPU adapter: {e}")
+
+
+def assert_within_spec_tolerance(g, c, names):
+    # SPEC.md 11: f32 on the GPU, within 1e-3 relative (or 1e-3 Mbps absolute near 0).
+    for name in names:
+        if name.startswith(("drop", "dl_", "ul_", "r1_", "r2_", "r3_", "bh_", "mean_")):
+            assert np.allclose(g[name], c[name], rtol=1e-3, atol=1e-3), name
+
+
+def test_evaluate_on_the_gpu_gives_the_gpu_tables_rows_within_spec_of_the_cpu(small, small_tables, gpu_table):
+    idx = [5, 0, 511, 130, 5]
+    ev = skyhaul.evaluate(small, 0, idx, table=gpu_table, backend="gpu")
+    for name in gpu_table.column_names:
+        assert np.array_equal(ev[name], gpu_table[name][idx]), name
+    assert_within_spec_tolerance(ev, {k: v[idx] for k, v in small_tables[0].columns.items()}, small_tables[0].column_names)
 
 
 def test_to_pandas_and_to_arrow_when_installed(small_tables):
@@ -149,14 +178,9 @@ def test_to_pandas_and_to_arrow_when_installed(small_tables):
             assert np.array_equal(col, t[name]), name
 
 
-def test_the_gpu_backend_agrees_with_the_cpu_within_spec_tolerance(small, small_tables):
-    # SPEC.md 11: f32 on the GPU, within 1e-3 relative (or 1e-3 Mbps absolute near 0).
-    g = skyhaul.build_table(small, 0, backend="gpu")
-    assert g.meta["backend"] == "gpu"
-    c = small_tables[0]
-    for name in c.column_names:
-        if name.startswith(("drop", "dl_", "ul_", "r1_", "r2_", "r3_", "bh_", "mean_")):
-            assert np.allclose(g[name], c[name], rtol=1e-3, atol=1e-3), name
+def test_the_gpu_backend_agrees_with_the_cpu_within_spec_tolerance(small_tables, gpu_table):
+    assert gpu_table.meta["backend"] == "gpu"
+    assert_within_spec_tolerance(gpu_table, small_tables[0], small_tables[0].column_names)
 
 
 def test_a_dynamic_table_with_three_arrival_sequences_is_the_cli_table_with_its_spread(skyhaul_bin, tmp_path):

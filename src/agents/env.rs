@@ -262,20 +262,57 @@ impl<'t> Env<'t> {
     /// `neighbours` — every other UAV's normalised (x, y) in UAV order. 3 + 2·2 = 7 values
     /// with neighbours, 3 without (IRL).
     pub fn agent_state(&self, m: usize, neighbours: bool) -> Vec<f64> {
-        let mut s = self.normalised(m).to_vec();
+        let mut s = vec![0.0; agent_state_len(neighbours)];
+        self.agent_state_into(self.cand, m, neighbours, &mut s);
+        s
+    }
+
+    /// `agent_state` of the UAVs at candidates `cand`, whatever the environment's own, into
+    /// the first `agent_state_len(neighbours)` values of `out`: the one layout the learners
+    /// and the Python environments (a batch of episodes over one environment) observe.
+    pub fn agent_state_into(
+        &self,
+        cand: [usize; UAVS],
+        m: usize,
+        neighbours: bool,
+        out: &mut [f64],
+    ) {
+        out[..3].copy_from_slice(&self.normalised_of(m, cand[m]));
         if neighbours {
-            for c in (0..UAVS).filter(|c| *c != m) {
-                s.extend_from_slice(&self.normalised(c)[..2]);
+            for (k, c) in (0..UAVS).filter(|c| *c != m).enumerate() {
+                out[3 + 2 * k..5 + 2 * k].copy_from_slice(&self.normalised_of(c, cand[c])[..2]);
             }
         }
-        s
     }
 
     /// The joint state of CRL: every UAV's normalised (x, y, z), 9 values.
     pub fn joint_state(&self) -> Vec<f64> {
-        (0..UAVS).flat_map(|m| self.normalised(m)).collect()
+        let mut s = vec![0.0; JOINT_STATE_LEN];
+        self.joint_state_into(self.cand, &mut s);
+        s
+    }
+
+    /// `joint_state` of the UAVs at candidates `cand`, whatever the environment's own, into
+    /// the first `JOINT_STATE_LEN` values of `out`.
+    pub fn joint_state_into(&self, cand: [usize; UAVS], out: &mut [f64]) {
+        for m in 0..UAVS {
+            out[3 * m..3 * m + 3].copy_from_slice(&self.normalised_of(m, cand[m]));
+        }
     }
 }
+
+/// Values of an agent's state (`Env::agent_state`): its own (x, y, z), and with `neighbours`
+/// the other UAVs' (x, y).
+pub const fn agent_state_len(neighbours: bool) -> usize {
+    if neighbours {
+        3 + 2 * (UAVS - 1)
+    } else {
+        3
+    }
+}
+
+/// Values of the joint state (`Env::joint_state`): every UAV's (x, y, z).
+pub const JOINT_STATE_LEN: usize = 3 * UAVS;
 
 /// The box of all UAVs' candidates (min corner, extent) [m]. States are positions in this one
 /// frame rather than per-UAV grid indices: the agents average their weights into one network
@@ -535,5 +572,17 @@ pub(crate) mod tests {
         assert_eq!(env.agent_state(1, false).len(), 3);
         assert_eq!(env.joint_state().len(), 9);
         assert!(env.joint_state().iter().all(|x| (0.0..=1.0).contains(x)));
+        // The `_into` forms read the candidates given, not the environment's own.
+        let (here, there) = ([0, 0, 0], [n[0] - 1, 1, n[2] - 1]);
+        let mut other = env.clone();
+        other.place(there);
+        let mut a = [f64::NAN; 8];
+        env.agent_state_into(there, 2, true, &mut a);
+        assert_eq!(a[..7], other.agent_state(2, true)[..]);
+        assert!(a[7].is_nan());
+        let mut j = [0.0; JOINT_STATE_LEN];
+        env.joint_state_into(there, &mut j);
+        assert_eq!(j[..], other.joint_state()[..]);
+        assert_eq!(env.candidates(), here);
     }
 }

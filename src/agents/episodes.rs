@@ -12,10 +12,14 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::env::{Env, Observation, MOVES};
+use super::env::{Env, Observation, MOVES, STAY};
+use super::rewards::{step_rewards_in, StepRewards};
+use super::train::phase_iterations;
 use crate::error::{Error, Result};
 // The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
 use crate::layout::PAPER_UAVS as UAVS;
+use crate::scenario::agents::RewardSource;
+use crate::scenario::Scenario;
 
 /// Where an episode starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,6 +37,10 @@ pub struct Step {
     pub obs: Observation,
     /// Per-UAV candidates after the step.
     pub cand: [usize; UAVS],
+    /// Per-UAV candidates before the step (a reset's: its start).
+    pub before: [usize; UAVS],
+    /// The moves of the step (a reset's: every UAV stays).
+    pub moves: [usize; UAVS],
     /// The phase whose table gave `obs`.
     pub phase: usize,
     /// Steps taken in this episode so far.
@@ -168,6 +176,14 @@ impl<'t> Episodes<'t> {
         self.slots[i].phase
     }
 
+    /// What each agent receives for step `s` of one of these episodes under `source`
+    /// (`exchange` as in `step_rewards`): the learners' rewards, looked up in the step's phase.
+    pub fn rewards(&self, s: &Step, source: RewardSource, exchange: bool) -> StepRewards {
+        step_rewards_in(
+            &self.env, s.phase, source, exchange, s.before, s.moves, &s.obs,
+        )
+    }
+
     /// Restarts episode `i` at step 0 of the schedule, from the start (with `seed`, first
     /// reseeding the episode's random stream, so the same seed gives the same start).
     pub fn reset(&mut self, i: usize, seed: Option<u64>) -> Step {
@@ -186,6 +202,8 @@ impl<'t> Episodes<'t> {
         Step {
             obs: self.env.observe_at(phase, slot.cand),
             cand: slot.cand,
+            before: slot.cand,
+            moves: [STAY; UAVS],
             phase,
             t: 0,
             truncated: false,
@@ -250,7 +268,8 @@ impl<'t> Episodes<'t> {
     fn advance(&mut self, i: usize, moves: [usize; UAVS]) -> Step {
         let slot = &mut self.slots[i];
         let phase = self.schedule[slot.entry].0;
-        slot.cand = self.env.successor(slot.cand, moves);
+        let before = slot.cand;
+        slot.cand = self.env.successor(before, moves);
         slot.phase = phase;
         slot.t += 1;
         if slot.t == self.ends[slot.entry] {
@@ -259,12 +278,24 @@ impl<'t> Episodes<'t> {
         Step {
             obs: self.env.observe_at(phase, slot.cand),
             cand: slot.cand,
+            before,
+            moves,
             phase,
             t: slot.t,
             truncated: slot.entry == self.schedule.len(),
             reset: false,
         }
     }
+}
+
+/// The schedule `skyhaul train` runs its learners through: every phase of the scenario in
+/// order, phase p for `phase_iterations(scenario, p)` iterations of `steps_per_iteration`
+/// environment steps each.
+pub fn paper_schedule(scenario: &Scenario) -> Vec<(usize, usize)> {
+    let steps = scenario.agents.steps_per_iteration;
+    (0..scenario.phases.count)
+        .map(|p| (p, phase_iterations(scenario, p) * steps))
+        .collect()
 }
 
 fn episode_rng(seed: u64) -> ChaCha8Rng {
@@ -275,6 +306,7 @@ fn episode_rng(seed: u64) -> ChaCha8Rng {
 mod tests {
     use super::*;
     use crate::agents::env::tests::synthetic_table;
+    use crate::agents::rewards::step_rewards;
     use crate::placement::Placements;
     use crate::scenario::Scenario;
     use crate::table::PhaseTable;
@@ -308,10 +340,21 @@ mod tests {
             reference.set_phase(phase).unwrap();
             for _ in 0..steps {
                 let moves = [k % MOVES, (5 * k + 3) % MOVES, (11 * k + 7) % MOVES];
+                let before = reference.candidates();
                 let want = reference.step(moves);
                 let got = e.step(0, moves).unwrap();
                 k += 1;
                 assert_eq!(got.obs, want);
+                for source in [
+                    RewardSource::Eq10,
+                    RewardSource::Global,
+                    RewardSource::Difference,
+                ] {
+                    for ex in [true, false] {
+                        let learner = step_rewards(&reference, source, ex, before, moves, &want);
+                        assert_eq!(e.rewards(&got, source, ex), learner, "{source:?} {ex}");
+                    }
+                }
                 assert_eq!(got.phase, phase);
                 assert_eq!(e.phase(0), phase);
                 assert_eq!(got.cand, reference.candidates());

@@ -47,10 +47,25 @@ pub struct StepRewards {
 }
 
 /// The rewards of the step that took the UAVs from candidates `before` by `moves` to the
-/// row `obs`. With `exchange` (DecRL, CRL) eq. 10 averages every UAV's metric; without it
-/// (IRL) eq. 10 is the agent's own M_m.
+/// row `obs` of the environment's current phase. With `exchange` (DecRL, CRL) eq. 10
+/// averages every UAV's metric; without it (IRL) eq. 10 is the agent's own M_m.
 pub fn step_rewards(
     env: &Env,
+    source: RewardSource,
+    exchange: bool,
+    before: [usize; UAVS],
+    moves: [usize; UAVS],
+    obs: &Observation,
+) -> StepRewards {
+    step_rewards_in(env, env.phase(), source, exchange, before, moves, obs)
+}
+
+/// `step_rewards` of a step looked up in phase `phase`, whatever the environment's own
+/// phase: what a batch of episodes over one environment (`Episodes`, the Python
+/// environments) needs, each episode in a phase of its own.
+pub fn step_rewards_in(
+    env: &Env,
+    phase: usize,
     source: RewardSource,
     exchange: bool,
     before: [usize; UAVS],
@@ -75,18 +90,24 @@ pub fn step_rewards(
             level: [obs.reward; UAVS],
         },
         RewardSource::Difference => StepRewards {
-            learn: std::array::from_fn(|m| obs.reward - held_still(env, before, moves, m)),
+            learn: std::array::from_fn(|m| obs.reward - held_still(env, phase, before, moves, m)),
             level: [obs.reward; UAVS],
         },
     }
 }
 
-/// R of the placement the step would have reached had UAV `m` stayed (its counterfactual).
-fn held_still(env: &Env, before: [usize; UAVS], moves: [usize; UAVS], m: usize) -> f64 {
+/// R in phase `phase` of the placement the step would have reached had UAV `m` stayed (its
+/// counterfactual).
+fn held_still(
+    env: &Env,
+    phase: usize,
+    before: [usize; UAVS],
+    moves: [usize; UAVS],
+    m: usize,
+) -> f64 {
     let mut held = moves;
     held[m] = STAY;
-    env.observe_at(env.phase(), env.successor(before, held))
-        .reward
+    env.observe_at(phase, env.successor(before, held)).reward
 }
 
 #[cfg(test)]
@@ -130,6 +151,21 @@ mod tests {
         }
         let global = step_rewards(&env, RewardSource::Global, true, start, moves, &obs);
         assert_eq!(global.learn, [r(a); UAVS]);
+        // In another phase than the environment's own, both placements are looked up there:
+        // phase 1's R is 3·R of phase 0.
+        let tables = [
+            synthetic_table(&s, 0, |c| (r(c), [0.0; UAVS])),
+            synthetic_table(&s, 1, |c| (3.0 * r(c), [0.0; UAVS])),
+        ];
+        let env = Env::new(&s, &tables).unwrap();
+        let obs1 = env.observe_at(1, a);
+        let got1 = step_rewards_in(&env, 1, RewardSource::Difference, true, start, moves, &obs1);
+        for m in 0..UAVS {
+            assert!(
+                (got1.learn[m] - 3.0 * want[m]).abs() < 1e-12,
+                "{m}: {got1:?} vs 3 × {want:?}"
+            );
+        }
         assert_eq!(lookups_per_step(RewardSource::Difference), 4);
     }
 }

@@ -7,6 +7,7 @@
 
 pub mod stream;
 
+use std::ops::Range;
 use std::time::Instant;
 
 use crate::backend::{cpu::CpuEvaluator, Evaluator};
@@ -129,20 +130,104 @@ pub fn rows_from_kpis(
     let rows = kpis
         .iter()
         .enumerate()
-        .map(|(index, k)| {
-            let c = p.decode(index);
-            let pos = PerUav::from_fn(c.len(), |m| p.per_uav[m][c[m]].pos.to_array());
-            let (reward, m) = rewards(k, &norm, &s.reward);
-            TableRow {
-                index,
-                pos,
-                kpi: *k,
-                reward,
-                m,
-            }
-        })
+        .map(|(index, k)| table_row(s, p, index, k, &norm))
         .collect();
     (rows, norm)
+}
+
+/// The table row of placement `index` with KPIs `k`: its UAVs' positions, and R and M1..M3
+/// under the bounds `norm`.
+pub fn table_row(
+    s: &Scenario,
+    p: &Placements,
+    index: usize,
+    k: &PlacementKpis,
+    norm: &Normalisation,
+) -> TableRow {
+    let c = p.decode(index);
+    let pos = PerUav::from_fn(c.len(), |m| p.per_uav[m][c[m]].pos.to_array());
+    let (reward, m) = rewards(k, norm, &s.reward);
+    TableRow {
+        index,
+        pos,
+        kpi: *k,
+        reward,
+        m,
+    }
+}
+
+/// Placements further apart than this in index order are evaluated as separate ranges;
+/// closer ones as one range with the placements between them: a range's fixed cost (a GPU
+/// dispatch and read-back, a CPU task) outweighs a few placements nobody asked for.
+const RANGE_GAP: usize = 64;
+
+/// The KPIs of placements `indices` (each < the scenario's placements; any order, repeats
+/// allowed) of phase `phase` through `backend`, in the order given: the numbers of those
+/// rows of the phase's table on that backend. A failure of a GPU backend under `auto`
+/// (`fallback_to_cpu`) evaluates them on the CPU instead.
+pub fn evaluate_placements(
+    s: &Scenario,
+    phase: usize,
+    indices: &[usize],
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+) -> Result<Vec<PlacementKpis>> {
+    check_phase(s, phase)?;
+    let placements = Placements::new(s);
+    let users = phase_users(s, phase);
+    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let mut sorted = indices.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let ranges = ranges_of(&sorted);
+    let evaluated = match evaluate_ranges(backend, &ph, &placements, &ranges) {
+        Err(_) if fallback_to_cpu && backend.name() != "cpu" => {
+            evaluate_ranges(&CpuEvaluator, &ph, &placements, &ranges)?
+        }
+        r => r?,
+    };
+    // `evaluated` holds the rows of `ranges` back to back, and `ranges` cover `sorted`.
+    let mut at = Vec::with_capacity(ranges.len());
+    let mut offset = 0;
+    for r in &ranges {
+        at.push((r.start, offset));
+        offset += r.len();
+    }
+    Ok(indices
+        .iter()
+        .map(|&i| {
+            let (start, offset) = at[at.partition_point(|(s, _)| *s <= i) - 1];
+            evaluated[offset + i - start]
+        })
+        .collect())
+}
+
+/// Ranges covering the sorted distinct indices `sorted`, joined across gaps up to
+/// `RANGE_GAP`.
+fn ranges_of(sorted: &[usize]) -> Vec<Range<usize>> {
+    let mut out: Vec<Range<usize>> = Vec::new();
+    for &i in sorted {
+        match out.last_mut() {
+            Some(r) if i <= r.end + RANGE_GAP => r.end = i + 1,
+            _ => out.push(i..i + 1),
+        }
+    }
+    out
+}
+
+/// The rows of `ranges` of phase `ph` through `backend`, prepared once, back to back.
+fn evaluate_ranges(
+    backend: &dyn Evaluator,
+    ph: &Phase,
+    p: &Placements,
+    ranges: &[Range<usize>],
+) -> Result<Vec<PlacementKpis>> {
+    let mut prepared = backend.prepare(ph, p)?;
+    let mut out = Vec::new();
+    for r in ranges {
+        out.extend(prepared.evaluate_range(r.clone(), &|_| {})?);
+    }
+    Ok(out)
 }
 
 /// Index of the highest reward (the first on ties).
