@@ -28,6 +28,15 @@ fn design_path() -> PathBuf {
     Path::new(ROOT).join("docs/DESIGN.md")
 }
 
+/// DESIGN.md as it stands; the tests run in parallel and UPDATE_DESIGN_DOC=1 rewrites the
+/// file, so every read and rewrite holds this lock.
+static DOC: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn read_design() -> String {
+    let _g = DOC.lock().unwrap_or_else(|e| e.into_inner());
+    std::fs::read_to_string(design_path()).unwrap()
+}
+
 /// Every file under `dir` (relative to the repository) ending in `.ext`, sorted.
 fn files(dir: &str, ext: &str) -> Vec<String> {
     fn walk(p: &Path, ext: &str, out: &mut Vec<PathBuf>) {
@@ -130,6 +139,7 @@ fn generated_part(doc: &mut String, tag: &str, want: &str) -> bool {
 }
 
 fn check_generated(tag: &str, want: &str) {
+    let _g = DOC.lock().unwrap_or_else(|e| e.into_inner());
     let mut doc = std::fs::read_to_string(design_path()).unwrap();
     let same = generated_part(&mut doc, tag, want);
     if std::env::var_os("UPDATE_DESIGN_DOC").is_some() {
@@ -167,7 +177,7 @@ fn first_sentence_stops_at_a_full_stop_before_a_capital() {
 /// in the tree (templates such as `agents/<method>.rs` are skipped).
 #[test]
 fn where_a_change_goes_names_existing_files() {
-    let doc = std::fs::read_to_string(design_path()).unwrap();
+    let doc = read_design();
     let section = doc
         .split_once("## Where a change goes")
         .expect("the section")
@@ -428,7 +438,7 @@ fn room(file: &str) -> Option<String> {
 /// The layers of DESIGN.md's import rule: each backticked room of its numbered list, in
 /// order (rooms of one item share its number).
 fn layers() -> BTreeMap<String, usize> {
-    let doc = std::fs::read_to_string(design_path()).unwrap();
+    let doc = read_design();
     let rule = doc.split_once("### The import rule").expect("the import rule").1;
     let mut out = BTreeMap::new();
     let mut n = 0;
@@ -514,7 +524,7 @@ fn imports_have_no_circle_and_run_down_the_layers() {
         .map(|(_, _, why)| why.clone())
         .collect();
     assert!(undocumented.is_empty(), "arrows back up the layers: {undocumented:?}");
-    let doc = std::fs::read_to_string(design_path()).unwrap();
+    let doc = read_design();
     for (a, b) in BACK_UP {
         assert!(
             back.iter().any(|(x, y, _)| x == a && y == b),
