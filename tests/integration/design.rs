@@ -59,6 +59,9 @@ fn files(dir: &str, ext: &str) -> Vec<String> {
     names
 }
 
+/// Words a full stop follows without ending the sentence ("paper sec. III").
+const ABBREVIATIONS: &[&str] = &["sec", "Sec", "Fig", "Figs", "eq", "eqs", "Eq", "e.g", "i.e", "cf", "vs", "al"];
+
 /// The first sentence of a file's leading doc comment: the comment lines before the first
 /// blank comment line, joined, cut at the first full stop that a capital, a backtick or the
 /// end follows ("Fig. 5", "e.g. the" and "SPEC.md 4" do not end it).
@@ -93,7 +96,10 @@ fn first_sentence(text: &str, marker: &str) -> Option<String> {
     }
     let b = para.as_bytes();
     for i in 0..b.len() {
-        if b[i] == b'.' && (i + 1 == b.len() || b[i + 1] == b' ') {
+        if b[i] == b'.'
+            && (i + 1 == b.len() || b[i + 1] == b' ')
+            && !ABBREVIATIONS.contains(&para[..i].rsplit([' ', '(']).next().unwrap_or(""))
+        {
             let next = b.get(i + 2).copied();
             if next.is_none_or(|c| c.is_ascii_uppercase() || c == b'`' || c == b'[') {
                 return Some(para[..=i].to_string());
@@ -163,10 +169,10 @@ fn module_map_is_generated_from_the_tree() {
 
 #[test]
 fn first_sentence_stops_at_a_full_stop_before_a_capital() {
-    let text = "//! Figs. 8 and 9: bars (SPEC.md 8), e.g. the\n//! mean. Then more.\n//!\n//! Not this.";
+    let text = "//! Figs. 8 and 9: bars (SPEC.md 8; paper sec. III), e.g. the\n//! mean. Then more.\n//!\n//! Not this.";
     assert_eq!(
         first_sentence(text, "//!").unwrap(),
-        "Figs. 8 and 9: bars (SPEC.md 8), e.g. the mean."
+        "Figs. 8 and 9: bars (SPEC.md 8; paper sec. III), e.g. the mean."
     );
     assert_eq!(first_sentence("// One line\n\nfn x", "//").unwrap(), "One line");
     assert_eq!(first_sentence("use x;\n//! late", "//!"), None);
