@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # On a machine with a real GPU: build, run the CPU/GPU parity tests and the paper-table bench.
-# The GPU tests print "SKIPPED: no GPU adapter: ..." instead of passing when wgpu finds none,
-# so this script fails loudly in that case. SKYHAUL_WGPU_BACKENDS=vulkan|gl picks backends.
+# The GPU tests (the `gpu` test binary) report the tests that need an adapter as ignored when
+# wgpu finds none, so this script fails loudly when any is ignored. SKYHAUL_WGPU_BACKENDS=vulkan|gl
+# picks backends.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cargo build --release
-out=$(cargo test --release --test integration gpu -- --nocapture --test-threads=1 2>&1 | tee /dev/stderr)
-if grep -q "SKIPPED: no GPU adapter" <<<"$out"; then
+out=$(cargo test --release --test gpu gpu:: -- --test-threads=1 2>&1 | tee /dev/stderr)
+if ! grep -q "; 0 ignored;" <<<"$out"; then
     echo "gpu-check: no GPU adapter on this machine" >&2
     exit 1
 fi
@@ -24,8 +25,8 @@ done
 # The dynamic traffic model (docs/TRAFFIC.md §T8): the GPU twin's parity tests, then the paper
 # table with dynamic traffic (2 s, 4 000 slots per placement) on the CPU and on the GPU, the
 # figures of docs/PERFORMANCE.md's dynamic-traffic subsection.
-out_t=$(cargo test --release --test integration traffic_gpu -- --nocapture --test-threads=1 2>&1 | tee /dev/stderr)
-if grep -q "SKIPPED: no GPU adapter" <<<"$out_t"; then
+out_t=$(cargo test --release --test gpu traffic_gpu:: -- --test-threads=1 2>&1 | tee /dev/stderr)
+if ! grep -q "; 0 ignored;" <<<"$out_t"; then
     echo "gpu-check: no GPU adapter for the traffic tests" >&2
     exit 1
 fi

@@ -1,48 +1,8 @@
 //! The real CLI, run in temp dirs: every subcommand once, determinism, bad inputs.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-/// A small scenario (fast): 120 users, a 2×2 grid per UAV, two phases.
-pub const SMALL: &str = r#"
-name = "small"
-seed = 11
-[users]
-count = 120
-[teams]
-count = 2
-size = 10
-[phases]
-count = 2
-[candidates]
-uav1 = { x_m = [257.0, 428.0], y_m = [-342.0, -171.0] }
-uav2 = { x_m = [-428.0, -257.0], y_m = [-342.0, -171.0] }
-uav3 = { x_m = [-85.0, 85.0], y_m = [171.0, 342.0] }
-"#;
-
-pub fn skyhaul(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run skyhaul")
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "failed: {}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use crate::util::{edited, ok, skyhaul, write, SMALL};
 
 fn files_in(dir: &Path) -> Vec<String> {
     match std::fs::read_dir(dir) {
@@ -135,7 +95,7 @@ fn table_is_byte_identical_for_a_seed_and_differs_for_another() {
     write(
         t.path(),
         "other.toml",
-        &SMALL.replace("seed = 11", "seed = 12"),
+        &edited(SMALL, "seed = 11", "seed = 12"),
     );
     let out = ok(&skyhaul(
         &[
@@ -197,7 +157,7 @@ fn table_is_byte_identical_for_a_seed_and_differs_for_another() {
     assert_eq!(table.meta.opt.reward, best);
     assert_eq!(table.rows[table.meta.opt.index], table.meta.opt);
     // A reader refuses a table of another scenario.
-    let other = skyhaul::Scenario::from_toml(&SMALL.replace("seed = 11", "seed = 12")).unwrap();
+    let other = skyhaul::Scenario::from_toml(&edited(SMALL, "seed = 11", "seed = 12")).unwrap();
     let err = skyhaul::table::PhaseTable::read(&t.path().join("a"), 0, Some(&other.model_hash()))
         .unwrap_err();
     assert!(err.to_string().contains("different scenario"), "{err}");

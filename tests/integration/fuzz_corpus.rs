@@ -7,9 +7,11 @@
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use skyhaul::table::{csv_path, file_sha256, json_path};
+
+use crate::util::{ok, skyhaul};
 
 fn corpus(target: &str) -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -27,14 +29,6 @@ fn corpus(target: &str) -> Vec<PathBuf> {
 /// Arguments from plain words and paths alike.
 fn args(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<OsString> {
     parts.iter().map(|p| p.as_ref().to_os_string()).collect()
-}
-
-fn skyhaul(args: &[OsString], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
 }
 
 fn assert_clean(input: &Path, out: &Output) {
@@ -91,7 +85,7 @@ fn table_inputs_are_accepted_or_refused_cleanly() {
     let t = tempfile::tempdir().unwrap();
     let small = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/small.toml");
     let base = t.path().join("base");
-    let made = skyhaul(
+    ok(&skyhaul(
         &args(&[
             &"table",
             &"--scenario",
@@ -102,12 +96,7 @@ fn table_inputs_are_accepted_or_refused_cleanly() {
             &base,
         ]),
         t.path(),
-    );
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
-    );
+    ));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(json_path(&base, 0)).unwrap()).unwrap();
     for (i, f) in corpus("table").iter().enumerate() {

@@ -619,7 +619,7 @@ impl skyhaul::backend::PhaseEvaluator for LostPhase {
 
 #[test]
 fn a_gpu_failure_under_auto_finishes_on_the_cpu_and_says_so() {
-    let s = Scenario::from_toml(crate::cli::SMALL).unwrap();
+    let s = Scenario::from_toml(crate::util::SMALL).unwrap();
     let cpu =
         skyhaul::oracle::build_phase(&s, 0, &skyhaul::backend::cpu::CpuEvaluator, false, &|_| {})
             .unwrap();

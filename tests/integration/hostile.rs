@@ -12,12 +12,12 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::os::unix::fs::{FileTypeExt, MetadataExt};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use sha2::{Digest, Sha256};
 
-use super::cli::{skyhaul, SMALL};
+use crate::util::{command, ok, skyhaul, slow_reduced, write, REDUCED, SMALL};
 
 /// A refused run stops within this wall time [s]…
 const REFUSED_MAX_SECONDS: f64 = 5.0;
@@ -37,9 +37,20 @@ struct Run {
     after_signal: Option<f64>,
 }
 
+/// When `measured` sends a signal, counted from the previous signal (the first: from the
+/// start).
+#[derive(Debug, Clone, Copy)]
+enum At {
+    /// This many seconds later.
+    Seconds(f64),
+    /// Once a file of this name is in one of skyhaul's staging folders under the run's
+    /// folder: the run has written it and goes on with the next.
+    Staged(&'static str),
+}
+
 /// Runs skyhaul with `args` in `dir` and `env` (None: removed), with its data memory capped
-/// at `data_mib` (RLIMIT_DATA), sending `signals` (delay from the start, signal) while it
-/// runs. A run past 120 s is killed and fails the test.
+/// at `data_mib` (RLIMIT_DATA), sending `signals` (when, signal) in order while it runs. A
+/// run past 120 s is killed and fails the test.
 // The child is reaped by `waitpid` in the polling loop, not `Child::wait`, which would then
 // find no child (or, once the pid is reused, another one).
 #[allow(clippy::zombie_processes)]
@@ -47,15 +58,11 @@ fn measured(
     args: &[&str],
     dir: &Path,
     env: &[(&str, Option<&str>)],
-    signals: &[(f64, i32)],
+    signals: &[(At, i32)],
     data_mib: Option<u64>,
 ) -> Run {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_skyhaul"));
-    cmd.args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    let mut cmd = command(args, dir);
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
     for (k, v) in env {
         match v {
             Some(v) => cmd.env(k, v),
@@ -63,36 +70,15 @@ fn measured(
         };
     }
     if let Some(mib) = data_mib {
-        let cap = libc::rlimit {
-            rlim_cur: mib << 20,
-            rlim_max: mib << 20,
-        };
-        // SAFETY: setrlimit is async-signal-safe, as a pre-exec hook must be.
-        unsafe {
-            use std::os::unix::process::CommandExt;
-            cmd.pre_exec(move || {
-                if libc::setrlimit(libc::RLIMIT_DATA, &cap) == 0 {
-                    Ok(())
-                } else {
-                    Err(std::io::Error::last_os_error())
-                }
-            });
-        }
+        cap_data(&mut cmd, mib);
     }
     let t0 = Instant::now();
     let mut child = cmd.spawn().expect("run skyhaul");
     let pid = child.id() as libc::pid_t;
-    let pipe = |mut r: Box<dyn Read + Send>| {
-        std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = r.read_to_string(&mut s);
-            s
-        })
-    };
-    let out = pipe(Box::new(child.stdout.take().unwrap()));
-    let err = pipe(Box::new(child.stderr.take().unwrap()));
+    let out = collect(Box::new(child.stdout.take().unwrap()));
+    let err = collect(Box::new(child.stderr.take().unwrap()));
     let mut pending = signals.to_vec();
-    let mut first_signal = None;
+    let (mut last, mut first_signal) = (t0, None);
     let mut peak_seen_kib = 0;
     let status = loop {
         peak_seen_kib = peak_seen_kib.max(vm_hwm_kib(pid));
@@ -103,16 +89,20 @@ fn measured(
             break status;
         }
         assert_eq!(r, 0, "waitpid: {}", std::io::Error::last_os_error());
-        let t = t0.elapsed().as_secs_f64();
         if let Some(&(at, sig)) = pending.first() {
-            if t >= at {
+            let due = match at {
+                At::Seconds(s) => last.elapsed().as_secs_f64() >= s,
+                At::Staged(name) => staged(dir, name),
+            };
+            if due {
                 // SAFETY: a plain kill(2) of our own child.
                 unsafe { libc::kill(pid, sig) };
-                first_signal.get_or_insert(Instant::now());
+                last = Instant::now();
+                first_signal.get_or_insert(last);
                 pending.remove(0);
             }
         }
-        if t > 120.0 {
+        if t0.elapsed().as_secs_f64() > 120.0 {
             // SAFETY: as above.
             unsafe { libc::kill(pid, libc::SIGKILL) };
             panic!("skyhaul {args:?} ran past 120 s");
@@ -128,6 +118,60 @@ fn measured(
         peak_seen_kib,
         after_signal: first_signal.map(|s| s.elapsed().as_secs_f64()),
     }
+}
+
+/// Caps the data memory (RLIMIT_DATA) of the process `cmd` starts at `mib` MiB.
+fn cap_data(cmd: &mut std::process::Command, mib: u64) {
+    let cap = libc::rlimit {
+        rlim_cur: mib << 20,
+        rlim_max: mib << 20,
+    };
+    // SAFETY: setrlimit is async-signal-safe, as a pre-exec hook must be.
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        cmd.pre_exec(move || {
+            if libc::setrlimit(libc::RLIMIT_DATA, &cap) == 0 {
+                Ok(())
+            } else {
+                Err(std::io::Error::last_os_error())
+            }
+        });
+    }
+}
+
+/// A thread reading `r` to its end; joined, the text.
+fn collect(mut r: Box<dyn Read + Send>) -> std::thread::JoinHandle<String> {
+    std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = r.read_to_string(&mut s);
+        s
+    })
+}
+
+/// Whether a file `name` is in a skyhaul staging folder (a `.skyhaul-` name), at any depth,
+/// under `dir`.
+fn staged(dir: &Path, name: &str) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let p = e.path();
+        let is_dir = std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir());
+        let staging = e.file_name().to_string_lossy().starts_with(".skyhaul-");
+        is_dir && ((staging && holds(&p, name)) || staged(&p, name))
+    })
+}
+
+/// Whether a file `name` is anywhere under `dir`.
+fn holds(dir: &Path, name: &str) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let p = e.path();
+        e.file_name() == name
+            || (std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir()) && holds(&p, name))
+    })
 }
 
 /// VmHWM of a running process [KiB]; 0 once it has exited.
@@ -668,77 +712,72 @@ fn gpu_probes_print_no_xdg_runtime_dir_noise() {
     assert_eq!(m.mode() & 0o777, 0o700);
 }
 
+/// The paper's scenario with ten times its users: each phase's table takes seconds here and
+/// tenths of a second on a machine many times faster, so that every signal below lands
+/// while the six phases are evaluated, wherever the tests run.
+const SLOW_TABLE: &str = "[users]\ncount = 5000\n";
+
 #[test]
-fn sigint_during_table_leaves_the_folder_as_it_was_or_complete() {
+fn sigint_during_table_leaves_the_folder_as_it_was() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path();
+    write(d, "slow.toml", SLOW_TABLE);
     std::fs::create_dir(d.join("tables")).unwrap();
-    std::fs::write(d.join("tables/notes.txt"), "mine").unwrap();
-    std::fs::write(d.join("tables/phase1.csv"), "an older table").unwrap();
+    write(d, "tables/notes.txt", "mine");
+    write(d, "tables/phase1.csv", "an older table");
     let before = snapshot(d);
     let args = [
         "table",
+        "--scenario",
+        "slow.toml",
         "--all-phases",
         "--backend",
         "cpu",
         "--out",
         "tables",
     ];
-    // The paper scenario's six phases take seconds: interrupted while evaluating, once
-    // with a second signal that does not wait for the loops.
+    // Interrupted while evaluating phase 0, or once phase 0 is staged; once with a second
+    // signal that does not wait for the loops.
+    let phase0 = At::Staged("phase0.json");
     for signals in [
-        vec![(0.4, libc::SIGINT)],
-        vec![(2.5, libc::SIGINT)],
-        vec![(1.0, libc::SIGTERM)],
-        vec![(1.0, libc::SIGINT), (1.02, libc::SIGINT)],
+        vec![(At::Seconds(0.3), libc::SIGINT)],
+        vec![(phase0, libc::SIGINT)],
+        vec![(At::Seconds(0.3), libc::SIGTERM)],
+        vec![(phase0, libc::SIGINT), (At::Seconds(0.02), libc::SIGINT)],
     ] {
         let r = measured(&args, d, &[], &signals, None);
+        let want = 128 + signals[0].1;
+        assert_eq!(
+            r.code,
+            Some(want),
+            "{signals:?}: not interrupted (a run that ends before its signal needs a slower \
+             fixture):\n{}",
+            r.stderr
+        );
+        assert!(r.stderr.contains("interrupted"), "{}", r.stderr);
         assert!(
             temporaries(d).is_empty(),
             "{:?} left {:?}",
             signals,
             temporaries(d)
         );
-        let after = snapshot(d);
-        match r.code {
-            Some(0) => {
-                // Finished before the signal: complete, the hand-written file kept.
-                assert_eq!(after.len(), 1 + 12 + 1, "{after:?}");
-                assert_eq!(
-                    after[Path::new("tables/notes.txt")],
-                    before[Path::new("tables/notes.txt")]
-                );
-                return;
-            }
-            code => {
-                let want = 128 + signals[0].1;
-                assert_eq!(code, Some(want), "{signals:?}:\n{}", r.stderr);
-                assert!(r.stderr.contains("interrupted"), "{}", r.stderr);
-                assert_eq!(after, before, "{signals:?} changed the folder");
-                // The loops noticed: the process did not run on to the end of its work
-                // (a bound against a hang, not a speed figure).
-                let waited = r.after_signal.unwrap();
-                assert!(waited < 4.0, "{signals:?}: {waited:.1} s to stop");
-            }
-        }
+        assert_eq!(snapshot(d), before, "{signals:?} changed the folder");
+        // The loops noticed: the process did not run on to the end of its work
+        // (a bound against a hang, not a speed figure).
+        let waited = r.after_signal.unwrap();
+        assert!(waited < 4.0, "{signals:?}: {waited:.1} s to stop");
     }
-}
-
-/// Reproduce's reduced scenario with `train_iterations` raised so that training takes
-/// seconds.
-fn slow_reduced() -> String {
-    super::reproduce::REDUCED.replace("train_iterations = 80", "train_iterations = 5000")
 }
 
 #[test]
 fn an_interrupted_reproduce_rerun_leaves_the_previous_run_whole() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path();
-    std::fs::write(d.join("reduced.toml"), super::reproduce::REDUCED).unwrap();
-    std::fs::write(d.join("slow.toml"), slow_reduced()).unwrap();
+    write(d, "reduced.toml", REDUCED);
+    write(d, "slow.toml", &slow_reduced());
     std::fs::create_dir(d.join("results")).unwrap();
     std::fs::write(d.join("results/README.md"), "# hand-written\n").unwrap();
-    let first = skyhaul(
+    ok(&skyhaul(
         &[
             "reproduce",
             "--scenario",
@@ -751,12 +790,7 @@ fn an_interrupted_reproduce_rerun_leaves_the_previous_run_whole() {
             "results",
         ],
         d,
-    );
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
+    ));
     // Every promised file, the summary lists exactly them, and the README is kept.
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("results/summary.json")).unwrap()).unwrap();
@@ -798,9 +832,11 @@ fn an_interrupted_reproduce_rerun_leaves_the_previous_run_whole() {
         "--out",
         "results",
     ];
+    // Signalled once the last table is staged: training has begun, and takes seconds.
+    let trained = At::Staged("phase2.json");
     for signals in [
-        vec![(1.5, libc::SIGINT)],
-        vec![(1.5, libc::SIGINT), (1.52, libc::SIGINT)],
+        vec![(trained, libc::SIGINT)],
+        vec![(trained, libc::SIGINT), (At::Seconds(0.02), libc::SIGINT)],
     ] {
         let r = measured(&rerun, d, &[], &signals, None);
         assert_eq!(r.code, Some(130), "{signals:?}:\n{}", r.stderr);

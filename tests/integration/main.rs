@@ -1,12 +1,12 @@
-//! The one integration-test binary: real CLI runs in temp dirs, the README's examples as
-//! printed, hand-computed golden cases, CPU/GPU parity, shader validation, bad and hostile
-//! inputs, out-of-range scenario values.
+//! The integration tests that need no GPU adapter: real CLI runs in temp dirs, the README's
+//! examples as printed, hand-computed golden cases, bad and hostile inputs, out-of-range
+//! scenario values. The GPU backend's tests (shaders, parity) are the `gpu` test binary
+//! (tests/gpu/). Every module shares `util` and imports no other.
 
 mod cli;
 mod degenerate;
 mod fuzz_corpus;
 mod golden;
-mod gpu;
 mod hostile;
 mod presets;
 mod properties;
@@ -15,6 +15,6 @@ mod readme;
 mod reproduce;
 mod tables;
 mod traffic;
-mod traffic_gpu;
 mod traffic_seeds;
 mod uavs;
+mod util;

@@ -1,11 +1,11 @@
-//! The agent presets and knobs through the real CLI: the `paper` preset, and every knob
-//! spelled out at its paper value, give the committed reference training (`results/train`,
-//! made by `skyhaul reproduce`) bit for bit; a knob off its paper value changes the curves;
-//! a bad knob is refused naming it.
+//! The agent presets and knobs through the real CLI: the `paper` preset gives the committed
+//! reference training (`results/train`, made by `skyhaul reproduce`) bit for bit, and every
+//! knob spelled out at its paper value gives the same curves; a knob off its paper value
+//! changes the curves; a bad knob is refused naming it.
 
 use std::path::Path;
 
-use crate::cli::skyhaul;
+use crate::util::{ok, read, skyhaul, write, REDUCED};
 
 /// Every knob of the issue at the paper preset's value.
 const PAPER_KNOBS: &[&str] = &[
@@ -29,24 +29,46 @@ const PAPER_KNOBS: &[&str] = &[
 fn train(dir: &Path, tables: &Path, out: &str, extra: &[&str]) {
     let mut args = vec!["train", "--tables", tables.to_str().unwrap(), "--out", out];
     args.extend_from_slice(extra);
-    let o = skyhaul(&args, dir);
+    ok(&skyhaul(&args, dir));
+}
+
+const METHODS: [&str; 6] = [
+    "decrl-ae-vas",
+    "crl",
+    "irl",
+    "decrl-retrained",
+    "hill-climb",
+    "annealing",
+];
+
+/// The header and the rows of the seeds below `seeds` of a `<method>-curves.csv`.
+fn first_seeds(curves: &Path, seeds: usize) -> Vec<String> {
+    let text = String::from_utf8(read(curves)).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
     assert!(
-        o.status.success(),
-        "train {extra:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
+        header.starts_with("seed,"),
+        "{}: {header}",
+        curves.display()
     );
+    let seed = |l: &str| l.split(',').next().unwrap().parse::<usize>().unwrap();
+    let rows = lines.filter(|l| seed(l) < seeds);
+    std::iter::once(header)
+        .chain(rows)
+        .map(String::from)
+        .collect()
 }
 
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
+/// The committed training has 10 seeds, so the default run does too. The knobs spelled out
+/// run 2 seeds: each seed draws from streams of its own index (`rng::stream`), so its curves
+/// do not depend on how many seeds run, and a setting that differed would change every
+/// seed's curves.
 #[test]
 fn the_paper_preset_gives_the_committed_training_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let tables = d.join("tables");
-    let o = skyhaul(
+    ok(&skyhaul(
         &[
             "table",
             "--all-phases",
@@ -56,32 +78,27 @@ fn the_paper_preset_gives_the_committed_training_bit_for_bit() {
             "tables",
         ],
         d,
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut explicit = vec!["--preset", "paper"];
+    ));
+    train(d, &tables, "default", &[]);
+    let mut explicit = vec!["--preset", "paper", "--seeds", "2"];
     for k in PAPER_KNOBS {
         explicit.extend(["--set", k]);
     }
     train(d, &tables, "explicit", &explicit);
-    train(d, &tables, "default", &[]);
     let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/train");
-    for m in [
-        "decrl-ae-vas",
-        "crl",
-        "irl",
-        "decrl-retrained",
-        "hill-climb",
-        "annealing",
-    ] {
-        let curves = format!("{m}-curves.csv");
-        assert!(
-            read(&d.join("explicit").join(&curves)) == read(&d.join("default").join(&curves)),
-            "{m}: the knobs at their paper values changed the curves"
-        );
+    for m in METHODS {
         let summary = format!("{m}-summary.csv");
         assert!(
-            read(&d.join("explicit").join(&summary)) == read(&committed.join(&summary)),
+            read(&d.join("default").join(&summary)) == read(&committed.join(&summary)),
             "{m}: the paper preset no longer gives results/train/{summary}"
+        );
+        let curves = format!("{m}-curves.csv");
+        // All of the explicit run's rows: its two seeds.
+        let spelled = first_seeds(&d.join("explicit").join(&curves), usize::MAX);
+        assert!(spelled.len() > 1, "{m}: no curves");
+        assert!(
+            spelled == first_seeds(&d.join("default").join(&curves), 2),
+            "{m}: the knobs at their paper values changed the curves"
         );
     }
 }
@@ -91,9 +108,9 @@ fn a_knob_changes_the_run_and_a_bad_one_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scenario = d.join("small.toml");
-    std::fs::write(&scenario, crate::reproduce::REDUCED).unwrap();
+    write(d, "small.toml", REDUCED);
     let s = scenario.to_str().unwrap();
-    let o = skyhaul(
+    ok(&skyhaul(
         &[
             "table",
             "--scenario",
@@ -105,8 +122,7 @@ fn a_knob_changes_the_run_and_a_bad_one_is_refused_by_name() {
             "t",
         ],
         d,
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ));
     let tables = d.join("t");
     let base = ["--scenario", s, "--method", "decrl-ae-vas", "--seeds", "2"];
     train(d, &tables, "a", &base);

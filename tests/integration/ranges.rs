@@ -4,86 +4,7 @@
 //! `table` with exit status 1, a message that names the file, the field and the valid range
 //! or rule, and nothing written.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-/// Every file under `dir` with its size, sorted: what a refused command must leave as it was.
-fn listing(dir: &Path) -> Vec<(String, u64)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let e = e.unwrap();
-            let meta = e.metadata().unwrap();
-            if meta.is_dir() {
-                stack.push(e.path());
-            }
-            let name = e.path().strip_prefix(dir).unwrap().display().to_string();
-            out.push((name, if meta.is_dir() { 0 } else { meta.len() }));
-        }
-    }
-    out.sort();
-    out
-}
-
-/// Runs the binary in `dir`, killed after `limit` (then the test fails).
-fn run(args: &[&str], dir: &Path, limit: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run skyhaul");
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > limit {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            panic!("skyhaul {args:?} still ran after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
-/// A generous bound for a refused input: validation takes milliseconds.
-const LIMIT: Duration = Duration::from_secs(60);
-
-/// `toml` as bad.toml is refused by `scenario check` and `table --phase 1` with exit status
-/// 1, a message holding the file, `field` and every one of `expected`, and no file changed
-/// (an output folder that already holds a file keeps exactly it).
-pub(crate) fn refused(toml: &str, field: &str, expected: &[&str]) {
-    let t = tempfile::tempdir().unwrap();
-    std::fs::write(t.path().join("bad.toml"), toml).unwrap();
-    std::fs::create_dir(t.path().join("out")).unwrap();
-    std::fs::write(t.path().join("out/keep.txt"), "ours").unwrap();
-    let before = listing(t.path());
-    for args in [
-        vec!["scenario", "check", "bad.toml"],
-        vec![
-            "table",
-            "--scenario",
-            "bad.toml",
-            "--phase",
-            "1",
-            "--backend",
-            "cpu",
-            "--out",
-            "out",
-        ],
-    ] {
-        let out = run(&args, t.path(), LIMIT);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{toml:?} {args:?}: {err}");
-        assert!(out.stdout.is_empty(), "{toml:?}: printed to stdout");
-        for want in [&["bad.toml", &format!("`{field}`")][..], expected].concat() {
-            assert!(err.contains(want), "{toml:?}: no {want:?} in: {err}");
-        }
-        assert_eq!(listing(t.path()), before, "{toml:?}: files changed");
-    }
-}
+use crate::util::{run_within, scenario_refused, LIMIT};
 
 #[test]
 fn values_out_of_their_range_are_refused_with_the_range() {
@@ -175,34 +96,34 @@ fn values_out_of_their_range_are_refused_with_the_range() {
         ),
     ];
     for (toml, field, expected) in cases {
-        refused(toml, field, expected);
+        scenario_refused(toml, field, expected);
     }
 }
 
 #[test]
 fn lists_of_fixed_length_hold_exactly_that_many_values() {
     let ten = (0..10).map(|i| format!("{}.0", 30 * i)).collect::<Vec<_>>();
-    refused(
+    scenario_refused(
         &format!("[layout]\nsector_azimuths_deg = [{}]\n", ten.join(", ")),
         "layout.sector_azimuths_deg",
         &["invalid length 10", "exactly 3 values"],
     );
-    refused(
+    scenario_refused(
         "[link]\ntruncated_attenuation = [0.6, 0.4, 0.5]\n",
         "link.truncated_attenuation",
         &["invalid length 3", "exactly 2 values"],
     );
-    refused(
+    scenario_refused(
         "[link]\ntruncated_sinr_min_db = [-10.0]\n",
         "link.truncated_sinr_min_db",
         &["invalid length 1", "exactly 2 values"],
     );
-    refused(
+    scenario_refused(
         "[candidates]\nz_m = [20.0, 10.0]\n",
         "candidates.z_m",
         &["not above the one before", "ascending"],
     );
-    refused(
+    scenario_refused(
         "[candidates.uav2]\ny_m = []\n",
         "candidates.uav2.y_m",
         &["empty list", "≥ 1 values"],
@@ -211,32 +132,32 @@ fn lists_of_fixed_length_hold_exactly_that_many_values() {
 
 #[test]
 fn values_of_the_wrong_type_name_the_key_by_its_path() {
-    refused(
+    scenario_refused(
         "[users]\ncount = \"many\"\n",
         "users.count",
         &["invalid type", "integer ≥ 1"],
     );
-    refused(
+    scenario_refused(
         "teams = { count = -3 }\n",
         "teams.count",
         &["invalid value", "integer ≥ 0"],
     );
-    refused(
+    scenario_refused(
         "[layout]\ncarrier_ghz = [3.5]\n",
         "layout.carrier_ghz",
         &["invalid type", "[0.5, 100] GHz"],
     );
-    refused(
+    scenario_refused(
         "[candidates]\nz_m = [10.0, \"high\"]\n",
         "candidates.z_m[1]",
         &["invalid type", "[1.5, 22.5] m"],
     );
-    refused(
+    scenario_refused(
         "[propagation]\nshadow_fading = 1\n",
         "propagation.shadow_fading",
         &["invalid type", "true or false"],
     );
-    refused(
+    scenario_refused(
         "[link]\nrate = \"fast\"\n",
         "link.rate",
         &["unknown variant", "\"shannon\" or \"truncated\""],
@@ -296,23 +217,23 @@ fn rules_between_keys_are_refused_with_the_rule() {
         ),
     ];
     for (toml, field, expected) in cases {
-        refused(toml, field, expected);
+        scenario_refused(toml, field, expected);
     }
 }
 
 #[test]
 fn agent_settings_that_cannot_train_are_refused() {
-    refused(
+    scenario_refused(
         "[agents]\nvalidation_iterations = 0\n",
         "agents.validation_iterations",
         &["integer ≥ 1"],
     );
-    refused(
+    scenario_refused(
         "[agents]\ngradient_steps = 0\n",
         "agents.gradient_steps",
         &["integer ≥ 1"],
     );
-    refused(
+    scenario_refused(
         "[agents]\nreplay_capacity = 100\nbatch_size = 200\n",
         "agents.batch_size",
         &["200 is out of range", "[1, agents.replay_capacity = 100]"],
@@ -324,22 +245,22 @@ fn walks_that_would_never_end_are_refused_at_once() {
     // Unchecked, each would make the users of phase 1 a walk of some 10¹¹ waypoint legs or
     // more. Each number alone is out of range; in-range numbers whose walk is too long
     // break the rule.
-    refused(
+    scenario_refused(
         "[teams]\nspeed_kmh = 1e12\n",
         "teams.speed_kmh",
         &["[0, 200] km/h"],
     );
-    refused(
+    scenario_refused(
         "[phases]\ninterval_s = 1e15\n",
         "phases.interval_s",
         &["[0, 86400] s"],
     );
-    refused(
+    scenario_refused(
         "[teams]\nspeed_kmh = 200.0\n[phases]\ninterval_s = 86400.0\ncount = 1000\n",
         "teams.speed_kmh",
         &["roaming radii", "at most 1000 roaming radii"],
     );
-    refused(
+    scenario_refused(
         "[teams]\nmember_radius_m = 349.999999\n",
         "teams.speed_kmh",
         &["roaming radii"],
@@ -357,7 +278,7 @@ fn the_longest_walk_allowed_computes_its_last_phase() {
         format!("[phases]\ninterval_s = {interval}\n"),
     )
     .unwrap();
-    let out = run(
+    let out = run_within(
         &[
             "scenario",
             "export",
@@ -384,7 +305,7 @@ fn the_longest_walk_allowed_computes_its_last_phase() {
 fn scenario_show_prints_each_range_for_the_scenario_at_hand() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("wide.toml"), "[layout]\nisd_m = 1000.0\n").unwrap();
-    let out = run(
+    let out = run_within(
         &["scenario", "show", "--scenario", "wide.toml"],
         t.path(),
         LIMIT,
@@ -401,7 +322,7 @@ fn scenario_show_prints_each_range_for_the_scenario_at_hand() {
     // The shown text is a scenario file of the same model.
     std::fs::write(t.path().join("shown.toml"), &shown).unwrap();
     let check = |f: &str| {
-        let o = run(&["scenario", "check", f], t.path(), LIMIT);
+        let o = run_within(&["scenario", "check", f], t.path(), LIMIT);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s = String::from_utf8(o.stdout).unwrap();
         s.split("hash ").nth(1).unwrap().to_string()
@@ -423,7 +344,7 @@ fn a_degenerate_table_computes_with_a_warning() {
         uav3 = { x_m = [85.0], y_m = [171.0, 342.0] }\n\
         [agents]\ntrain_iterations = 20\nvalidation_iterations = 10\nreplay_capacity = 100\n";
     std::fs::write(t.path().join("flat.toml"), toml).unwrap();
-    let table = run(
+    let table = run_within(
         &[
             "table",
             "--scenario",
@@ -448,7 +369,7 @@ fn a_degenerate_table_computes_with_a_warning() {
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     let recorded = v["degenerate"].as_array().expect("a degenerate list");
     assert!(recorded.len() >= 3, "{recorded:?}");
-    let train = run(
+    let train = run_within(
         &[
             "train",
             "--scenario",
@@ -471,7 +392,7 @@ fn a_degenerate_table_computes_with_a_warning() {
         err.contains("warning: phase 0 table is degenerate"),
         "{err}"
     );
-    let rep = run(
+    let rep = run_within(
         &[
             "reproduce",
             "--scenario",

@@ -24,6 +24,8 @@
 use std::path::Path;
 use std::process::Command;
 
+use crate::util::{skyhaul, stdout, BIN};
+
 /// How a block's output is compared.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
@@ -169,12 +171,7 @@ fn run(ex: &Example, dir: &Path, path: &str) {
 
 /// The subcommands `skyhaul <args> --help` lists (without `help`).
 fn subcommands(args: &[&str]) -> Vec<String> {
-    let out = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .arg("--help")
-        .output()
-        .expect("run skyhaul --help");
-    let help = String::from_utf8_lossy(&out.stdout).into_owned();
+    let help = stdout(&skyhaul(&[args, &["--help"]].concat(), Path::new(".")));
     help.lines()
         .skip_while(|l| !l.starts_with("Commands:"))
         .skip(1)
@@ -241,7 +238,7 @@ fn every_readme_command_runs_as_printed() {
     }
 
     let dir = tempfile::tempdir().unwrap();
-    let bin = Path::new(env!("CARGO_BIN_EXE_skyhaul")).parent().unwrap();
+    let bin = Path::new(BIN).parent().unwrap();
     let path = format!(
         "{}:{}",
         bin.display(),

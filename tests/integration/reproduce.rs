@@ -1,86 +1,52 @@
-//! `skyhaul reproduce` through the real binary on a reduced scenario: every promised file
-//! exists and parses, the report's numbers are the summaries' numbers, and the
-//! Opt row of the KPI figure's CSV is the table's best row.
+//! `skyhaul reproduce` through the real binary on a reduced scenario (`util::REDUCED`, run
+//! once per process by `util::reduced_run`, and copied where a test changes the folder):
+//! every promised file exists and parses, the report's numbers are the summaries' numbers,
+//! and the Opt row of the KPI figure's CSV is the table's best row.
 
 use std::collections::HashMap;
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::Stdio;
 
 use serde_json::Value;
 use skyhaul::kpi::Kpis;
 use skyhaul::reproduce::{fmt_number, number_line, Measured, FIGURES};
 use skyhaul::table::PhaseTable;
 
-/// 8 × 8 × 12 = 768 placements, 120 users, 3 phases, 80 + 40 + 40 iterations.
-pub const REDUCED: &str = r#"
-name = "reduced"
-[users]
-count = 120
-[teams]
-count = 2
-size = 10
-[phases]
-count = 3
-[candidates]
-z_m = [10.0, 20.0]
-[candidates.uav1]
-x_m = [257.0, 428.0]
-y_m = [-342.0, -171.0]
-[candidates.uav2]
-x_m = [-428.0, -257.0]
-y_m = [-342.0, -171.0]
-[candidates.uav3]
-x_m = [-257.0, 85.0, 257.0]
-y_m = [171.0, 342.0]
-[agents]
-train_iterations = 80
-validation_iterations = 40
-replay_capacity = 200
-"#;
+use crate::util::{
+    command, copy_tree, ok, reduced_run, skyhaul, slow_reduced, write, REDUCED, REDUCED_SEEDS,
+};
 
-const SEEDS: usize = 2;
+const SEEDS: usize = REDUCED_SEEDS;
 
-struct Run {
-    dir: tempfile::TempDir,
-    out: PathBuf,
-    stdout: String,
-}
-
-fn reproduce_in(dir: &Path, out: &Path) -> std::process::Output {
-    let scenario = dir.join("reduced.toml");
-    std::fs::write(&scenario, REDUCED).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(["reproduce", "--scenario"])
-        .arg(&scenario)
-        .args(["--seeds", &SEEDS.to_string(), "--backend", "cpu", "--out"])
-        .arg(out)
-        .output()
-        .unwrap()
-}
-
-fn run() -> Run {
+/// `reduced_run`'s folder copied into a fresh one, for a test that changes it; the copy and
+/// its `out`.
+fn own_copy() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
+    copy_tree(&reduced_run().path, dir.path());
     let out = dir.path().join("out");
-    let o = reproduce_in(dir.path(), &out);
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "reproduce failed:\n{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    Run { dir, out, stdout }
+    (dir, out)
+}
+
+/// `reproduce --scenario scenario` for `SEEDS` seeds on the CPU into `out`, in `dir`.
+fn reproduce_args(scenario: &str) -> Vec<String> {
+    let seeds = SEEDS.to_string();
+    let args = ["reproduce", "--scenario", scenario, "--seeds", &seeds];
+    let rest = ["--backend", "cpu", "--out", "out"];
+    args.iter().chain(&rest).map(|a| a.to_string()).collect()
 }
 
 fn summary(out: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
-fn files(s: &Value) -> Vec<PathBuf> {
+/// The files `s` lists, under the run's folder `dir` (the run wrote them relative to it).
+fn files(dir: &Path, s: &Value) -> Vec<PathBuf> {
     s["files"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|f| PathBuf::from(f.as_str().unwrap()))
+        .map(|f| dir.join(f.as_str().unwrap()))
         .collect()
 }
 
@@ -151,20 +117,17 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn reproduce_writes_every_promised_file_each_parses_and_a_rerun_overwrites() {
-    let r = run();
-    let s = summary(&r.out);
-    let listed = files(&s);
+    let r = reduced_run();
+    let out = r.path.join("out");
+    let listed = files(&r.path, &summary(&out));
     for f in &listed {
-        assert!(
-            r.stdout.contains(&f.display().to_string()),
-            "stdout does not name {}",
-            f.display()
-        );
+        let named = f.strip_prefix(&r.path).unwrap().display().to_string();
+        assert!(r.stdout.contains(&named), "stdout does not name {named}");
         check_parses(f);
     }
     for job in FIGURES {
         for ext in ["svg", "png", "csv"] {
-            let p = r.out.join("figures").join(format!("{}.{ext}", job.stem));
+            let p = out.join("figures").join(format!("{}.{ext}", job.stem));
             assert!(listed.contains(&p), "{} is not in the summary", p.display());
         }
     }
@@ -175,22 +138,24 @@ fn reproduce_writes_every_promised_file_each_parses_and_a_rerun_overwrites() {
         "train/train-report.json",
         "tables/phase2.csv",
     ] {
-        assert!(listed.contains(&r.out.join(p)), "{p} missing");
+        assert!(listed.contains(&out.join(p)), "{p} missing");
     }
     // Nothing but the listed files: no temporary file survives.
     let mut sorted = listed.clone();
     sorted.sort();
-    assert_eq!(walk(&r.out), sorted);
+    assert_eq!(walk(&out), sorted);
 
-    // A second run into the same folder replaces every file and leaves nothing else.
-    let again = reproduce_in(r.dir.path(), &r.out);
-    assert!(
-        again.status.success(),
-        "{}",
-        String::from_utf8_lossy(&again.stderr)
-    );
-    assert_eq!(walk(&r.out), sorted);
-    assert_eq!(files(&summary(&r.out)), listed);
+    // A second run into a folder holding the first replaces every file and leaves nothing
+    // else.
+    let (copy, copy_out) = own_copy();
+    ok(&skyhaul(&reproduce_args("reduced.toml"), copy.path()));
+    let moved = |v: &[PathBuf]| -> Vec<PathBuf> {
+        v.iter()
+            .map(|f| copy.path().join(f.strip_prefix(&r.path).unwrap()))
+            .collect()
+    };
+    assert_eq!(walk(&copy_out), moved(&sorted));
+    assert_eq!(files(copy.path(), &summary(&copy_out)), moved(&listed));
 }
 
 /// Rows of a `<method>-summary.csv` as column → value maps, in phase order.
@@ -233,9 +198,10 @@ fn same(a: f64, b: f64) -> bool {
 
 #[test]
 fn reproduce_report_numbers_match_the_summaries() {
-    let r = run();
-    let s = summary(&r.out);
-    let report = std::fs::read_to_string(r.out.join("report.md")).unwrap();
+    let r = reduced_run();
+    let out = r.path.join("out");
+    let s = summary(&out);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     let claims = s["claims"].as_array().unwrap();
     assert_eq!(claims.len(), 6);
     for c in claims {
@@ -282,7 +248,7 @@ fn reproduce_report_numbers_match_the_summaries() {
     )));
 
     // The claims' numbers are the training summaries' numbers.
-    let decrl = train_summary(&r.out, "decrl-ae-vas");
+    let decrl = train_summary(&out, "decrl-ae-vas");
     let conv = claim(&s, "convergence");
     assert!(same(
         number(
@@ -323,7 +289,7 @@ fn reproduce_report_numbers_match_the_summaries() {
         "hill-climb",
         "annealing",
     ] {
-        let t = train_summary(&r.out, m);
+        let t = train_summary(&out, m);
         assert!(
             same(
                 number(rank, &format!("{m}: average reward, training phase")),
@@ -342,7 +308,7 @@ fn reproduce_report_numbers_match_the_summaries() {
         );
     }
     // RL vs Opt: the gaps are those of the KPI figure's rows.
-    let fig9 = kpi_rows(&r.out);
+    let fig9 = kpi_rows(&out);
     let (opt, rl) = (
         &fig9["six_macro_3uav_opt"],
         &fig9["six_macro_3uav_decrl_ae_vas"],
@@ -386,10 +352,10 @@ fn kpis_of(row: &HashMap<String, f64>) -> [f64; 6] {
 
 #[test]
 fn reproduce_kpi_figure_opt_row_is_the_tables_best_row() {
-    let r = run();
-    let t0 = PhaseTable::read(&r.out.join("tables"), 0, None).unwrap();
+    let out = reduced_run().path.join("out");
+    let t0 = PhaseTable::read(&out.join("tables"), 0, None).unwrap();
     let best = &t0.rows[skyhaul::oracle::argmax_reward(&t0.rows)];
-    let rows = kpi_rows(&r.out);
+    let rows = kpi_rows(&out);
     let opt = &rows["six_macro_3uav_opt"];
     // Exact equality: both went through f64's shortest round-trip formatting.
     assert_eq!(kpis_of(opt), best.kpi.mc.to_array());
@@ -404,7 +370,7 @@ fn reproduce_kpi_figure_opt_row_is_the_tables_best_row() {
     );
 
     // The RL row is the mean over seeds of the KPIs at DecRL-AE&VAS's final phase-0 placements.
-    let mut rd = csv::Reader::from_path(r.out.join("final-placements.csv")).unwrap();
+    let mut rd = csv::Reader::from_path(out.join("final-placements.csv")).unwrap();
     let finals: Vec<usize> = rd
         .records()
         .map(|x| x.unwrap())
@@ -426,11 +392,18 @@ fn reproduce_kpi_figure_opt_row_is_the_tables_best_row() {
 #[test]
 fn reproduce_refuses_zero_seeds_and_names_the_option() {
     let dir = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(["reproduce", "--seeds", "0", "--backend", "cpu", "--out"])
-        .arg(dir.path().join("out"))
-        .output()
-        .unwrap();
+    let o = skyhaul(
+        &[
+            "reproduce",
+            "--seeds",
+            "0",
+            "--backend",
+            "cpu",
+            "--out",
+            "out",
+        ],
+        dir.path(),
+    );
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds"));
     // Refused before any work: nothing was written.
@@ -439,30 +412,28 @@ fn reproduce_refuses_zero_seeds_and_names_the_option() {
 
 #[test]
 fn reproduce_killed_mid_run_leaves_every_promised_file_whole() {
-    let r = run();
-    let listed = files(&summary(&r.out));
+    let (copy, out) = own_copy();
+    let listed = files(copy.path(), &summary(&out));
     // A longer rerun (more iterations; the tables stay valid), killed while it trains.
-    let slow = REDUCED.replace("train_iterations = 80", "train_iterations = 5000");
-    let scenario = r.dir.path().join("slow.toml");
-    std::fs::write(&scenario, slow).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(["reproduce", "--scenario"])
-        .arg(&scenario)
-        .args(["--seeds", "2", "--backend", "cpu", "--out"])
-        .arg(&r.out)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
+    write(copy.path(), "slow.toml", &slow_reduced());
+    let mut child = command(&reproduce_args("slow.toml"), copy.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(400));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the rerun ended before the kill: the test needs a slower fixture"
+    );
     child.kill().unwrap();
-    child.wait().unwrap();
+    assert_eq!(child.wait().unwrap().signal(), Some(libc::SIGKILL));
     // Every promised name holds a whole file, old or new; a killed process may leave only
     // its temporary files (dot-names), never a truncated file under a promised name.
     for f in &listed {
         check_parses(f);
     }
-    for f in walk(&r.out) {
+    for f in walk(&out) {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
         assert!(
             listed.contains(&f) || name.starts_with('.'),
@@ -474,37 +445,18 @@ fn reproduce_killed_mid_run_leaves_every_promised_file_whole() {
 
 #[test]
 fn reproduce_with_dynamic_traffic_sets_each_claim_beside_its_full_buffer_verdict() {
-    // The reduced scenario twice, one agent preset each: full buffer, and dynamic traffic
-    // over 0.5 s. The dynamic run's comparison must hold the full-buffer run's claims
-    // exactly (it redoes them in memory), and its report must count the changed verdicts.
+    // The reduced scenario with full buffer (the shared run), and with dynamic traffic over
+    // 0.5 s for the first agent preset only. The dynamic run's comparison must hold the
+    // full-buffer run's claims exactly (it redoes them in memory), and its report must count
+    // the changed verdicts.
+    let full = reduced_run().path.join("out");
     let dir = tempfile::tempdir().unwrap();
-    let run = |name: &str, text: &str| {
-        let scenario = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&scenario, text).unwrap();
-        let out = dir.path().join(name);
-        let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-            .args([
-                "reproduce",
-                "--no-tuned",
-                "--backend",
-                "cpu",
-                "--seeds",
-                "2",
-            ])
-            .arg("--scenario")
-            .arg(&scenario)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        out
-    };
-    let full = run("full", REDUCED);
-    let dynamic = run(
-        "dynamic",
-        &format!("{REDUCED}[traffic]\nmodel = \"dynamic\"\nduration_s = 0.5\n"),
-    );
+    let text = format!("{REDUCED}[traffic]\nmodel = \"dynamic\"\nduration_s = 0.5\n");
+    write(dir.path(), "dynamic.toml", &text);
+    let mut args = reproduce_args("dynamic.toml");
+    args.push("--no-tuned".into());
+    ok(&skyhaul(&args, dir.path()));
+    let dynamic = dir.path().join("out");
     let (f, d) = (summary(&full), summary(&dynamic));
     assert!(f.get("full_buffer_claims").is_none());
     assert_eq!(d["full_buffer_claims"], f["claims"]);
@@ -533,11 +485,10 @@ fn reproduce_with_dynamic_traffic_sets_each_claim_beside_its_full_buffer_verdict
 #[test]
 fn reproduce_refuses_an_unknown_traffic_model_and_names_the_option() {
     let dir = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(["reproduce", "--traffic", "bursty", "--out", "o"])
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
+    let o = skyhaul(
+        &["reproduce", "--traffic", "bursty", "--out", "o"],
+        dir.path(),
+    );
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -11,11 +11,7 @@ use skyhaul::table::sink::BINS;
 use skyhaul::table::{self, Format, Output, PhaseTable, TableJson, TableRow};
 use skyhaul::Scenario;
 
-use crate::cli::{skyhaul, SMALL};
-
-fn read(path: &Path) -> Vec<u8> {
-    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
+use crate::util::{edited, ok, read, skyhaul, SMALL};
 
 fn json(path: &Path) -> TableJson {
     serde_json::from_slice(&read(path)).unwrap()
@@ -120,16 +116,6 @@ fn shards_merge_into_exactly_the_single_run() {
     }
 }
 
-fn ok(out: &std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "failed: {}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 /// Exit status 1, `expected` in stderr, and `out` not created.
 fn refused(out: &std::process::Output, expected: &[&str], dir: &Path) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -146,7 +132,7 @@ fn the_cli_shards_and_merges_and_refuses_bad_shard_sets() {
     let t = tempfile::tempdir().unwrap();
     let d = t.path();
     std::fs::write(d.join("small.toml"), SMALL).unwrap();
-    let other = SMALL.replace("seed = 11", "seed = 12");
+    let other = edited(SMALL, "seed = 11", "seed = 12");
     std::fs::write(d.join("other.toml"), other).unwrap();
     ok(&skyhaul(
         &[
@@ -398,7 +384,7 @@ fn train_refuses_tables_that_are_not_what_their_json_says() {
     std::fs::write(d.join("small.toml"), SMALL).unwrap();
     std::fs::write(
         d.join("other.toml"),
-        SMALL.replace("seed = 11", "seed = 12"),
+        edited(SMALL, "seed = 11", "seed = 12"),
     )
     .unwrap();
     small_tables(d, "small.toml", "good");
@@ -644,33 +630,4 @@ fn a_spilled_table_stays_in_bounded_memory() {
         peak < in_memory / 3,
         "peak {peak} B, in memory {in_memory} B"
     );
-}
-
-#[test]
-fn gpu_ranges_give_the_bits_of_one_dispatch_loop() {
-    use skyhaul::backend::gpu::GpuEvaluator;
-    use skyhaul::backend::Evaluator;
-    use skyhaul::mobility::phase_users;
-    use skyhaul::phase::Phase;
-    use skyhaul::placement::Placements;
-    let ev = match GpuEvaluator::new(false) {
-        Ok(g) => g.with_max_placements_per_dispatch(100),
-        Err(e) => {
-            use std::io::Write;
-            let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {e}");
-            return;
-        }
-    };
-    let s = Scenario::from_toml(SMALL).unwrap();
-    let p = Placements::new(&s);
-    let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
-    let whole = ev.evaluate_all(&ph, &p, &|_| {}).unwrap();
-    let mut prepared = ev.prepare(&ph, &p).unwrap();
-    let mut parts = Vec::new();
-    // Ranges that start and end inside dispatches and inside runs of the third UAV.
-    for r in [0..37, 37..250, 250..251, 251..512] {
-        parts.extend(prepared.evaluate_range(r, &|_| {}).unwrap());
-    }
-    assert_eq!(parts, whole);
-    assert!(prepared.evaluate_range(500..513, &|_| {}).is_err());
 }

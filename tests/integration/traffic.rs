@@ -1,9 +1,7 @@
 //! The dynamic traffic model (docs/TRAFFIC.md): its full-buffer limit against the full-buffer
 //! evaluator, a two-cell case worked by hand slot by slot, common random numbers across
-//! placements, determinism of its tables, the `[traffic]` keys' refusals and the GPU
-//! backend's tables (its parity: `traffic_gpu.rs`).
-
-use std::process::Command;
+//! placements, determinism of its tables and the `[traffic]` keys' refusals. The GPU
+//! backend's side (its parity, its tables through the binary) is in tests/gpu/.
 
 use skyhaul::backend::cpu::global_candidates;
 use skyhaul::link::{evaluate, Scratch};
@@ -13,6 +11,8 @@ use skyhaul::phase::{Phase, PhaseTraffic};
 use skyhaul::placement::Placements;
 use skyhaul::traffic::{simulate, throughput_mbps, Network, Session};
 use skyhaul::Scenario;
+
+use crate::util::{edited, scenario_refused, skyhaul, two_cells};
 
 /// The paper's grids and users with 1/8 of its placements' candidates, dynamic traffic.
 const SMALL: &str = "[candidates]\n\
@@ -88,29 +88,6 @@ fn with_every_user_always_active_dynamic_gives_the_full_buffer_rates() {
     assert!(uav_users > 100, "the placements serve few users from UAVs");
     assert!(worst[0] < 1e-9, "DL {}", worst[0]);
     assert!(worst[1] <= 1.0 / frames as f64 + 1e-9, "UL {}", worst[1]);
-}
-
-/// Two macro cells A (0) and B (1), user 0 on A, user 1 on B: gain 3 to its own cell and 2
-/// to the other, 1 mW everywhere (transmit power, UL power, noise), W = 1 MHz. Alone, a
-/// user's SINR is 3/1 = 3 in DL and UL (log2(1 + 3) = 2 bit/s/Hz); with the other cell on air
-/// (DL) or the other user sending (UL), 3/(2 + 1) = 1 (1 bit/s/Hz). A slot of 0.5 ms carries
-/// W·T·share·log2(1 + SINR) = 500·share·se bits: 1000 bits alone, 500 with interference;
-/// each cell has one user, so every share is 1.
-pub(crate) fn two_cells() -> Network {
-    let mut consts = LinkConsts::new(&Scenario::paper());
-    consts.noise_mw = 1.0;
-    consts.bandwidth_hz = 1e6;
-    Network {
-        consts,
-        n_macro: 2,
-        p_tx_mw: vec![1.0, 1.0],
-        // [cell][u]
-        gain: vec![3.0, 2.0, 2.0, 3.0],
-        cell: vec![0, 1],
-        p_ul_mw: vec![1.0, 1.0],
-        dropped: [vec![false; 2], vec![false; 2]],
-        uavs: Vec::new(),
-    }
 }
 
 #[test]
@@ -311,15 +288,6 @@ fn every_placement_of_a_phase_sees_the_same_arrivals() {
     assert_ne!(ph1.traffic.unwrap().arrivals, t.arrivals);
 }
 
-/// Runs the binary in `dir`.
-fn skyhaul(args: &[&str], dir: &std::path::Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn the_same_seed_gives_the_same_dynamic_table_and_another_seed_another() {
     let t = tempfile::tempdir().unwrap();
@@ -335,7 +303,7 @@ fn the_same_seed_gives_the_same_dynamic_table_and_another_seed_another() {
     assert_eq!(csv[0], csv[1]);
     assert_ne!(csv[0], csv[2]);
     // The table is the dynamic model's: not the full-buffer one of the same placements.
-    let full = SMALL.replace("model = \"dynamic\"", "model = \"full_buffer\"");
+    let full = edited(SMALL, "model = \"dynamic\"", "model = \"full_buffer\"");
     std::fs::write(t.path().join("f.toml"), full).unwrap();
     let args = [
         "table",
@@ -354,53 +322,6 @@ fn the_same_seed_gives_the_same_dynamic_table_and_another_seed_another() {
 }
 
 #[test]
-fn the_gpu_backend_simulates_dynamic_traffic() {
-    // 0.1 s: the GPU twin (docs/TRAFFIC.md §T8) on a software adapter is slow.
-    let t = tempfile::tempdir().unwrap();
-    std::fs::write(
-        t.path().join("d.toml"),
-        format!("{SMALL}duration_s = 0.1\n"),
-    )
-    .unwrap();
-    let args = [
-        "table",
-        "--scenario",
-        "d.toml",
-        "--backend",
-        "gpu",
-        "--out",
-        "o",
-    ];
-    let r = skyhaul(&args, t.path());
-    let err = String::from_utf8_lossy(&r.stderr);
-    if err.contains("no GPU adapter found") {
-        eprintln!("SKIPPED: no GPU adapter: {err}");
-        return;
-    }
-    assert!(r.status.success(), "{err}");
-    assert!(t.path().join("o/phase0.csv").exists());
-    // `bench --backend all` times both.
-    let bench = [
-        "bench",
-        "--scenario",
-        "d.toml",
-        "--backend",
-        "all",
-        "--runs",
-        "1",
-    ];
-    let r = skyhaul(&bench, t.path());
-    let out = String::from_utf8_lossy(&r.stdout);
-    assert!(
-        r.status.success(),
-        "{out}{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-    assert!(out.contains(" cpu: median"), "{out}");
-    assert!(out.contains(" gpu: median"), "{out}");
-}
-
-#[test]
 fn full_buffer_by_default_keeps_the_paper_hash_and_text() {
     let paper = Scenario::paper();
     assert!(!paper.to_toml().contains("traffic"));
@@ -413,44 +334,43 @@ fn full_buffer_by_default_keeps_the_paper_hash_and_text() {
 
 #[test]
 fn traffic_values_out_of_their_range_are_refused_with_the_range() {
-    use crate::ranges::refused;
     let dynamic = "[traffic]\nmodel = \"dynamic\"\n";
-    refused(
+    scenario_refused(
         &format!("{dynamic}arrival_rate_per_s = 0.0\n"),
         "traffic.arrival_rate_per_s",
         &["(0, 1e12] 1/s"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}file_dl_bytes = 0\n"),
         "traffic.file_dl_bytes",
         &["integer [1, 1e10] bytes"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}file_ul_bytes = -5\n"),
         "traffic.file_ul_bytes",
         &["[1, 1e10] bytes"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}duration_s = 0.001\n"),
         "traffic.duration_s",
         &["[0.004, 60] s"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}duration_s = 61.0\n"),
         "traffic.duration_s",
         &["[0.004, 60] s"],
     );
-    refused(
+    scenario_refused(
         "[traffic]\nmodel = \"bursty\"\n",
         "traffic.model",
         &["full_buffer", "dynamic"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}[tdd]\ndl1 = 0.5\ndl2 = 0.25\n"),
         "traffic.model",
         &["3/8, 3/8, 1/8, 1/8"],
     );
-    refused(
+    scenario_refused(
         &format!("{dynamic}arrival_rate_per_s = 1e12\nduration_s = 60.0\n"),
         "traffic.arrival_rate_per_s",
         &["≤ 10^7"],

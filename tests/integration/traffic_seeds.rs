@@ -3,9 +3,6 @@
 //! scores the Opt under each sequence alone, shards and merge give the same table and spread,
 //! and bad values are refused.
 
-use std::path::Path;
-use std::process::Command;
-
 use skyhaul::backend::cpu::global_candidates;
 use skyhaul::kpi::PlacementKpis;
 use skyhaul::link::Scratch;
@@ -15,24 +12,14 @@ use skyhaul::placement::Placements;
 use skyhaul::reward::{rewards, Normalisation};
 use skyhaul::Scenario;
 
+use crate::util::{ok, skyhaul};
+
 /// 32 placements of the paper's users, dynamic traffic over 0.5 s.
 const SMALL: &str = "[candidates]\n\
     uav1 = { x_m = [257.0], y_m = [-342.0, -171.0] }\n\
     uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
     uav3 = { x_m = [-85.0, 85.0], y_m = [171.0] }\n\
     [traffic]\nmodel = \"dynamic\"\nduration_s = 0.5\n";
-
-fn skyhaul(args: &[&str], dir: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skyhaul"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn ok(r: &std::process::Output) {
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-}
 
 /// `SMALL` with arrival stream `stream` and `seeds` sequences.
 fn scenario(stream: u64, seeds: u64) -> Scenario {

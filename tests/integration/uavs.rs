@@ -11,14 +11,7 @@ use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::Scenario;
 
-/// Four UAVs, one per quadrant of the MC area, two or three candidates each (a few of them
-/// close enough that three or four UAVs compete for the same users), 80 users.
-pub const FOUR: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
-    [candidates]\nuavs = 4\nz_m = [10.0, 20.0]\n\
-    uav1 = { x_m = [171.0, 257.0], y_m = [-171.0] }\n\
-    uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
-    uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
-    uav4 = { x_m = [85.0, 171.0], y_m = [171.0] }\n";
+use crate::util::{edited, ok, skyhaul, FOUR, SCATTERED, TILTED};
 
 /// A UAV's serving cell in the definitions: a macro index, or (UAV, sector).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -301,20 +294,8 @@ fn four_file(dir: &std::path::Path) -> std::path::PathBuf {
     p
 }
 
-fn ok(out: &std::process::Output) -> String {
-    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        text(&out.stdout),
-        text(&out.stderr)
-    );
-    text(&out.stdout)
-}
-
 #[test]
 fn a_four_uav_table_has_four_uavs_columns_and_reads_back_in_every_form() {
-    use crate::cli::skyhaul;
     let t = tempfile::tempdir().unwrap();
     let sc = four_file(t.path());
     let sc = sc.to_str().unwrap();
@@ -405,7 +386,7 @@ fn a_uav_count_outside_one_to_eight_exits_1_naming_the_field_and_range() {
     for count in ["0", "9"] {
         let p = t.path().join(format!("k{count}.toml"));
         std::fs::write(&p, format!("[candidates]\nuavs = {count}\n")).unwrap();
-        let out = crate::cli::skyhaul(&["scenario", "check", p.to_str().unwrap()], t.path());
+        let out = skyhaul(&["scenario", "check", p.to_str().unwrap()], t.path());
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{err}");
         assert!(
@@ -442,10 +423,7 @@ fn the_example_scenarios_check_and_report_their_placements() {
         let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
         assert_eq!(s.candidates.uavs(), uavs, "{file}");
         let n: usize = (0..uavs).map(|m| candidates_by_hand(&s, m)).product();
-        let out = ok(&crate::cli::skyhaul(
-            &["scenario", "check", &path],
-            t.path(),
-        ));
+        let out = ok(&skyhaul(&["scenario", "check", &path], t.path()));
         assert!(
             out.contains(&format!("ok ({n} placements")),
             "{file}: {out}"
@@ -472,14 +450,6 @@ fn the_example_scenarios_check_and_report_their_placements() {
     assert_eq!(fine.candidates.z_m.len(), 3);
 }
 
-/// `FOUR` with UAV2 and UAV4 trying three downtilts at every point and height.
-pub const TILTED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
-    [candidates]\nuavs = 4\nz_m = [10.0, 20.0]\n\
-    uav1 = { x_m = [171.0, 257.0], y_m = [-171.0] }\n\
-    uav2 = { x_m = [-257.0], y_m = [-171.0], downtilt_deg = [0.0, 5.0, 20.0] }\n\
-    uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
-    uav4 = { x_m = [85.0, 171.0], y_m = [171.0], downtilt_deg = [-10.0, 40.0] }\n";
-
 #[test]
 fn a_tilt_axis_multiplies_the_candidates_and_each_has_its_tilts_gains() {
     let s = Scenario::from_toml(TILTED).unwrap();
@@ -498,9 +468,11 @@ fn a_tilt_axis_multiplies_the_candidates_and_each_has_its_tilts_gains() {
     for (i, &t) in [0.0, 5.0, 20.0].iter().enumerate() {
         let one = format!(
             "{}[uav]\ndowntilt_deg = {t:?}\n",
-            TILTED
-                .replace(", downtilt_deg = [0.0, 5.0, 20.0]", "")
-                .replace(", downtilt_deg = [-10.0, 40.0]", "")
+            edited(
+                &edited(TILTED, ", downtilt_deg = [0.0, 5.0, 20.0]", ""),
+                ", downtilt_deg = [-10.0, 40.0]",
+                ""
+            )
         );
         let s1 = Scenario::from_toml(&one).unwrap();
         let p1 = Placements::new(&s1);
@@ -540,7 +512,7 @@ fn a_tilt_key_out_of_range_is_refused_and_the_learners_refuse_tilts() {
     let sc = t.path().join("tilted.toml");
     std::fs::write(&sc, three).unwrap();
     let sc = sc.to_str().unwrap();
-    ok(&crate::cli::skyhaul(
+    ok(&skyhaul(
         &[
             "table",
             "--scenario",
@@ -566,7 +538,7 @@ fn reproduce_refuses_another_uav_count_before_any_work() {
         env!("CARGO_MANIFEST_DIR"),
         "/examples/scenarios/four-uav.toml"
     );
-    let out = crate::cli::skyhaul(
+    let out = skyhaul(
         &[
             "reproduce",
             "--scenario",
@@ -590,7 +562,7 @@ fn reproduce_refuses_another_uav_count_before_any_work() {
 /// `skyhaul train` of scenario `sc` on the tables in `tables` (relative to `dir`), which the
 /// learners must refuse: asserts exit status 1 and returns the error text.
 fn train_refused(sc: &str, tables: &str, dir: &std::path::Path) -> String {
-    let train = crate::cli::skyhaul(
+    let train = skyhaul(
         &[
             "train",
             "--scenario",
@@ -619,14 +591,6 @@ pub const LISTED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
     uav3 = { x_m = [-171.0], y_m = [171.0] }\n\
     uav4 = { points_m = [[85.0, 171.0], [171.0, 171.0]] }\n";
 
-/// Three UAVs, UAV3 on points no grid holds (and one the separation rule removes: 100 m
-/// from the site at (−375, 649.5)).
-pub const SCATTERED: &str = "[users]\ncount = 80\n[teams]\ncount = 2\nsize = 10\n\
-    [phases]\ncount = 2\n[candidates]\nz_m = [10.0, 20.0]\n\
-    uav1 = { x_m = [257.0], y_m = [-171.0] }\n\
-    uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
-    uav3 = { points_m = [[0.0, 300.0], [120.0, 250.0], [-60.0, 190.0], [-375.0, 549.5]] }\n";
-
 #[test]
 fn a_point_list_is_its_grid_and_scattered_points_match_the_definitions() {
     // The same points as a list or a grid: the same candidates and the same table bits.
@@ -648,7 +612,7 @@ fn a_point_list_is_its_grid_and_scattered_points_match_the_definitions() {
             "--out",
             name,
         ];
-        ok(&crate::cli::skyhaul(&args, t.path()));
+        ok(&skyhaul(&args, t.path()));
     }
     let read = |d: &str| std::fs::read(t.path().join(d).join("phase0.csv")).unwrap();
     assert_eq!(read("listed"), read("grid"));
@@ -706,7 +670,7 @@ fn a_bad_point_list_is_refused_naming_it_and_the_learners_refuse_lists() {
         "--out",
         "t",
     ];
-    ok(&crate::cli::skyhaul(&table, t.path()));
+    ok(&skyhaul(&table, t.path()));
     let err = train_refused("s.toml", "t", t.path());
     assert!(err.contains("points_m"), "{err}");
 }

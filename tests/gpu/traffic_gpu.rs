@@ -1,10 +1,8 @@
 //! The GPU twin of the dynamic traffic model (docs/TRAFFIC.md §T8) against the CPU's
 //! `traffic::simulate`: its module through naga, the sessions and KPIs of sampled placements
 //! of `paper` and of a 5 000-user case, the Opt placement of a small table, and the two-cell
-//! case of `traffic.rs` worked by hand.
-//!
-//! Every GPU test needs an adapter; where wgpu finds none it prints "SKIPPED: no GPU
-//! adapter: ..." straight to stderr (past the test harness's capture) and returns.
+//! case of tests/integration/traffic.rs worked by hand, and the GPU's dynamic tables
+//! through the binary.
 
 use std::ops::Range;
 
@@ -19,6 +17,17 @@ use skyhaul::placement::Placements;
 use skyhaul::traffic::{simulate, Network, Outcome};
 use skyhaul::Scenario;
 
+tests! {
+    Nothing the_traffic_module_parses_and_validates_with_naga,
+    Nothing traffic_shaders_carry_the_rust_function_names,
+    Adapter gpu_sessions_and_kpis_match_the_cpu_on_paper_samples,
+    Adapter gpu_matches_the_cpu_with_5000_users_over_many_dispatches,
+    Adapter gpu_opt_of_a_small_dynamic_table_is_the_cpus,
+    Adapter the_two_cell_case_worked_by_hand_on_the_gpu,
+    Adapter gpu_averages_several_arrival_sequences_as_the_cpu,
+    Adapter the_gpu_backend_simulates_dynamic_traffic,
+}
+
 /// SPEC.md 11: every KPI within 1e-3 relative or 1e-3 Mbps absolute ...
 const KPI_REL: f64 = 1e-3;
 const KPI_ABS_MBPS: f64 = 1e-3;
@@ -31,7 +40,9 @@ const MAX_END_SHIFT_SLOTS: u32 = 4;
 /// ... at most this fraction of the finished sessions shift so.
 const MAX_SHIFTED_FRACTION: f64 = 0.01;
 
-use crate::gpu::{assert_opt_rule, gpu, note};
+use crate::gpu::assert_opt_rule;
+use crate::util::{ok, skyhaul, two_cells, write};
+use crate::{gpu, note};
 
 /// `paper` with dynamic traffic and `extra` TOML, its placements and phase 0.
 fn dynamic(traffic: &str, extra: &str) -> (Scenario, Placements, Phase) {
@@ -227,7 +238,6 @@ fn compare_outcomes(label: &str, cpu: &[Outcome], gpu: &[Outcome]) -> (usize, us
     (total, shifted, largest)
 }
 
-#[test]
 fn the_traffic_module_parses_and_validates_with_naga() {
     // No UAV: a hand-made network.
     for uavs in 0..=skyhaul::layout::MAX_UAVS {
@@ -249,7 +259,6 @@ fn the_traffic_module_parses_and_validates_with_naga() {
     assert_eq!(shaders::frame_cases(), 0b01_11_01_01_00_10_00_00);
 }
 
-#[test]
 fn traffic_shaders_carry_the_rust_function_names() {
     // The CPU/GPU twin rule (docs/DESIGN.md): each step of src/traffic/<stem>.rs has a WGSL
     // function of its name in shaders/traffic/<stem>.wgsl.
@@ -296,9 +305,8 @@ fn traffic_shaders_carry_the_rust_function_names() {
     }
 }
 
-#[test]
 fn gpu_sessions_and_kpis_match_the_cpu_on_paper_samples() {
-    let Some(ev) = gpu() else { return };
+    let ev = gpu();
     let (s, p, ph) = dynamic("", "");
     assert_eq!(p.len(), 18_928);
     let ranges = spread(p.len(), 4, 3);
@@ -313,9 +321,8 @@ fn gpu_sessions_and_kpis_match_the_cpu_on_paper_samples() {
     let _ = s;
 }
 
-#[test]
 fn gpu_matches_the_cpu_with_5000_users_over_many_dispatches() {
-    let Some(ev) = gpu() else { return };
+    let ev = gpu();
     // 79 users per invocation; 0.2 s = 400 slots, cut into several dispatches.
     let (_, p, ph) = dynamic(
         "duration_s = 0.2\narrival_rate_per_s = 2700.0\n",
@@ -335,9 +342,8 @@ fn gpu_matches_the_cpu_with_5000_users_over_many_dispatches() {
     assert_kpis("5000 users, 0.2 s", &cpu, &gpu);
 }
 
-#[test]
 fn gpu_opt_of_a_small_dynamic_table_is_the_cpus() {
-    let Some(ev) = gpu() else { return };
+    let ev = gpu();
     // 32 placements (traffic.rs's SMALL grid), 1 s.
     let grid = "[candidates]\n\
         uav1 = { x_m = [257.0], y_m = [-342.0, -171.0] }\n\
@@ -354,13 +360,12 @@ fn gpu_opt_of_a_small_dynamic_table_is_the_cpus() {
     ));
 }
 
-#[test]
 fn the_two_cell_case_worked_by_hand_on_the_gpu() {
-    let Some(ev) = gpu() else { return };
-    // traffic.rs's two macro cells: every slot carries 500 or 1000 bits, so the GPU's
+    let ev = gpu();
+    // tests/integration/traffic.rs's two macro cells: every slot carries 500 or 1000 bits, so the GPU's
     // sessions are the CPU's (checked by hand there): the same ends, and the open sessions'
     // bits to the f32 rounding of log2 (an adapter's log2(4) may be 2 + 1 ulp).
-    let net = crate::traffic::two_cells();
+    let net = two_cells();
     let t = skyhaul::phase::PhaseTraffic {
         slots: 24,
         file_bits: [3000.0, 2000.0],
@@ -384,9 +389,8 @@ fn the_two_cell_case_worked_by_hand_on_the_gpu() {
     }
 }
 
-#[test]
 fn gpu_averages_several_arrival_sequences_as_the_cpu() {
-    let Some(ev) = gpu() else { return };
+    let ev = gpu();
     // docs/TRAFFIC.md §T9: three sequences per placement, one simulator each; the 32
     // placements of traffic.rs's SMALL grid over 0.25 s.
     let grid = "[candidates]\n\
@@ -405,4 +409,45 @@ fn gpu_averages_several_arrival_sequences_as_the_cpu() {
         .evaluate_all(&one, &p, &|_| {})
         .expect("gpu, one sequence");
     assert!(first.iter().zip(&gpu).any(|(a, b)| a.mc != b.mc));
+}
+
+/// The GPU backend's dynamic tables through the binary, and `bench --backend all`: 32
+/// placements, 120 users, 0.1 s (the GPU twin on a software adapter is slow; its parity at
+/// the paper's size is `gpu_sessions_and_kpis_match_the_cpu_on_paper_samples`).
+fn the_gpu_backend_simulates_dynamic_traffic() {
+    let t = tempfile::tempdir().unwrap();
+    let scenario = "[users]\ncount = 120\n[teams]\ncount = 2\nsize = 10\n\
+        [candidates]\n\
+        uav1 = { x_m = [257.0], y_m = [-342.0, -171.0] }\n\
+        uav2 = { x_m = [-257.0], y_m = [-171.0] }\n\
+        uav3 = { x_m = [-85.0, 85.0], y_m = [171.0] }\n\
+        [traffic]\nmodel = \"dynamic\"\nduration_s = 0.1\n";
+    write(t.path(), "d.toml", scenario);
+    let args = [
+        "table",
+        "--scenario",
+        "d.toml",
+        "--backend",
+        "gpu",
+        "--out",
+        "o",
+    ];
+    ok(&skyhaul(&args, t.path()));
+    assert!(t.path().join("o/phase0.csv").exists());
+    let json = std::fs::read(t.path().join("o/phase0.json")).unwrap();
+    let meta: serde_json::Value = serde_json::from_slice(&json).unwrap();
+    assert_eq!(meta["backend"], "gpu");
+    // `bench --backend all` times both.
+    let bench = [
+        "bench",
+        "--scenario",
+        "d.toml",
+        "--backend",
+        "all",
+        "--runs",
+        "1",
+    ];
+    let out = ok(&skyhaul(&bench, t.path()));
+    assert!(out.contains(" cpu: median"), "{out}");
+    assert!(out.contains(" gpu: median"), "{out}");
 }

@@ -1,9 +1,5 @@
 //! The GPU backend against the CPU reference (SPEC.md 11), and the shaders through naga.
-//!
-//! Every GPU test needs an adapter; where wgpu finds none it prints "SKIPPED: no GPU
-//! adapter: ..." straight to stderr (past the test harness's capture) and returns.
 
-use std::io::Write;
 use std::path::Path;
 
 use glam::DVec3;
@@ -21,6 +17,30 @@ use skyhaul::placement::Placements;
 use skyhaul::propagation::link_loss;
 use skyhaul::scenario::RateModel;
 use skyhaul::Scenario;
+
+use crate::note;
+use crate::util::{FOUR, SCATTERED, SMALL, TILTED};
+
+tests! {
+    Nothing every_shader_parses_and_validates_with_naga,
+    Nothing generated_constants_are_the_rust_values,
+    Nothing shared_structs_have_the_rust_sizes_and_offsets,
+    Nothing shader_twins_carry_the_rust_function_names,
+    Nothing adapters_report_and_auto_choice_are_consistent,
+    Adapter links_kernel_matches_propagation_and_antenna,
+    Adapter parity_paper_phase0,
+    Adapter parity_one_two_and_four_uavs_downtilt_axes_and_point_lists,
+    Adapter parity_other_heights_and_a_later_phase,
+    Adapter parity_38901_with_shadow_fading_and_truncated_shannon,
+    Adapter parity_donor_without_own_users,
+    Adapter parity_region_without_mc_users,
+    Adapter parity_ten_times_the_users_over_many_dispatches,
+    Adapter chunk_boundaries_do_not_change_results,
+    Adapter build_phase_records_the_gpu_and_its_adapter,
+    Adapter a_failed_gpu_run_is_an_error_not_a_panic,
+    Adapter a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers,
+    Adapter gpu_ranges_give_the_bits_of_one_dispatch_loop,
+}
 
 /// SPEC.md 11: every KPI within 1e-3 relative ...
 const KPI_REL: f64 = 1e-3;
@@ -40,25 +60,6 @@ const MAX_FLIPPED_PLACEMENT_FRACTION: f64 = 0.01;
 const LINK_DB_TOL: f64 = 2e-3;
 const LINK_REL_TOL: f64 = 1e-5;
 const LINK_PROB_TOL: f64 = 1e-5;
-
-pub(crate) fn skip(why: &str) {
-    let _ = writeln!(std::io::stderr(), "SKIPPED: no GPU adapter: {why}");
-}
-
-/// The GPU evaluator on any adapter (`--backend gpu`), or None after a visible skip.
-pub(crate) fn gpu() -> Option<GpuEvaluator> {
-    match GpuEvaluator::new(false) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            skip(&e.to_string());
-            None
-        }
-    }
-}
-
-pub(crate) fn note(msg: &str) {
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
 
 /// A small candidate grid (2×2 ground points × 2 heights per UAV = 512 placements) for the
 /// scenarios whose point is not the grid.
@@ -241,7 +242,6 @@ fn wgsl_on_disk(dir: &Path, under: &str, out: &mut Vec<String>) {
     }
 }
 
-#[test]
 fn every_shader_parses_and_validates_with_naga() {
     let mut modules = vec![
         ("links module".to_string(), shaders::links_module()),
@@ -284,7 +284,6 @@ fn every_shader_parses_and_validates_with_naga() {
     }
 }
 
-#[test]
 fn generated_constants_are_the_rust_values() {
     let src = shaders::constants(5);
     let module = naga_module("constants", &src);
@@ -334,7 +333,6 @@ macro_rules! twin {
     };
 }
 
-#[test]
 fn shared_structs_have_the_rust_sizes_and_offsets() {
     use skyhaul::backend::gpu::types::*;
     let twins = [
@@ -492,7 +490,6 @@ struct Stage {
     twin: Option<(String, String)>,
 }
 
-#[test]
 fn shader_twins_carry_the_rust_function_names() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let kpi_rs = std::fs::read_to_string(root.join("src/kpi.rs")).expect("src/kpi.rs");
@@ -590,7 +587,6 @@ fn shader_twins_carry_the_rust_function_names() {
     }
 }
 
-#[test]
 fn adapters_report_and_auto_choice_are_consistent() {
     let adapters = gpu::adapters_report();
     let auto = gpu::auto_would_use();
@@ -617,9 +613,8 @@ fn adapters_report_and_auto_choice_are_consistent() {
     }
 }
 
-#[test]
 fn links_kernel_matches_propagation_and_antenna() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     for toml in [
         "",
         "[propagation]\nprofile = \"38901\"\n[antenna]\nmechanical_tilt = true\n",
@@ -712,9 +707,8 @@ fn links_kernel_matches_propagation_and_antenna() {
     }
 }
 
-#[test]
 fn parity_paper_phase0() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let r = run_both(Scenario::paper(), 0, &ev);
     assert_eq!(r.cpu.len(), 18_928);
     // The module with the MC users' rates in private memory (109 of them).
@@ -722,10 +716,9 @@ fn parity_paper_phase0() {
     assert_parity("paper phase 0", &r);
 }
 
-#[test]
 fn parity_one_two_and_four_uavs_downtilt_axes_and_point_lists() {
-    let Some(ev) = gpu() else { return };
-    let four = format!("{}[phases]\ncount = 2\n", crate::uavs::FOUR);
+    let ev = crate::gpu();
+    let four = format!("{}[phases]\ncount = 2\n", FOUR);
     let cases = [
         ("one UAV, phase 1", "[candidates]\nuavs = 1\n", 1, 26),
         (
@@ -736,19 +729,9 @@ fn parity_one_two_and_four_uavs_downtilt_axes_and_point_lists() {
         ),
         ("four UAVs, phase 1", four.as_str(), 1, 64),
         // UAV2 with three downtilts, UAV4 with two: a tilt per candidate.
-        (
-            "four UAVs with downtilt axes",
-            crate::uavs::TILTED,
-            0,
-            4 * 6 * 2 * 8,
-        ),
+        ("four UAVs with downtilt axes", TILTED, 0, 4 * 6 * 2 * 8),
         // UAV3 on a list of points that no grid holds.
-        (
-            "three UAVs, UAV3 on listed points",
-            crate::uavs::SCATTERED,
-            1,
-            24,
-        ),
+        ("three UAVs, UAV3 on listed points", SCATTERED, 1, 24),
     ];
     for (label, toml, phase, n) in cases {
         let s = Scenario::from_toml(toml).expect("scenario");
@@ -765,9 +748,8 @@ fn parity_one_two_and_four_uavs_downtilt_axes_and_point_lists() {
     assert_parity("examples/scenarios/four-uav.toml", &run_both(s, 0, &ev));
 }
 
-#[test]
 fn parity_other_heights_and_a_later_phase() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(&format!(
         "[candidates]\nz_m = [12.0, 17.0, 22.0]\n{SMALL_GRID}"
     ))
@@ -775,9 +757,8 @@ fn parity_other_heights_and_a_later_phase() {
     assert_parity("heights 12/17/22 m, phase 3", &run_both(s, 3, &ev));
 }
 
-#[test]
 fn parity_38901_with_shadow_fading_and_truncated_shannon() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(&format!(
         "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n[link]\nrate = \"truncated\"\n{SMALL_GRID}"
     ))
@@ -789,9 +770,8 @@ fn parity_38901_with_shadow_fading_and_truncated_shannon() {
     );
 }
 
-#[test]
 fn parity_donor_without_own_users() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     // Only first responders, all in the MC area: the surviving sectors around it keep few
     // users of their own once the UAVs attach them.
     let s = Scenario::from_toml(&format!("[users]\ncount = 60\n{SMALL_GRID}")).expect("scenario");
@@ -822,9 +802,8 @@ fn parity_donor_without_own_users() {
     assert_parity("donor without own users", &r);
 }
 
-#[test]
 fn parity_region_without_mc_users() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(&format!(
         "[users]\ncount = 150\n[teams]\ncount = 0\n[mc_area]\nradius_m = 120.0\n{SMALL_GRID}"
     ))
@@ -853,9 +832,8 @@ fn parity_region_without_mc_users() {
     assert_parity(&format!("MC users per region {per:?}"), &r);
 }
 
-#[test]
 fn parity_ten_times_the_users_over_many_dispatches() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(&format!("[users]\ncount = 5000\n{SMALL_GRID}")).expect("scenario");
     // 512 placements in dispatches of 100: six dispatches, the last one partial.
     let ev = ev.with_max_placements_per_dispatch(100);
@@ -865,9 +843,8 @@ fn parity_ten_times_the_users_over_many_dispatches() {
     assert_parity("5000 users, 100 placements per dispatch", &r);
 }
 
-#[test]
 fn chunk_boundaries_do_not_change_results() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(SMALL_GRID).expect("scenario");
     let p = Placements::new(&s);
     let g = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
@@ -884,9 +861,8 @@ fn chunk_boundaries_do_not_change_results() {
     assert_eq!(seen.last(), Some(&p.len()));
 }
 
-#[test]
 fn build_phase_records_the_gpu_and_its_adapter() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     let s = Scenario::from_toml(SMALL_GRID).expect("scenario");
     let t = build_phase(&s, 0, &ev, true, &|_| {}).expect("table");
     assert_eq!(t.meta.backend, "gpu");
@@ -894,9 +870,8 @@ fn build_phase_records_the_gpu_and_its_adapter() {
     assert!(t.meta.fallback.is_none());
 }
 
-#[test]
 fn a_failed_gpu_run_is_an_error_not_a_panic() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     // Reference-case gains (no candidates) are not a placement table: refused cleanly, and
     // build_phase's fallback contract needs exactly that (Err, never a panic).
     let s = Scenario::paper();
@@ -907,9 +882,8 @@ fn a_failed_gpu_run_is_an_error_not_a_panic() {
     assert!(e.to_string().contains("GPU backend"), "{e}");
 }
 
-#[test]
 fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
-    let Some(ev) = gpu() else { return };
+    let ev = crate::gpu();
     // One placement, 30 000 users: the passes over the users exceed the 65 535 loop
     // iterations llvmpipe/lavapipe grant an invocation. A hardware GPU evaluates it; a
     // software adapter must refuse it (the `canary` flag), never return truncated sums.
@@ -942,4 +916,20 @@ fn a_kernel_cut_short_by_the_adapter_is_an_error_not_wrong_numbers() {
             ));
         }
     }
+}
+
+fn gpu_ranges_give_the_bits_of_one_dispatch_loop() {
+    let ev = crate::gpu().with_max_placements_per_dispatch(100);
+    let s = Scenario::from_toml(SMALL).unwrap();
+    let p = Placements::new(&s);
+    let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+    let whole = ev.evaluate_all(&ph, &p, &|_| {}).unwrap();
+    let mut prepared = ev.prepare(&ph, &p).unwrap();
+    let mut parts = Vec::new();
+    // Ranges that start and end inside dispatches and inside runs of the third UAV.
+    for r in [0..37, 37..250, 250..251, 251..512] {
+        parts.extend(prepared.evaluate_range(r, &|_| {}).unwrap());
+    }
+    assert_eq!(parts, whole);
+    assert!(prepared.evaluate_range(500..513, &|_| {}).is_err());
 }
