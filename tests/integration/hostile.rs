@@ -736,14 +736,17 @@ fn sigint_during_table_leaves_the_folder_as_it_was() {
         "--out",
         "tables",
     ];
-    // Interrupted while evaluating phase 0, or once phase 0 is staged; once with a second
-    // signal that does not wait for the loops.
+    // Interrupted while evaluating phase 0, or once phase 0 is staged (the wait for it is
+    // this test's cost: once); once with a second signal that does not wait for the loops.
     let phase0 = At::Staged("phase0.json");
     for signals in [
         vec![(At::Seconds(0.3), libc::SIGINT)],
         vec![(phase0, libc::SIGINT)],
         vec![(At::Seconds(0.3), libc::SIGTERM)],
-        vec![(phase0, libc::SIGINT), (At::Seconds(0.02), libc::SIGINT)],
+        vec![
+            (At::Seconds(0.3), libc::SIGINT),
+            (At::Seconds(0.02), libc::SIGINT),
+        ],
     ] {
         let r = measured(&args, d, &[], &signals, None);
         let want = 128 + signals[0].1;
