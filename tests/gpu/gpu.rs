@@ -11,15 +11,15 @@ use skyhaul::kpi::{Kpis, PlacementKpis};
 use skyhaul::layout::macro_cells;
 use skyhaul::link::{associate, cell_load};
 use skyhaul::mobility::phase_users;
-use skyhaul::oracle::{argmax_reward, build_phase, rows_from_kpis};
+use skyhaul::oracle::build_phase;
 use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
 use skyhaul::propagation::link_loss;
 use skyhaul::scenario::RateModel;
 use skyhaul::Scenario;
 
-use crate::note;
 use crate::util::{FOUR, SCATTERED, SMALL, TILTED};
+use crate::{assert_opt_rule, note};
 
 tests! {
     Nothing every_shader_parses_and_validates_with_naga,
@@ -46,8 +46,6 @@ tests! {
 const KPI_REL: f64 = 1e-3;
 /// ... or 1e-3 Mbps absolute near 0 (throughputs, backhaul rates, means).
 const KPI_ABS_MBPS: f64 = 1e-3;
-/// SPEC.md 11: the GPU's Opt placement, scored on the CPU, within this of the CPU's Opt.
-const OPT_REWARD_TOL: f64 = 1e-4;
 /// f32 vs f64 can move a SINR that sits on Υmin across it: at most this many users of one
 /// group (a region, or all MC users) may change their drop decision in a placement. Such a
 /// group's percentiles are then over different user sets and are not compared; its drop rate
@@ -192,28 +190,6 @@ fn assert_parity(label: &str, r: &Run) -> usize {
         if shaders::private_rates(n_mc) { "private memory" } else { "the scratch buffer" }
     ));
     flipped_rows
-}
-
-/// SPEC.md 11's Opt rule: the GPU's Opt placement, scored on the CPU, within
-/// `OPT_REWARD_TOL` of the CPU's Opt reward. Returns (CPU Opt, GPU Opt, reward gap).
-pub(crate) fn assert_opt_rule(
-    label: &str,
-    s: &Scenario,
-    p: &Placements,
-    cpu: &[PlacementKpis],
-    gpu: &[PlacementKpis],
-) -> (usize, usize, f64) {
-    let (cpu_rows, _) = rows_from_kpis(s, p, cpu);
-    let (gpu_rows, _) = rows_from_kpis(s, p, gpu);
-    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
-    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
-    assert!(
-        gap <= OPT_REWARD_TOL,
-        "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
-        cpu_rows[gi].reward,
-        cpu_rows[ci].reward
-    );
-    (ci, gi, gap)
 }
 
 /// `src` (a module: generated constants and files) parsed and validated by naga.

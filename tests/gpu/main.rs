@@ -13,6 +13,10 @@
 use libtest_mimic::{Arguments, Trial};
 use skyhaul::backend::gpu::GpuEvaluator;
 use skyhaul::backend::Evaluator;
+use skyhaul::kpi::PlacementKpis;
+use skyhaul::oracle::{argmax_reward, rows_from_kpis};
+use skyhaul::placement::Placements;
+use skyhaul::Scenario;
 
 /// What a test needs to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +51,31 @@ pub fn gpu() -> GpuEvaluator {
 /// A line on stderr (libtest-mimic captures nothing: it shows as the test runs).
 pub fn note(msg: &str) {
     eprintln!("{msg}");
+}
+
+/// SPEC.md 11: the GPU's Opt placement, scored on the CPU, within this of the CPU's Opt.
+const OPT_REWARD_TOL: f64 = 1e-4;
+
+/// SPEC.md 11's Opt rule: the GPU's Opt placement, scored on the CPU, within
+/// `OPT_REWARD_TOL` of the CPU's Opt reward. Returns (CPU Opt, GPU Opt, reward gap).
+pub fn assert_opt_rule(
+    label: &str,
+    s: &Scenario,
+    p: &Placements,
+    cpu: &[PlacementKpis],
+    gpu: &[PlacementKpis],
+) -> (usize, usize, f64) {
+    let (cpu_rows, _) = rows_from_kpis(s, p, cpu);
+    let (gpu_rows, _) = rows_from_kpis(s, p, gpu);
+    let (ci, gi) = (argmax_reward(&cpu_rows), argmax_reward(&gpu_rows));
+    let gap = cpu_rows[ci].reward - cpu_rows[gi].reward;
+    assert!(
+        gap <= OPT_REWARD_TOL,
+        "{label}: GPU Opt {gi} scores {} on the CPU, CPU Opt {ci} {}",
+        cpu_rows[gi].reward,
+        cpu_rows[ci].reward
+    );
+    (ci, gi, gap)
 }
 
 fn main() {

@@ -32,7 +32,7 @@ tests! {
 const KPI_REL: f64 = 1e-3;
 const KPI_ABS_MBPS: f64 = 1e-3;
 /// ... and the GPU's Opt, scored on the CPU, within 1e-4 of the CPU's Opt
-/// (`gpu::assert_opt_rule`).
+/// (`assert_opt_rule`).
 /// docs/TRAFFIC.md §T8 [choice]: the end of a session may move by one slot of its direction
 /// between f32 and f64 (its last bits arrive one slot of the direction later or earlier):
 /// the next slot of a direction is at most 4 slots away (DL: 3, UL: 4; `FRAME`).
@@ -40,9 +40,8 @@ const MAX_END_SHIFT_SLOTS: u32 = 4;
 /// ... at most this fraction of the finished sessions shift so.
 const MAX_SHIFTED_FRACTION: f64 = 0.01;
 
-use crate::gpu::assert_opt_rule;
 use crate::util::{ok, skyhaul, two_cells, write};
-use crate::{gpu, note};
+use crate::{assert_opt_rule, gpu, note};
 
 /// `paper` with dynamic traffic and `extra` TOML, its placements and phase 0.
 fn dynamic(traffic: &str, extra: &str) -> (Scenario, Placements, Phase) {
