@@ -1,6 +1,6 @@
 // One invocation per link: path loss (propagation.wgsl) and sector gain (antenna.wgsl) of
 // arbitrary links, so that the shader twins of src/propagation.rs and src/antenna.rs are
-// exercised and parity-tested (tests/integration/gpu.rs) even though the evaluator reads
+// exercised and parity-tested (tests/gpu/gpu.rs) even though the evaluator reads
 // gains the host computed in f64.
 
 @group(0) @binding(0) var<uniform> LP: LinkParams;

@@ -1,5 +1,5 @@
 // Structs shared with the host: the twins of src/backend/gpu/types.rs, same names, same
-// field order (tests/integration/gpu.rs checks naga's sizes and offsets against Rust). WGSL
+// field order (tests/gpu/gpu.rs checks naga's sizes and offsets against Rust). WGSL
 // has no #include: the host prepends the generated constants (SECTORS, UAVS — the
 // scenario's UAV count, one module per count —, MAX_UAVS, REGIONS, MAX_MACRO,
 // MACRO_ROWS, KPIS, ...) and this file to every module (src/backend/gpu/shaders.rs).

@@ -13,7 +13,7 @@ import skyhaul
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
-# The small scenario of tests/integration/cli.rs: a 2 x 2 grid per UAV.
+# The small scenario of tests/integration/util.rs (`SMALL`): a 2 x 2 grid per UAV.
 SMALL = """
 name = "small"
 seed = 11

@@ -21,6 +21,7 @@ const MAPPED: &[(&str, &str, &str)] = &[
     ("python/src", "rs", "//!"),
     ("shaders", "wgsl", "//"),
     ("tests/integration", "rs", "//!"),
+    ("tests/gpu", "rs", "//!"),
     ("benches", "rs", "//!"),
 ];
 

@@ -2,7 +2,7 @@
 //! names, same field order. Only 4-byte scalars and `[_; 4]` rows appear, so the Rust layout
 //! equals WGSL's storage layout without hidden padding (`Pod` refuses padding); the uniform
 //! structs use 16-byte rows because WGSL uniform arrays need a 16-byte stride. A naga test
-//! (tests/integration/gpu.rs) checks each WGSL struct's size and fields' offsets against
+//! (tests/gpu/gpu.rs) checks each WGSL struct's size and fields' offsets against
 //! its twin's.
 
 use bytemuck::{Pod, Zeroable};
