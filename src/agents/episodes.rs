@@ -14,12 +14,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::env::{Env, Observation, MOVES, STAY};
 use super::rewards::{step_rewards_in, StepRewards};
-use super::train::phase_iterations;
 use crate::error::{Error, Result};
 // The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
 use crate::layout::PAPER_UAVS as UAVS;
 use crate::scenario::agents::RewardSource;
-use crate::scenario::Scenario;
 
 /// Where an episode starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -286,16 +284,6 @@ impl<'t> Episodes<'t> {
             reset: false,
         }
     }
-}
-
-/// The schedule `skyhaul train` runs its learners through: every phase of the scenario in
-/// order, phase p for `phase_iterations(scenario, p)` iterations of `steps_per_iteration`
-/// environment steps each.
-pub fn paper_schedule(scenario: &Scenario) -> Vec<(usize, usize)> {
-    let steps = scenario.agents.steps_per_iteration;
-    (0..scenario.phases.count)
-        .map(|p| (p, phase_iterations(scenario, p) * steps))
-        .collect()
 }
 
 fn episode_rng(seed: u64) -> ChaCha8Rng {

@@ -3,6 +3,8 @@
 //! This file only declares the modules and re-exports what the rest of the crate calls; the
 //! modules import one another, never this file. From the bottom up:
 //!
+//! - `schedule`: the paper's phase schedule (iterations per phase), for `train` and
+//!   `episodes` alike.
 //! - `env`: the environment over a scenario's phase tables (one step = one table lookup).
 //! - `episodes`: a batch of episodes over one `env` through a phase schedule (what the Python
 //!   environments step).
@@ -37,6 +39,7 @@ pub mod mlp;
 pub mod output;
 pub mod rewards;
 pub mod runner;
+pub mod schedule;
 pub mod scoring;
 pub mod train;
 

@@ -10,6 +10,7 @@ use super::curves::{CurveRow, SeedRun};
 use super::env::{Env, Observation};
 use super::methods::Method;
 use super::rewards::objective;
+use super::schedule::phase_iterations;
 use super::scoring::{summarise, TrainReport, Yardsticks};
 use crate::error::{Error, Result};
 // The learners, figures and reports are for the paper's three UAVs (tables of other counts are refused).
@@ -37,15 +38,6 @@ impl Training {
     /// The runs of `method`, if it was trained.
     pub fn runs(&self, method: Method) -> Option<&MethodRuns> {
         self.runs.iter().find(|r| r.method == method)
-    }
-}
-
-/// Iterations of phase `p` (SPEC.md 10: 1500 in phase 0, 500 in each validation phase).
-pub fn phase_iterations(scenario: &Scenario, p: usize) -> usize {
-    if p == 0 {
-        scenario.agents.train_iterations
-    } else {
-        scenario.agents.validation_iterations
     }
 }
 
