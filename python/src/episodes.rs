@@ -20,8 +20,8 @@ use pyo3::types::PyDict;
 
 use skyhaul::agents::env::{agent_state_len, Env, Observation, JOINT_STATE_LEN, MOVES, STAY};
 use skyhaul::agents::episodes::{Episodes, Start, Step};
-use skyhaul::agents::schedule::paper_schedule as schedule_of;
 use skyhaul::agents::rewards::objective;
+use skyhaul::agents::schedule::paper_schedule as schedule_of;
 // The environments are the paper's three UAVs' (`Env` refuses other counts).
 use skyhaul::layout::PAPER_UAVS as UAVS;
 use skyhaul::scenario::agents::RewardSource;

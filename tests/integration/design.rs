@@ -54,14 +54,21 @@ fn files(dir: &str, ext: &str) -> Vec<String> {
     walk(&Path::new(ROOT).join(dir), ext, &mut out);
     let mut names: Vec<String> = out
         .iter()
-        .map(|p| p.strip_prefix(ROOT).unwrap().to_string_lossy().replace('\\', "/"))
+        .map(|p| {
+            p.strip_prefix(ROOT)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/")
+        })
         .collect();
     names.sort();
     names
 }
 
 /// Words a full stop follows without ending the sentence ("paper sec. III").
-const ABBREVIATIONS: &[&str] = &["sec", "Sec", "Fig", "Figs", "eq", "eqs", "Eq", "e.g", "i.e", "cf", "vs", "al"];
+const ABBREVIATIONS: &[&str] = &[
+    "sec", "Sec", "Fig", "Figs", "eq", "eqs", "Eq", "e.g", "i.e", "cf", "vs", "al",
+];
 
 /// The first sentence of a file's leading doc comment: the comment lines before the first
 /// blank comment line, joined, cut at the first full stop that a capital, a backtick or the
@@ -175,7 +182,10 @@ fn first_sentence_stops_at_a_full_stop_before_a_capital() {
         first_sentence(text, "//!").unwrap(),
         "Figs. 8 and 9: bars (SPEC.md 8; paper sec. III), e.g. the mean."
     );
-    assert_eq!(first_sentence("// One line\n\nfn x", "//").unwrap(), "One line");
+    assert_eq!(
+        first_sentence("// One line\n\nfn x", "//").unwrap(),
+        "One line"
+    );
     assert_eq!(first_sentence("use x;\n//! late", "//!"), None);
 }
 
@@ -191,13 +201,20 @@ fn where_a_change_goes_names_existing_files() {
         .1;
     let section = section.split("\n## ").next().unwrap();
     let mut all: Vec<String> = Vec::new();
-    for (dir, ext) in [("src", "rs"), ("shaders", "wgsl"), ("tests", "rs"), ("docs", "md")] {
+    for (dir, ext) in [
+        ("src", "rs"),
+        ("shaders", "wgsl"),
+        ("tests", "rs"),
+        ("docs", "md"),
+    ] {
         all.extend(files(dir, ext));
     }
     let mut names = 0;
     let mut missing = Vec::new();
     for (i, part) in section.split('`').enumerate() {
-        let is_file = [".rs", ".wgsl", ".md", ".py"].iter().any(|e| part.ends_with(e));
+        let is_file = [".rs", ".wgsl", ".md", ".py"]
+            .iter()
+            .any(|e| part.ends_with(e));
         if i % 2 == 0 || !is_file || part.contains('<') || part.contains(' ') {
             continue;
         }
@@ -212,25 +229,29 @@ fn where_a_change_goes_names_existing_files() {
         }
     }
     assert!(names >= 20, "only {names} file names read from the table");
-    assert!(missing.is_empty(), "the change table names files that do not exist: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "the change table names files that do not exist: {missing:?}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
 // The import structure.
-
-/// A source file as a module of its crate: its path, its module path (`crate::a::b`).
-struct Module {
-    file: String,
-    path: Vec<String>,
-}
 
 /// The modules of the crate under `dir` (`src` or `python/src`), by module path.
 fn modules(dir: &str) -> BTreeMap<Vec<String>, String> {
     let mut out = BTreeMap::new();
     for f in files(dir, "rs") {
         let rel = f.strip_prefix(&format!("{dir}/")).unwrap();
-        let mut segs: Vec<String> = rel.trim_end_matches(".rs").split('/').map(String::from).collect();
-        if matches!(segs.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+        let mut segs: Vec<String> = rel
+            .trim_end_matches(".rs")
+            .split('/')
+            .map(String::from)
+            .collect();
+        if matches!(
+            segs.last().map(String::as_str),
+            Some("mod" | "lib" | "main")
+        ) {
             segs.pop();
         }
         if rel == "main.rs" {
@@ -271,7 +292,10 @@ fn named_paths(code: &str) -> Vec<Vec<String>> {
         inline.push_str(&rest[..i]);
         let stmt_end = rest[i..].find(';').map_or(rest.len(), |j| i + j);
         let stmt = &rest[i..stmt_end];
-        let tree = stmt.trim_start().trim_start_matches("pub(crate) ").trim_start_matches("pub ");
+        let tree = stmt
+            .trim_start()
+            .trim_start_matches("pub(crate) ")
+            .trim_start_matches("pub ");
         let tree = tree.trim_start_matches("use").trim();
         expand(tree, &mut Vec::new(), &mut out);
         rest = &rest[stmt_end.min(rest.len())..];
@@ -280,13 +304,21 @@ fn named_paths(code: &str) -> Vec<Vec<String>> {
     let b = inline.as_bytes();
     let mut i = 0;
     while i < b.len() {
-        let at_word = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b':');
-        if let Some(h) = heads.iter().find(|h| at_word && b[i..].starts_with(h.as_bytes())) {
+        let at_word =
+            i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b':');
+        if let Some(h) = heads
+            .iter()
+            .find(|h| at_word && b[i..].starts_with(h.as_bytes()))
+        {
             let mut j = i + h.len();
             while j < b.len() && (b[j].is_ascii_alphanumeric() || b[j] == b'_' || b[j] == b':') {
                 j += 1;
             }
-            let p: Vec<String> = inline[i..j].split("::").filter(|s| !s.is_empty()).map(String::from).collect();
+            let p: Vec<String> = inline[i..j]
+                .split("::")
+                .filter(|s| !s.is_empty())
+                .map(String::from)
+                .collect();
             out.push(p);
             i = j;
         } else {
@@ -302,7 +334,9 @@ fn find_use(s: &str) -> Option<usize> {
     let mut off = 0;
     for line in s.split_inclusive('\n') {
         let t = line.trim_start();
-        let t2 = t.trim_start_matches("pub(crate) ").trim_start_matches("pub ");
+        let t2 = t
+            .trim_start_matches("pub(crate) ")
+            .trim_start_matches("pub ");
         if t2.starts_with("use ") {
             return Some(off + (line.len() - t.len()));
         }
@@ -315,7 +349,12 @@ fn find_use(s: &str) -> Option<usize> {
 fn expand(tree: &str, prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
     let tree = tree.trim();
     if let Some(open) = tree.find('{') {
-        let head: Vec<String> = tree[..open].split("::").map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect();
+        let head: Vec<String> = tree[..open]
+            .split("::")
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect();
         let inner = &tree[open + 1..tree.rfind('}').unwrap_or(tree.len())];
         let n = prefix.len();
         prefix.extend(head);
@@ -337,7 +376,12 @@ fn expand(tree: &str, prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
     } else if !tree.is_empty() {
         let tree = tree.split(" as ").next().unwrap();
         let mut p = prefix.clone();
-        p.extend(tree.split("::").map(str::trim).filter(|s| !s.is_empty()).map(String::from));
+        p.extend(
+            tree.split("::")
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(String::from),
+        );
         out.push(p);
     }
 }
@@ -352,23 +396,24 @@ fn target(
     lib: &BTreeMap<Vec<String>, String>,
     lib_reexports: &BTreeMap<String, Vec<String>>,
 ) -> Option<String> {
-    let (mods, mut m, mut segs): (&BTreeMap<Vec<String>, String>, Vec<String>, &[String]) = match p[0].as_str() {
-        "skyhaul" => (lib, vec![], &p[1..]),
-        "crate" => (own, vec![], &p[1..]),
-        "self" => (own, at.to_vec(), &p[1..]),
-        "super" => {
-            // A module path ends in the file's own module (a mod.rs's is its folder's), so
-            // each `super` drops one segment.
-            let mut m = at.to_vec();
-            let mut s = &p[..];
-            while s.first().map(String::as_str) == Some("super") {
-                m.pop();
-                s = &s[1..];
+    let (mods, mut m, mut segs): (&BTreeMap<Vec<String>, String>, Vec<String>, &[String]) =
+        match p[0].as_str() {
+            "skyhaul" => (lib, vec![], &p[1..]),
+            "crate" => (own, vec![], &p[1..]),
+            "self" => (own, at.to_vec(), &p[1..]),
+            "super" => {
+                // A module path ends in the file's own module (a mod.rs's is its folder's), so
+                // each `super` drops one segment.
+                let mut m = at.to_vec();
+                let mut s = &p[..];
+                while s.first().map(String::as_str) == Some("super") {
+                    m.pop();
+                    s = &s[1..];
+                }
+                (own, m, s)
             }
-            (own, m, s)
-        }
-        _ => return None,
-    };
+            _ => return None,
+        };
     let in_lib = std::ptr::eq(mods, lib);
     while let Some(s) = segs.first() {
         let mut next = m.clone();
@@ -392,9 +437,18 @@ fn target(
 fn lib_reexports(lib: &BTreeMap<Vec<String>, String>) -> BTreeMap<String, Vec<String>> {
     let text = std::fs::read_to_string(Path::new(ROOT).join("src/lib.rs")).unwrap();
     let mut out = BTreeMap::new();
-    for line in code_of(&text).lines().filter(|l| l.trim_start().starts_with("pub use ")) {
+    for line in code_of(&text)
+        .lines()
+        .filter(|l| l.trim_start().starts_with("pub use "))
+    {
         let mut paths = Vec::new();
-        expand(line.trim().trim_start_matches("pub use ").trim_end_matches(';'), &mut Vec::new(), &mut paths);
+        expand(
+            line.trim()
+                .trim_start_matches("pub use ")
+                .trim_end_matches(';'),
+            &mut Vec::new(),
+            &mut paths,
+        );
         for p in paths {
             let mut m: Vec<String> = Vec::new();
             for s in &p[..p.len() - 1] {
@@ -418,15 +472,11 @@ fn arrows() -> BTreeSet<(String, String)> {
     let mut out = BTreeSet::new();
     for own in [&lib, &py] {
         for (path, file) in own {
-            let m = Module {
-                file: file.clone(),
-                path: path.clone(),
-            };
-            let text = std::fs::read_to_string(Path::new(ROOT).join(&m.file)).unwrap();
+            let text = std::fs::read_to_string(Path::new(ROOT).join(file)).unwrap();
             for p in named_paths(&code_of(&text)) {
-                if let Some(t) = target(&p, &m.path, own, &lib, &re) {
-                    if t != m.file {
-                        out.insert((m.file.clone(), t));
+                if let Some(t) = target(&p, path, own, &lib, &re) {
+                    if t != *file {
+                        out.insert((file.clone(), t));
                     }
                 }
             }
@@ -446,7 +496,10 @@ fn room(file: &str) -> Option<String> {
 /// order (rooms of one item share its number).
 fn layers() -> BTreeMap<String, usize> {
     let doc = read_design();
-    let rule = doc.split_once("### The import rule").expect("the import rule").1;
+    let rule = doc
+        .split_once("### The import rule")
+        .expect("the import rule")
+        .1;
     let mut out = BTreeMap::new();
     let mut n = 0;
     // Only the items' own text: a parenthesis (which may span lines) explains a room.
@@ -470,10 +523,12 @@ fn layers() -> BTreeMap<String, usize> {
         }
         for (i, part) in plain.split('`').enumerate() {
             if i % 2 == 1 && !part.contains('/') && !part.contains(' ') {
-                out.entry(part.trim_end_matches(".rs").to_string()).or_insert(n);
+                out.entry(part.trim_end_matches(".rs").to_string())
+                    .or_insert(n);
             }
         }
-        if t.is_empty() && n > 0 && out.len() > 5 {
+        if t.is_empty() {
+            // The list ends at its first blank line; the prose after it names rooms too.
             break;
         }
     }
@@ -515,12 +570,18 @@ fn imports_have_no_circle_and_run_down_the_layers() {
     let layers = layers();
     let mut back = BTreeSet::new();
     for (a, b) in &arrows {
-        let (Some(ra), Some(rb)) = (room(a), room(b)) else { continue };
+        let (Some(ra), Some(rb)) = (room(a), room(b)) else {
+            continue;
+        };
         if ra == rb || ra == "lib" || ra == "main" {
             continue;
         }
-        let la = *layers.get(&ra).unwrap_or_else(|| panic!("room `{ra}` is in no layer of DESIGN.md's import rule"));
-        let lb = *layers.get(&rb).unwrap_or_else(|| panic!("room `{rb}` is in no layer of DESIGN.md's import rule"));
+        let la = *layers
+            .get(&ra)
+            .unwrap_or_else(|| panic!("room `{ra}` is in no layer of DESIGN.md's import rule"));
+        let lb = *layers
+            .get(&rb)
+            .unwrap_or_else(|| panic!("room `{rb}` is in no layer of DESIGN.md's import rule"));
         if lb > la {
             back.insert((ra, rb, format!("{a} -> {b}")));
         }
@@ -530,14 +591,20 @@ fn imports_have_no_circle_and_run_down_the_layers() {
         .filter(|(a, b, _)| !BACK_UP.contains(&(a.as_str(), b.as_str())))
         .map(|(_, _, why)| why.clone())
         .collect();
-    assert!(undocumented.is_empty(), "arrows back up the layers: {undocumented:?}");
+    assert!(
+        undocumented.is_empty(),
+        "arrows back up the layers: {undocumented:?}"
+    );
     let doc = read_design();
     for (a, b) in BACK_UP {
         assert!(
             back.iter().any(|(x, y, _)| x == a && y == b),
             "the documented arrow back up `{a}` → `{b}` no longer exists: take it out of BACK_UP and DESIGN.md"
         );
-        assert!(doc.contains(&format!("`{a}` → `{b}`")), "DESIGN.md does not name the arrow `{a}` → `{b}`");
+        assert!(
+            doc.contains(&format!("`{a}` → `{b}`")),
+            "DESIGN.md does not name the arrow `{a}` → `{b}`"
+        );
     }
     check_generated("room arrows", &room_arrows(&arrows));
 }
@@ -569,10 +636,19 @@ fn import_reader_resolves_use_trees_and_inline_paths() {
     let s: Vec<String> = p.iter().map(|p| p.join("::")).collect();
     assert!(s.contains(&"super::dqn::Dqn".to_string()), "{s:?}");
     assert!(s.contains(&"super::env::MOVES".to_string()), "{s:?}");
-    assert!(s.contains(&"crate::layout::PAPER_UAVS".to_string()), "{s:?}");
+    assert!(
+        s.contains(&"crate::layout::PAPER_UAVS".to_string()),
+        "{s:?}"
+    );
     assert!(s.contains(&"crate::io::write".to_string()), "{s:?}");
     // The real tree: a file known to import another is read so.
     let a = arrows();
-    assert!(a.contains(&("src/agents/decrl.rs".into(), "src/agents/env.rs".into())), "decrl.rs -> env.rs not read");
-    assert!(a.contains(&("src/main.rs".into(), "src/cli.rs".into())), "main.rs -> cli.rs not read");
+    assert!(
+        a.contains(&("src/agents/decrl.rs".into(), "src/agents/env.rs".into())),
+        "decrl.rs -> env.rs not read"
+    );
+    assert!(
+        a.contains(&("src/main.rs".into(), "src/cli.rs".into())),
+        "main.rs -> cli.rs not read"
+    );
 }
