@@ -180,12 +180,9 @@ pub fn evaluate_placements(
     sorted.sort_unstable();
     sorted.dedup();
     let ranges = ranges_of(&sorted);
-    let evaluated = match evaluate_ranges(backend, &ph, &placements, &ranges) {
-        Err(_) if fallback_to_cpu && backend.name() != "cpu" => {
-            evaluate_ranges(&CpuEvaluator, &ph, &placements, &ranges)?
-        }
-        r => r?,
-    };
+    let (evaluated, _, _) = with_fallback(backend, fallback_to_cpu, &mut |b| {
+        evaluate_ranges(b, &ph, &placements, &ranges)
+    })?;
     // `evaluated` holds the rows of `ranges` back to back, and `ranges` cover `sorted`.
     let mut at = Vec::with_capacity(ranges.len());
     let mut offset = 0;
@@ -237,6 +234,23 @@ pub fn argmax_reward(rows: &[TableRow]) -> usize {
         .fold(0, |b, (i, r)| if r.reward > rows[b].reward { i } else { b })
 }
 
+/// Runs `attempt` on `backend`; when it fails on a GPU under `auto` (`fallback_to_cpu`), runs
+/// it again on the CPU. Returns the result, the backend that gave it, and why it fell back.
+pub(crate) fn with_fallback<'b, T>(
+    backend: &'b dyn Evaluator,
+    fallback_to_cpu: bool,
+    attempt: &mut dyn FnMut(&dyn Evaluator) -> Result<T>,
+) -> Result<(T, &'b dyn Evaluator, Option<String>)> {
+    match attempt(backend) {
+        Ok(t) => Ok((t, backend, None)),
+        Err(e @ Error::Gpu(_)) if fallback_to_cpu && backend.name() != "cpu" => {
+            let note = format!("{} failed ({e}); finished on the CPU", backend.adapter());
+            Ok((attempt(&CpuEvaluator)?, &CpuEvaluator, Some(note)))
+        }
+        Err(e) => Err(e),
+    }
+}
+
 /// The table of one phase through `backend`; a failure of a GPU backend under `auto`
 /// (`fallback_to_cpu`) finishes the run on the CPU and records why.
 pub fn build_phase(
@@ -251,29 +265,15 @@ pub fn build_phase(
     let users = phase_users(s, phase);
     let t0 = Instant::now();
     let ph = Phase::new(s, phase, &users, false, Some(&placements));
-    let (kpis, name, adapter, fallback) = match backend.evaluate_all(&ph, &placements, progress) {
-        Ok(k) => (k, backend.name(), backend.adapter(), None),
-        Err(e) if fallback_to_cpu && backend.name() != "cpu" => {
-            let cpu = CpuEvaluator;
-            let k = cpu.evaluate_all(&ph, &placements, progress)?;
-            (
-                k,
-                cpu.name(),
-                cpu.adapter(),
-                Some(format!(
-                    "{} failed ({e}); finished on the CPU",
-                    backend.adapter()
-                )),
-            )
-        }
-        Err(e) => return Err(e),
-    };
+    let (kpis, ran, fallback) = with_fallback(backend, fallback_to_cpu, &mut |b| {
+        b.evaluate_all(&ph, &placements, progress)
+    })?;
     let eval_seconds = t0.elapsed().as_secs_f64();
     let (rows, normalisation) = rows_from_kpis(s, &placements, &kpis);
     let opt = rows[argmax_reward(&rows)].clone();
     let ev = Evaluated {
-        backend: name.to_string(),
-        adapter,
+        backend: ran.name().to_string(),
+        adapter: ran.adapter(),
         fallback,
         eval_seconds,
     };

@@ -15,8 +15,8 @@ use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
 
-use super::{check_phase, references, table_meta, Evaluated};
-use crate::backend::{cpu::CpuEvaluator, Evaluator};
+use super::{check_phase, references, table_meta, with_fallback, Evaluated};
+use crate::backend::Evaluator;
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
 use crate::mobility::phase_users;
@@ -76,23 +76,6 @@ fn pass1(
     Ok(())
 }
 
-/// Runs `attempt` on `backend`; when it fails on a GPU under `auto` (`fallback_to_cpu`), runs
-/// it again on the CPU and returns why.
-fn with_fallback<T>(
-    backend: &dyn Evaluator,
-    fallback_to_cpu: bool,
-    attempt: &mut dyn FnMut(&dyn Evaluator) -> Result<T>,
-) -> Result<(T, &'static str, Option<String>)> {
-    match attempt(backend) {
-        Ok(t) => Ok((t, "", None)),
-        Err(e @ Error::Gpu(_)) if fallback_to_cpu && backend.name() != "cpu" => {
-            let note = format!("{} failed ({e}); finished on the CPU", backend.adapter());
-            Ok((attempt(&CpuEvaluator)?, "cpu", Some(note)))
-        }
-        Err(e) => Err(e),
-    }
-}
-
 /// The table of phase `phase`, streamed into `dir` as `opts` asks: data file, then
 /// `phase{P}.json`. Returns the JSON written.
 pub fn stream_phase(
@@ -119,12 +102,7 @@ pub fn stream_phase(
         })?;
         Ok((store, bounds))
     };
-    let ((store, bounds), used, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
-    let ran: &dyn Evaluator = if used == "cpu" {
-        &CpuEvaluator
-    } else {
-        backend
-    };
+    let ((store, bounds), ran, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
     let ev = evaluated(ran, t0, fallback);
     let kpi_store = store.kind();
     let (pos, norm) = (Positions::of(&placements), bounds.normalisation());
@@ -224,12 +202,7 @@ pub fn shard_phase(
         })?;
         Ok((bounds, sha))
     };
-    let ((bounds, sha256), used, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
-    let ran: &dyn Evaluator = if used == "cpu" {
-        &CpuEvaluator
-    } else {
-        backend
-    };
+    let ((bounds, sha256), ran, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
     let ev = evaluated(ran, t0, fallback);
     let meta = ShardMeta {
         kind: SHARD_KIND.into(),

@@ -585,10 +585,15 @@ fn reward_normalises_each_column_and_applies_the_weights() {
     assert!((agent_reward(&[0.3, 0.6, 0.9], 2, &[]) - 0.9).abs() < 1e-12);
 }
 
-/// A GPU backend that fails mid-run, as a lost device would.
-pub struct LostDevice;
+/// A GPU backend that fails mid-run, as a lost device would (`Error::Gpu`), or with the
+/// error its `fn` makes.
+pub struct LostDevice(fn() -> skyhaul::Error);
 
-struct LostPhase;
+struct LostPhase(fn() -> skyhaul::Error);
+
+fn device_lost() -> skyhaul::Error {
+    skyhaul::Error::Gpu("device lost".into())
+}
 
 impl skyhaul::backend::Evaluator for LostDevice {
     fn name(&self) -> &'static str {
@@ -602,7 +607,7 @@ impl skyhaul::backend::Evaluator for LostDevice {
         _ph: &'a Phase,
         _p: &'a Placements,
     ) -> skyhaul::Result<Box<dyn skyhaul::backend::PhaseEvaluator + 'a>> {
-        Ok(Box::new(LostPhase))
+        Ok(Box::new(LostPhase(self.0)))
     }
 }
 
@@ -613,7 +618,7 @@ impl skyhaul::backend::PhaseEvaluator for LostPhase {
         progress: &(dyn Fn(usize) + Sync),
     ) -> skyhaul::Result<Vec<PlacementKpis>> {
         progress(1);
-        Err(skyhaul::Error::Gpu("device lost".into()))
+        Err((self.0)())
     }
 }
 
@@ -623,7 +628,7 @@ fn a_gpu_failure_under_auto_finishes_on_the_cpu_and_says_so() {
     let cpu =
         skyhaul::oracle::build_phase(&s, 0, &skyhaul::backend::cpu::CpuEvaluator, false, &|_| {})
             .unwrap();
-    let t = skyhaul::oracle::build_phase(&s, 0, &LostDevice, true, &|_| {}).unwrap();
+    let t = skyhaul::oracle::build_phase(&s, 0, &LostDevice(device_lost), true, &|_| {}).unwrap();
     assert_eq!(t.meta.backend, "cpu");
     let note = t.meta.fallback.as_deref().unwrap();
     assert!(
@@ -632,6 +637,35 @@ fn a_gpu_failure_under_auto_finishes_on_the_cpu_and_says_so() {
     );
     assert_eq!(t.rows, cpu.rows);
     // Forced `gpu` (no fallback) reports the failure instead.
-    let err = skyhaul::oracle::build_phase(&s, 0, &LostDevice, false, &|_| {}).unwrap_err();
+    let err =
+        skyhaul::oracle::build_phase(&s, 0, &LostDevice(device_lost), false, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("device lost"));
+    // An interrupt is no GPU failure: even under `auto` it stops the run, never restarts it
+    // on the CPU.
+    let interrupted = || skyhaul::Error::Interrupted {
+        signal: "SIGINT".into(),
+    };
+    let err = skyhaul::oracle::build_phase(&s, 0, &LostDevice(interrupted), true, &|_| {});
+    assert!(
+        matches!(err, Err(skyhaul::Error::Interrupted { .. })),
+        "{:?}",
+        err.map(|t| t.meta.backend)
+    );
+}
+
+#[test]
+fn evaluate_placements_falls_back_as_build_phase_does() {
+    let s = Scenario::from_toml(crate::util::SMALL).unwrap();
+    let cpu =
+        skyhaul::oracle::build_phase(&s, 0, &skyhaul::backend::cpu::CpuEvaluator, false, &|_| {})
+            .unwrap();
+    let idx = [300, 5, 5, 511, 0];
+    let got =
+        skyhaul::oracle::evaluate_placements(&s, 0, &idx, &LostDevice(device_lost), true).unwrap();
+    for (k, i) in got.iter().zip(idx) {
+        assert_eq!(*k, cpu.rows[i].kpi, "placement {i}");
+    }
+    assert!(
+        skyhaul::oracle::evaluate_placements(&s, 0, &idx, &LostDevice(device_lost), false).is_err()
+    );
 }
