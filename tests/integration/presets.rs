@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::util::{ok, read, skyhaul, write, REDUCED};
+use crate::util::{ok, read, skyhaul, write, METHODS, REDUCED};
 
 /// Every knob of the issue at the paper preset's value.
 const PAPER_KNOBS: &[&str] = &[
@@ -31,15 +31,6 @@ fn train(dir: &Path, tables: &Path, out: &str, extra: &[&str]) {
     args.extend_from_slice(extra);
     ok(&skyhaul(&args, dir));
 }
-
-const METHODS: [&str; 6] = [
-    "decrl-ae-vas",
-    "crl",
-    "irl",
-    "decrl-retrained",
-    "hill-climb",
-    "annealing",
-];
 
 /// The header and the rows of the seeds below `seeds` of a `<method>-curves.csv`.
 fn first_seeds(curves: &Path, seeds: usize) -> Vec<String> {

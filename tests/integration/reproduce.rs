@@ -14,7 +14,8 @@ use skyhaul::reproduce::{fmt_number, number_line, Measured, FIGURES};
 use skyhaul::table::PhaseTable;
 
 use crate::util::{
-    command, copy_tree, ok, reduced_run, skyhaul, slow_reduced, write, REDUCED, REDUCED_SEEDS,
+    command, copy_tree, ok, reduced_run, skyhaul, slow_reduced, write, METHODS, REDUCED,
+    REDUCED_SEEDS,
 };
 
 const SEEDS: usize = REDUCED_SEEDS;
@@ -281,14 +282,7 @@ fn reproduce_report_numbers_match_the_summaries() {
         );
     }
     let rank = claim(&s, "ranking");
-    for m in [
-        "decrl-ae-vas",
-        "crl",
-        "irl",
-        "decrl-retrained",
-        "hill-climb",
-        "annealing",
-    ] {
+    for m in METHODS {
         let t = train_summary(&out, m);
         assert!(
             same(

@@ -150,6 +150,17 @@ pub fn scenario_refused(toml: &str, field: &str, expected: &[&str]) {
     }
 }
 
+/// Every method `skyhaul train` knows, as the CLI and the files spell them (written out, not
+/// read from the library, so a renamed method fails the tests).
+pub const METHODS: [&str; 6] = [
+    "decrl-ae-vas",
+    "crl",
+    "irl",
+    "decrl-retrained",
+    "hill-climb",
+    "annealing",
+];
+
 /// A small scenario (fast): 120 users, a 2×2 grid per UAV at two heights (512 placements),
 /// two phases.
 pub const SMALL: &str = r#"
