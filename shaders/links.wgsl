@@ -16,7 +16,8 @@ fn links(@builtin(global_invocation_id) gid: vec3<u32>) {
     let q = queries[i];
     let tx = vec3<f32>(q.from_x, q.from_y, q.from_z);
     let rx = vec3<f32>(q.to_x, q.to_y, q.to_z);
-    let l = link_loss(LP.profile, LP.fc_ghz, tx, rx);
+    let m = PathModel(LP.profile, LP.uav_access, LP.fc_ghz, LP.a2g);
+    let l = link_loss(m, q.kind, tx, rx);
     let p = AntennaPattern(LP.max_gain_dbi, LP.beamwidth_deg, LP.max_attenuation_db);
     let g = sector_gain_dbi(p, q.azimuth_deg, q.downtilt_deg, tx, rx, LP.mechanical != 0u);
     results[i] = GpuLinkResult(l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db, g, 0.0);

@@ -111,16 +111,18 @@ struct GpuKpis {
     complete: u32,
 }
 
-// Uniform of the `links` kernel; `profile` is PROFILE_PAPER or PROFILE_38901.
+// Uniform of the `links` kernel; `profile` is PROFILE_PAPER or PROFILE_38901, `uav_access`
+// ACCESS_36777 or ACCESS_A2G, `a2g` the a2g environment's (a, b, eta_los_db, eta_nlos_db).
 struct LinkParams {
     profile: u32,
     mechanical: u32,
     n: u32,
-    _pad: u32,
+    uav_access: u32,
     fc_ghz: f32,
     max_gain_dbi: f32,
     beamwidth_deg: f32,
     max_attenuation_db: f32,
+    a2g: vec4<f32>,
 }
 
 // One link: transmitter sector at `from`, receiver at `to`. Scalars, not vec3, because a
@@ -134,6 +136,8 @@ struct GpuLinkQuery {
     to_y: f32,
     to_z: f32,
     downtilt_deg: f32,
+    // LINK_GROUND, LINK_ACCESS or LINK_BACKHAUL.
+    kind: u32,
 }
 
 // `LinkLoss` of one link and the sector gain towards the receiver.

@@ -12,8 +12,9 @@ use crate::io::{check_output_dir, open_input, write_atomic_with, write_csv as cs
 use crate::layout::macro_cells;
 use crate::mobility::phase_users;
 use crate::placement::Placements;
-use crate::propagation::link_loss;
+use crate::propagation::{link_loss, LinkKind, PathModel};
 use crate::scenario::Scenario;
+use crate::scenario::MAX_UAV_HEIGHT_M;
 
 /// The files `export` writes into its folder.
 pub const EXPORT_FILES: [&str; 3] = ["users.csv", "cells.csv", "candidates.csv"];
@@ -102,6 +103,8 @@ fn write_export(s: &Scenario, phase: usize, dir: &Path) -> Result<Vec<PathBuf>> 
 const LINK_INPUT: [&str; 6] = ["bs_x", "bs_y", "bs_h", "ut_x", "ut_y", "ut_h"];
 /// The optional sector columns, given together.
 const LINK_SECTOR: [&str; 2] = ["az_deg", "downtilt_deg"];
+/// The optional column saying which end is the UAV: `bs`, `ut` or empty (SPEC.md 4.1).
+const LINK_UAV_END: &str = "uav_end";
 /// The output columns after the input's.
 const LINK_OUTPUT: [&str; 6] = ["d2d", "d3d", "p_los", "pl_los_db", "pl_nlos_db", "pl_db"];
 
@@ -124,6 +127,8 @@ struct LinkColumns {
     ends: [usize; 6],
     /// Of `LINK_SECTOR`, when given.
     sector: Option<[usize; 2]>,
+    /// Of `LINK_UAV_END`, when given.
+    uav_end: Option<usize>,
 }
 
 /// Checks a `links` header: every column known, none twice, the six end columns present,
@@ -131,13 +136,14 @@ struct LinkColumns {
 fn link_columns(hdr: &[String]) -> std::result::Result<LinkColumns, String> {
     let known = || {
         format!(
-            "the columns are {} and, optionally and together, {}",
+            "the columns are {}, optionally {LINK_UAV_END} and, optionally and together, {}",
             LINK_INPUT.join(","),
             LINK_SECTOR.join(",")
         )
     };
     for (i, h) in hdr.iter().enumerate() {
-        if !LINK_INPUT.contains(&h.as_str()) && !LINK_SECTOR.contains(&h.as_str()) {
+        let h_ = h.as_str();
+        if !LINK_INPUT.contains(&h_) && !LINK_SECTOR.contains(&h_) && h_ != LINK_UAV_END {
             return Err(format!("unknown column `{h}`: {}", known()));
         }
         if hdr[..i].contains(h) {
@@ -154,7 +160,35 @@ fn link_columns(hdr: &[String]) -> std::result::Result<LinkColumns, String> {
         (None, None) => None,
         _ => return Err("az_deg and downtilt_deg go together".into()),
     };
-    Ok(LinkColumns { ends, sector })
+    Ok(LinkColumns {
+        ends,
+        sector,
+        uav_end: col(LINK_UAV_END),
+    })
+}
+
+/// The kind of a `links` row from its `uav_end` cell (`bs`: an access link from the UAV,
+/// `ut`: a backhaul link to it, empty: a ground link), with the UAV's height checked against
+/// SPEC.md 4.1's range.
+fn link_kind(cell: &str, bs: DVec3, ut: DVec3) -> std::result::Result<LinkKind, String> {
+    let (kind, uav, other) = match cell.trim() {
+        "" => return Ok(LinkKind::Ground),
+        "bs" => (LinkKind::Access, bs.z, ut.z),
+        "ut" => (LinkKind::Backhaul, ut.z, bs.z),
+        v => return Err(format!("`{LINK_UAV_END}` = {v:?}: valid bs, ut or empty")),
+    };
+    let end = cell.trim();
+    if uav > MAX_UAV_HEIGHT_M {
+        return Err(format!(
+            "`{end}_h` = {uav} is above the UAVs' {MAX_UAV_HEIGHT_M} m (uav_end = {end}): valid (0, {MAX_UAV_HEIGHT_M}] m"
+        ));
+    }
+    if kind == LinkKind::Access && uav <= other {
+        return Err(format!(
+            "`bs_h` = {uav} is not above `ut_h` = {other}: the UAV of an access link (uav_end = bs) is above its user"
+        ));
+    }
+    Ok(kind)
 }
 
 /// The valid range of input column `name`: (low, high, whether low itself is excluded).
@@ -187,9 +221,9 @@ fn link_value(rec: &csv::StringRecord, c: usize, name: &str) -> std::result::Res
     }
 }
 
-/// Evaluates every link of `input` (columns bs_x,bs_y,bs_h,ut_x,ut_y,ut_h and optionally
-/// az_deg,downtilt_deg; see `link_range` for each one's valid range) with the scenario's
-/// profile, carrier and antenna; writes `out` with the input columns then
+/// Evaluates every link of `input` (columns bs_x,bs_y,bs_h,ut_x,ut_y,ut_h, optionally
+/// uav_end and optionally az_deg,downtilt_deg; see `link_range` and `link_kind` for the
+/// valid values) with the scenario's profile, UAV access model, carrier and antenna; writes `out` with the input columns then
 /// d2d,d3d,p_los,pl_los_db,pl_nlos_db,pl_db (and gain_dbi with a sector). Rows stream from
 /// the input to the output one at a time (memory does not grow with the row count); a bad
 /// row anywhere leaves `out` as it was. Returns the count.
@@ -217,6 +251,7 @@ pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
         header.push("gain_dbi");
     }
     let mech = s.mechanical_tilt();
+    let model = PathModel::new(s);
     write_atomic_with(out, |w| {
         let wr = |e: csv::Error| Error::io(format!("writing {}", out.display()), e.into());
         let mut c = csv::Writer::from_writer(w);
@@ -233,7 +268,11 @@ pub fn links(s: &Scenario, input: &Path, out: &Path) -> Result<usize> {
                 *x = link_value(&rec, c, name).map_err(at)?;
             }
             let (bs, ut) = (DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5]));
-            let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, bs, ut);
+            let kind = match cols.uav_end {
+                Some(c) => link_kind(rec.get(c).unwrap_or(""), bs, ut).map_err(at)?,
+                None => LinkKind::Ground,
+            };
+            let l = link_loss(&model, kind, bs, ut);
             row.clear();
             row.extend([l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db]);
             if let Some([a, t]) = cols.sector {

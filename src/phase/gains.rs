@@ -12,7 +12,7 @@ use crate::antenna::{sector_gain_dbi, Sector};
 use crate::layout::{macro_cells, SECTORS, SITES};
 use crate::mobility::{McGroups, User};
 use crate::placement::{Candidate, Placements};
-use crate::propagation::{link_loss, shadow_sigma_db};
+use crate::propagation::{link_loss, shadow_sigma_db, shadow_sigmas_db, LinkKind, PathModel};
 use crate::rng::{standard_normal, stream};
 use crate::scenario::{RateModel, Scenario};
 
@@ -162,32 +162,48 @@ struct CandidateRows {
     g_bh: Vec<f64>,
 }
 
-/// Shadow fading of one link [dB], 0 unless enabled (profile `38901`).
-fn shadow_db(s: &Scenario, phase: usize, kind: u64, a: usize, b: usize, p_los: f64) -> f64 {
-    if !s.propagation.shadow_fading {
-        return 0.0;
+/// One link for `gain`: its ends, its kind and the ids its shadow-fading draw is keyed by.
+struct Link {
+    kind: LinkKind,
+    a: DVec3,
+    b: DVec3,
+    phase: usize,
+    ids: (usize, usize),
+}
+
+impl Link {
+    /// The stream tag of the link's kind: the draws of existing scenarios stay where they
+    /// were.
+    fn tag(&self) -> u64 {
+        match self.kind {
+            LinkKind::Ground => 0,
+            LinkKind::Access => 1,
+            LinkKind::Backhaul => 2,
+        }
     }
-    let mut rng = stream(s.seed, "shadow", &[phase as u64, kind, a as u64, b as u64]);
-    let sigma = shadow_sigma_db(
-        p_los,
-        s.propagation.sigma_los_db,
-        s.propagation.sigma_nlos_db,
-    );
-    sigma * standard_normal(&mut rng)
+
+    /// Shadow fading of the link with LOS probability `p_los` [dB], 0 unless enabled
+    /// (profile `38901`); its σ is the model's (SPEC.md 4.1).
+    fn shadow_db(&self, s: &Scenario, model: &PathModel, p_los: f64) -> f64 {
+        if !s.propagation.shadow_fading {
+            return 0.0;
+        }
+        let (id_a, id_b) = self.ids;
+        let key = [self.phase as u64, self.tag(), id_a as u64, id_b as u64];
+        let mut rng = stream(s.seed, "shadow", &key);
+        let scenario = (s.propagation.sigma_los_db, s.propagation.sigma_nlos_db);
+        let (los, nlos) = shadow_sigmas_db(model, self.kind, self.a, self.b, scenario);
+        shadow_sigma_db(p_los, los, nlos) * standard_normal(&mut rng)
+    }
 }
 
 /// Channel gain between a BS sector and a 0 dBi end, or between two sectors (`rx_gain_dbi`)
 /// [linear]: 10^((G_tx + G_rx - PL - SF)/10) (SPEC.md 5).
-fn gain(
-    s: &Scenario,
-    tx_gain_dbi: f64,
-    rx_gain_dbi: f64,
-    a: DVec3,
-    b: DVec3,
-    sf: impl Fn(f64) -> f64,
-) -> f64 {
-    let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, a, b);
-    db_to_lin(tx_gain_dbi + rx_gain_dbi - l.pl_db - sf(l.p_los))
+fn gain(s: &Scenario, tx_gain_dbi: f64, rx_gain_dbi: f64, link: Link) -> f64 {
+    let model = PathModel::new(s);
+    let l = link_loss(&model, link.kind, link.a, link.b);
+    let sf = link.shadow_db(s, &model, l.p_los);
+    db_to_lin(tx_gain_dbi + rx_gain_dbi - l.pl_db - sf)
 }
 
 /// UL power control P = min(P_max, P0 + α·CL), CL the coupling loss of gain `g` [mW].
@@ -217,9 +233,14 @@ impl PhaseGains {
             };
             for u in users {
                 let tx = sector_gain_dbi(&s.antenna, sector, c.pos, u.pos, mech);
-                g_mu.push(gain(s, tx, 0.0, c.pos, u.pos, |p| {
-                    shadow_db(s, phase, 0, c.site, u.id, p)
-                }));
+                let link = Link {
+                    kind: LinkKind::Ground,
+                    a: c.pos,
+                    b: u.pos,
+                    phase,
+                    ids: (c.site, u.id),
+                };
+                g_mu.push(gain(s, tx, 0.0, link));
             }
         }
         let cands = placements.map(Placements::all).unwrap_or_default();
@@ -412,9 +433,14 @@ impl PhaseGains {
         for sec in &sectors {
             for u in users {
                 let tx = sector_gain_dbi(&s.antenna, *sec, pos, u.pos, mech);
-                g_au.push(gain(s, tx, 0.0, pos, u.pos, |p| {
-                    shadow_db(s, phase, 1, k, u.id, p)
-                }));
+                let link = Link {
+                    kind: LinkKind::Access,
+                    a: pos,
+                    b: u.pos,
+                    phase,
+                    ids: (k, u.id),
+                };
+                g_au.push(gain(s, tx, 0.0, link));
             }
         }
         let n = self.n_users;
@@ -449,9 +475,14 @@ impl PhaseGains {
                 let tx = sector_gain_dbi(&s.antenna, msec, c.pos, pos, mech);
                 std::array::from_fn(|i| {
                     let rx = sector_gain_dbi(&s.antenna, sectors[i], pos, c.pos, mech);
-                    gain(s, tx, rx, c.pos, pos, |p| {
-                        shadow_db(s, phase, 2, c.site, k, p)
-                    })
+                    let link = Link {
+                        kind: LinkKind::Backhaul,
+                        a: c.pos,
+                        b: pos,
+                        phase,
+                        ids: (c.site, k),
+                    };
+                    gain(s, tx, rx, link)
                 })
             })
             .collect();

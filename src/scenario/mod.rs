@@ -30,8 +30,8 @@ use crate::error::{Error, Result};
 pub use agents::AgentSettings;
 pub use schema::*;
 
-/// Heights above this are outside the UMa model (TR 36.777 UMa-AV would be needed) [m].
-pub const MAX_UAV_HEIGHT_M: f64 = model_keys::UMA_MAX_UT_HEIGHT_M;
+/// Highest UAV height, TR 36.777 UMa-AV's upper end [m] (SPEC.md 4.1).
+pub const MAX_UAV_HEIGHT_M: f64 = model_keys::MAX_UAV_HEIGHT_M;
 
 /// Every key a scenario file has: the model's, then `[agents]`.
 pub fn all_keys() -> Vec<keys::Key> {
@@ -127,6 +127,17 @@ impl Scenario {
             let traffic = toml::Value::try_from(Traffic::default()).expect("traffic serialises");
             t.insert("traffic".into(), traffic);
         }
+        // Nor its UAV access model (SPEC.md 4.1).
+        if let Some(p) = defaults
+            .get_mut("propagation")
+            .and_then(|p| p.as_table_mut())
+        {
+            let d = Propagation::default();
+            let access = toml::Value::try_from(d.uav_access).expect("an enum serialises");
+            let env = toml::Value::try_from(d.a2g_environment).expect("an enum serialises");
+            p.insert("uav_access".into(), access);
+            p.insert("a2g_environment".into(), env);
+        }
         keys::reference_markdown(&all_keys(), &all_rules(), &defaults)
     }
 
@@ -196,7 +207,14 @@ mod tests {
         // keys are one per axis for every UAV (`candidates.uavN.x_m` in the table).
         let tilted = Scenario::from_toml("[candidates.uav1]\ndowntilt_deg = [5.0]\n").unwrap();
         let mut have = Vec::new();
-        for s in [Scenario::paper(), two_uavs(), tilted, listed(), dynamic()] {
+        for s in [
+            Scenario::paper(),
+            two_uavs(),
+            tilted,
+            listed(),
+            dynamic(),
+            aerial(),
+        ] {
             leaves(&toml::Value::try_from(s).unwrap(), "", &mut have);
         }
         let table = all_keys();
@@ -250,19 +268,25 @@ mod tests {
         let text = Scenario::paper().to_toml();
         assert_eq!(Scenario::from_toml(&text).unwrap(), Scenario::paper());
         let commented = text.lines().filter(|l| l.contains(" = ")).count();
-        let traffic = all_keys()
+        // The traffic section and the access model are written only where not the default.
+        let unwritten = all_keys()
             .iter()
-            .filter(|k| k.path.starts_with("traffic."))
+            .filter(|k| {
+                k.path.starts_with("traffic.")
+                    || k.path.contains("access")
+                    || k.path.contains("a2g")
+            })
             .count();
-        assert!(commented >= all_keys().len() - 1 - traffic, "{text}");
+        assert!(commented >= all_keys().len() - 1 - unwritten, "{text}");
         // The UAV count is written where it is not the paper's, a point list where a UAV
         // has one, the traffic section where it is not the full buffer.
         let (two, listed, dynamic) = (two_uavs(), listed(), dynamic());
         let text = format!(
-            "{text}{}{}{}",
+            "{text}{}{}{}{}",
             two.to_toml(),
             listed.to_toml(),
-            dynamic.to_toml()
+            dynamic.to_toml(),
+            aerial().to_toml()
         );
         for k in all_keys() {
             let leaf = k.path.rsplit('.').next().unwrap();
@@ -340,6 +364,12 @@ mod tests {
     /// Dynamic traffic with two arrival sequences (`seeds` is written only where it is not 1).
     fn dynamic() -> Scenario {
         Scenario::from_toml("[traffic]\nmodel = \"dynamic\"\nseeds = 2\n").unwrap()
+    }
+
+    /// The access model keys are written only where they are not the defaults.
+    fn aerial() -> Scenario {
+        let toml = "[propagation]\nuav_access = \"a2g\"\na2g_environment = \"suburban\"\n";
+        Scenario::from_toml(toml).unwrap()
     }
 
     #[test]

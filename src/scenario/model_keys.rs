@@ -16,8 +16,12 @@ use super::keys::{at_least, closed, number, open_closed, up_to, End, Key, Kind, 
 pub const MAX_UAVS: usize = 8;
 /// Lowest UT height of the UMa model [m] (TR 38.901 Table 7.4.1-1: 1.5 ≤ h_UT ≤ 22.5 m).
 pub const UMA_MIN_UT_HEIGHT_M: f64 = 1.5;
-/// Highest UT height of the UMa model [m]; above it TR 36.777's UMa-AV would be needed.
+/// Highest UT height of the UMa model [m]; a UAV above it takes TR 36.777's UMa-AV
+/// (SPEC.md 4.1).
 pub const UMA_MAX_UT_HEIGHT_M: f64 = 22.5;
+/// Highest UAV height [m]: the upper end of TR 36.777's UMa-AV (Table B-1) and of the
+/// paper's Table II.
+pub const MAX_UAV_HEIGHT_M: f64 = 300.0;
 /// Largest 2-D distance of the UMa model [m] (TR 38.901 Table 7.4.1-1: d2D ≤ 5 km).
 pub const UMA_MAX_D2D_M: f64 = 5000.0;
 /// Largest ISD [m]: the layout's farthest point lies √(19/3)·ISD from the opposite outer
@@ -38,6 +42,7 @@ const INSCRIBED: End = End::Of("2·layout.isd_m/√3", |v| {
 });
 const ISD: End = End::Of("layout.isd_m", isd);
 const HEIGHT: Range = closed(UMA_MIN_UT_HEIGHT_M, UMA_MAX_UT_HEIGHT_M);
+const UAV_HEIGHT: Range = open_closed(UMA_MIN_UT_HEIGHT_M, MAX_UAV_HEIGHT_M);
 const BS_POWER: Range = closed(0.0, 60.0);
 const TILT: Range = closed(-90.0, 90.0);
 const FRACTION: Range = closed(0.0, 1.0);
@@ -111,7 +116,7 @@ pub const MODEL_KEYS: &[Key] = &[
         unit: "m",
         kind: Kind::Real(closed(10.0, 50.0)),
         why: "UMa: 25 m nominal; its NLOS fit has no h_BS term",
-        meaning: "Antenna height of the macro sites; must also exceed every UAV height (the macro is the BS end of the backhaul).",
+        meaning: "Antenna height of the macro sites.",
     },
     Key {
         path: "macro_bs.power_dbm",
@@ -263,9 +268,9 @@ pub const MODEL_KEYS: &[Key] = &[
     Key {
         path: "candidates.z_m",
         unit: "m",
-        kind: Kind::Ascending(HEIGHT),
-        why: "UMa h_UT: the UAV is the UT of its backhaul",
-        meaning: "Candidate heights of every UAV; each above `users.height_m` and below `macro_bs.height_m`.",
+        kind: Kind::Ascending(UAV_HEIGHT),
+        why: "UMa up to 22.5 m, TR 36.777 UMa-AV above",
+        meaning: "Candidate heights of every UAV, each above `users.height_m`; above 22.5 m the UAV's links take TR 36.777's aerial model (SPEC.md 4.1).",
     },
     Key {
         path: "candidates.min_site_separation_m",
@@ -336,6 +341,20 @@ pub const MODEL_KEYS: &[Key] = &[
         kind: Kind::Real(closed(0.0, 20.0)),
         why: "38.901's σ_SF are 4 to 8.2 dB",
         meaning: "Shadow-fading standard deviation in NLOS (UMa: 6 dB).",
+    },
+    Key {
+        path: "propagation.uav_access",
+        unit: "",
+        kind: Kind::Choice(&["36777", "a2g"]),
+        why: "",
+        meaning: "Model of the UAV ↔ user links: the profile's up to 22.5 m and TR 36.777 UMa-AV above, or Al-Hourani's air-to-ground model at every height (SPEC.md 4.1).",
+    },
+    Key {
+        path: "propagation.a2g_environment",
+        unit: "",
+        kind: Kind::Choice(&["suburban", "urban", "dense_urban", "highrise_urban"]),
+        why: "",
+        meaning: "Environment of the `a2g` access model: its S-curve (a, b) and excess losses η_LOS, η_NLOS.",
     },
     Key {
         path: "tdd.dl1",

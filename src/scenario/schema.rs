@@ -330,6 +330,59 @@ pub struct Propagation {
     pub sigma_los_db: f64,
     /// Shadow-fading standard deviation in NLOS [dB].
     pub sigma_nlos_db: f64,
+    /// Path-loss model of the UAV ↔ user links (SPEC.md 4.1). Not written when it is the
+    /// default, so that every scenario without it keeps its text and model hash.
+    #[serde(skip_serializing_if = "UavAccess::is_default")]
+    pub uav_access: UavAccess,
+    /// Environment of the `a2g` access model (SPEC.md 4.1); not written when default.
+    #[serde(skip_serializing_if = "A2gEnvironment::is_default")]
+    pub a2g_environment: A2gEnvironment,
+}
+
+/// Path-loss model of the UAV ↔ user links (SPEC.md 4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum UavAccess {
+    /// The profile's model up to 22.5 m, TR 36.777 Annex B UMa-AV above.
+    #[default]
+    #[serde(rename = "36777")]
+    Tr36777,
+    /// Al-Hourani et al. 2014's air-to-ground model at every height.
+    #[serde(rename = "a2g")]
+    A2g,
+}
+
+impl UavAccess {
+    pub fn is_default(&self) -> bool {
+        *self == UavAccess::default()
+    }
+}
+
+/// Environment of the `a2g` model: the (a, b, η_LOS, η_NLOS) of Al-Hourani et al. 2014.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum A2gEnvironment {
+    Suburban,
+    #[default]
+    Urban,
+    DenseUrban,
+    HighriseUrban,
+}
+
+impl A2gEnvironment {
+    pub fn is_default(&self) -> bool {
+        *self == A2gEnvironment::default()
+    }
+
+    /// The environment's S-curve parameters a, b [-] and excess losses η_LOS, η_NLOS [dB]
+    /// (SPEC.md 4.1).
+    pub fn params(self) -> [f64; 4] {
+        match self {
+            A2gEnvironment::Suburban => [4.88, 0.43, 0.1, 21.0],
+            A2gEnvironment::Urban => [9.61, 0.16, 1.0, 20.0],
+            A2gEnvironment::DenseUrban => [12.08, 0.11, 1.6, 23.0],
+            A2gEnvironment::HighriseUrban => [27.23, 0.08, 2.3, 34.0],
+        }
+    }
 }
 
 /// Time fractions of the four IAB interference cases (SPEC.md 6).
@@ -622,6 +675,8 @@ impl Default for Propagation {
             shadow_fading: false,
             sigma_los_db: 4.0,
             sigma_nlos_db: 6.0,
+            uav_access: UavAccess::Tr36777,
+            a2g_environment: A2gEnvironment::Urban,
         }
     }
 }

@@ -69,12 +69,12 @@ impl Scenario {
     fn validate_candidates(&self) -> Result<()> {
         let c = &self.candidates;
         for z in &c.z_m {
-            if *z <= self.users.height_m || *z >= self.macro_bs.height_m {
+            // The UAV is the aerial end of its access links (SPEC.md 4.1).
+            if *z <= self.users.height_m {
                 let got = format!(
-                    "{} m is not between users.height_m = {} m and macro_bs.height_m = {} m",
+                    "{} m is not above users.height_m = {} m",
                     fmt_num(*z),
                     fmt_num(self.users.height_m),
-                    fmt_num(self.macro_bs.height_m)
                 );
                 return Err(broken("candidates.z_m", &got));
             }

@@ -14,7 +14,7 @@ use skyhaul::mobility::phase_users;
 use skyhaul::oracle::build_phase;
 use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
-use skyhaul::propagation::link_loss;
+use skyhaul::propagation::{link_loss, LinkKind, PathModel};
 use skyhaul::scenario::RateModel;
 use skyhaul::Scenario;
 
@@ -386,15 +386,18 @@ fn shared_structs_have_the_rust_sizes_and_offsets() {
             profile,
             mechanical,
             n,
+            uav_access,
             fc_ghz,
             max_gain_dbi,
             beamwidth_deg,
-            max_attenuation_db
+            max_attenuation_db,
+            a2g
         }),
         // WGSL spells the positions out (`from_x`, ...): a vec3 member would be 16-aligned.
         twin!(GpuLinkQuery {
             azimuth_deg,
-            downtilt_deg
+            downtilt_deg,
+            kind
         }),
         twin!(GpuLinkResult {
             d2d,
@@ -540,7 +543,18 @@ fn shader_twins_carry_the_rust_function_names() {
         "path_loss_los",
         "path_loss_nlos",
         "path_loss_los_38901",
+        "model_of",
+        "uma_av_los_probability",
+        "uma_av_path_loss_nlos",
+        "uma_av_sigmas_db",
+        "free_space_db",
+        "a2g_los_probability",
         "link_loss",
+        "distances",
+        "combined",
+        "uma_av_loss",
+        "a2g_loss",
+        "uma_loss",
         "shadow_sigma_db",
     ] {
         assert!(
@@ -595,6 +609,11 @@ fn links_kernel_matches_propagation_and_antenna() {
         "",
         "[propagation]\nprofile = \"38901\"\n[antenna]\nmechanical_tilt = true\n",
         "[propagation]\nprofile = \"38901\"\n",
+        // SPEC.md 4.1: UAVs on both sides of 22.5 m and 100 m, both access models.
+        "[candidates]\nz_m = [10.0, 22.5, 22.6, 50.0, 100.0, 150.0, 300.0]\n",
+        "[propagation]\nprofile = \"38901\"\n[candidates]\nz_m = [20.0, 40.0, 120.0]\n",
+        "[propagation]\nuav_access = \"a2g\"\n[candidates]\nz_m = [10.0, 60.0, 300.0]\n",
+        "[propagation]\nuav_access = \"a2g\"\na2g_environment = \"highrise_urban\"\n[candidates]\nz_m = [30.0]\n",
     ] {
         let s = Scenario::from_toml(toml).expect("scenario");
         let p = Placements::new(&s);
@@ -610,11 +629,13 @@ fn links_kernel_matches_propagation_and_antenna() {
                 from: c.pos,
                 to: u.pos,
                 sector,
+                kind: LinkKind::Ground,
             }));
             q.extend(p.all().iter().map(|k| LinkQuery {
                 from: c.pos,
                 to: k.pos,
                 sector,
+                kind: LinkKind::Backhaul,
             }));
         }
         for k in p.all() {
@@ -627,6 +648,7 @@ fn links_kernel_matches_propagation_and_antenna() {
                     from: k.pos,
                     to: u.pos,
                     sector,
+                    kind: LinkKind::Access,
                 }));
             }
         }
@@ -638,6 +660,7 @@ fn links_kernel_matches_propagation_and_antenna() {
                 azimuth_deg: 30.0,
                 downtilt_deg: 5.0,
             },
+            kind: LinkKind::Access,
         });
         q.push(LinkQuery {
             from: DVec3::new(0.0, 0.0, 20.0),
@@ -646,11 +669,12 @@ fn links_kernel_matches_propagation_and_antenna() {
                 azimuth_deg: 30.0,
                 downtilt_deg: 5.0,
             },
+            kind: LinkKind::Access,
         });
         let got = ev.links(&s, &q).expect("links kernel");
         let mech = s.antenna.mechanical_tilt;
         for (q, r) in q.iter().zip(&got) {
-            let l = link_loss(s.propagation.profile, s.layout.carrier_ghz, q.from, q.to);
+            let l = link_loss(&PathModel::new(&s), q.kind, q.from, q.to);
             let gdb = sector_gain_dbi(&s.antenna, q.sector, q.from, q.to, mech);
             let ctx = format!("{toml:?} {q:?}: cpu {l:?} {gdb} gpu {r:?}");
             assert!(

@@ -9,7 +9,7 @@ use skyhaul::mobility::McGroups;
 use skyhaul::phase::gains::{LinkConsts, PhaseGains};
 use skyhaul::phase::Phase;
 use skyhaul::placement::Placements;
-use skyhaul::propagation::{link_loss, los_probability};
+use skyhaul::propagation::{link_loss, los_probability, LinkKind, PathModel};
 use skyhaul::reward::{agent_reward, rewards, weighted, Bounds, Normalisation};
 use skyhaul::scenario::{Antenna, Profile, RewardWeights};
 use skyhaul::Scenario;
@@ -362,7 +362,14 @@ const GAINS: [GainCase; 11] = [
 
 fn check_profile(profile: Profile, cases: &[([f64; 3], [f64; 3], [f64; 6])]) {
     for (bs, ut, want) in cases {
-        let l = link_loss(profile, 3.5, DVec3::from_array(*bs), DVec3::from_array(*ut));
+        let m = PathModel {
+            profile,
+            fc_ghz: 3.5,
+            uav_access: Default::default(),
+            a2g: Default::default(),
+        };
+        let (bs, ut) = (DVec3::from_array(*bs), DVec3::from_array(*ut));
+        let l = link_loss(&m, LinkKind::Ground, bs, ut);
         let got = [l.d2d, l.d3d, l.p_los, l.pl_los_db, l.pl_nlos_db, l.pl_db];
         for (i, (g, w)) in got.iter().zip(want).enumerate() {
             assert!(

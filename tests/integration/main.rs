@@ -3,6 +3,7 @@
 //! scenario values. The GPU backend's tests (shaders, parity) are the `gpu` test binary
 //! (tests/gpu/). Every module shares `util` and imports no other.
 
+mod aerial;
 mod cli;
 mod degenerate;
 mod design;

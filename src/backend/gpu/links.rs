@@ -5,12 +5,14 @@
 use glam::DVec3;
 
 use super::device::Context;
-use super::shaders::{PROFILE_38901, PROFILE_PAPER};
+use super::shaders::{
+    ACCESS_36777, ACCESS_A2G, LINK_ACCESS, LINK_BACKHAUL, LINK_GROUND, PROFILE_38901, PROFILE_PAPER,
+};
 use super::types::{GpuLinkQuery, GpuLinkResult, LinkParams};
 use crate::antenna::Sector;
 use crate::error::{Error, Result};
-use crate::propagation::LinkLoss;
-use crate::scenario::{Profile, Scenario};
+use crate::propagation::{LinkKind, LinkLoss};
+use crate::scenario::{Profile, Scenario, UavAccess};
 
 /// One link for `GpuEvaluator::links`: a BS sector at `from` towards a receiver at `to`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +20,8 @@ pub struct LinkQuery {
     pub from: DVec3,
     pub to: DVec3,
     pub sector: Sector,
+    /// Which end is a UAV: `from` for an access link, `to` for a backhaul link.
+    pub kind: LinkKind,
 }
 
 /// What the `links` kernel computes for a link: `propagation::link_loss` and
@@ -37,11 +41,15 @@ fn link_params(s: &Scenario, n: usize) -> LinkParams {
         },
         mechanical: s.mechanical_tilt() as u32,
         n: n as u32,
-        _pad: 0,
+        uav_access: match s.propagation.uav_access {
+            UavAccess::Tr36777 => ACCESS_36777,
+            UavAccess::A2g => ACCESS_A2G,
+        },
         fc_ghz: s.layout.carrier_ghz as f32,
         max_gain_dbi: s.antenna.max_gain_dbi as f32,
         beamwidth_deg: s.antenna.beamwidth_deg as f32,
         max_attenuation_db: s.antenna.max_attenuation_db as f32,
+        a2g: s.propagation.a2g_environment.params().map(|v| v as f32),
     }
 }
 
@@ -75,6 +83,11 @@ pub(super) fn run(ctx: &Context, s: &Scenario, queries: &[LinkQuery]) -> Result<
             azimuth_deg: q.sector.azimuth_deg as f32,
             to: q.to.as_vec3().to_array(),
             downtilt_deg: q.sector.downtilt_deg as f32,
+            kind: match q.kind {
+                LinkKind::Ground => LINK_GROUND,
+                LinkKind::Access => LINK_ACCESS,
+                LinkKind::Backhaul => LINK_BACKHAUL,
+            },
         })
         .collect();
     let out_bytes = (n * size_of::<GpuLinkResult>()) as u64;

@@ -13,7 +13,10 @@ use std::fmt::Write;
 use super::types::{KPIS, MACRO_ROWS, UAV_ROWS};
 use crate::kpi::DROPPED;
 use crate::layout::{MAX_MACRO, MAX_UAVS, PAPER_UAVS, REGIONS, SECTORS};
-use crate::propagation::{LOS_DISTANCE_M, MIN_D3D_M, SPEED_OF_LIGHT, UMA_MIN_D2D_M};
+use crate::propagation::{
+    LOS_DISTANCE_M, MIN_D3D_M, SPEED_OF_LIGHT, UMA_AV_LOS_HEIGHT_M, UMA_AV_MIN_HEIGHT_M,
+    UMA_MIN_D2D_M,
+};
 
 pub const TYPES: &str = include_str!("../../../shaders/types.wgsl");
 pub const PROPAGATION: &str = include_str!("../../../shaders/propagation.wgsl");
@@ -77,10 +80,21 @@ pub const PRIVATE_MC: usize = 128;
 /// `LinkParams::profile` of the `paper` and `38901` propagation profiles.
 pub const PROFILE_PAPER: u32 = 0;
 pub const PROFILE_38901: u32 = 1;
+/// `GpuLinkQuery::kind` of `propagation::LinkKind`'s ground, access and backhaul links.
+pub const LINK_GROUND: u32 = 0;
+pub const LINK_ACCESS: u32 = 1;
+pub const LINK_BACKHAUL: u32 = 2;
+/// `LinkParams::uav_access` of the `36777` and `a2g` access models.
+pub const ACCESS_36777: u32 = 0;
+pub const ACCESS_A2G: u32 = 1;
+/// `Model::model` in propagation.wgsl: `propagation::Model`'s variants.
+pub const MODEL_UMA: u32 = 0;
+pub const MODEL_UMA_AV: u32 = 1;
+pub const MODEL_A2G: u32 = 2;
 
 /// The u32 constants every module starts with, but the UAV count's (`constants`): (WGSL
 /// name, value).
-pub const U32_CONSTANTS: [(&str, usize); 11] = [
+pub const U32_CONSTANTS: [(&str, usize); 19] = [
     ("SECTORS", SECTORS),
     ("MAX_UAVS", MAX_UAVS),
     ("UAV_ROWS", UAV_ROWS),
@@ -94,16 +108,27 @@ pub const U32_CONSTANTS: [(&str, usize); 11] = [
     ("WORKGROUP_SIZE", WORKGROUP_SIZE as usize),
     ("PROFILE_PAPER", PROFILE_PAPER as usize),
     ("PROFILE_38901", PROFILE_38901 as usize),
+    ("LINK_GROUND", LINK_GROUND as usize),
+    ("LINK_ACCESS", LINK_ACCESS as usize),
+    ("LINK_BACKHAUL", LINK_BACKHAUL as usize),
+    ("ACCESS_36777", ACCESS_36777 as usize),
+    ("ACCESS_A2G", ACCESS_A2G as usize),
+    ("MODEL_UMA", MODEL_UMA as usize),
+    ("MODEL_UMA_AV", MODEL_UMA_AV as usize),
+    ("MODEL_A2G", MODEL_A2G as usize),
 ];
 
 /// The f32 constants every module starts with: (WGSL name, value), rounded once to f32.
-pub const F32_CONSTANTS: [(&str, f64); 5] = [
+pub const F32_CONSTANTS: [(&str, f64); 8] = [
     // Rate of a dropped user (rates are never negative).
     ("DROPPED", DROPPED),
     ("SPEED_OF_LIGHT", SPEED_OF_LIGHT),
     ("LOS_DISTANCE_M", LOS_DISTANCE_M),
     ("UMA_MIN_D2D_M", UMA_MIN_D2D_M),
     ("MIN_D3D_M", MIN_D3D_M),
+    ("UMA_AV_MIN_HEIGHT_M", UMA_AV_MIN_HEIGHT_M),
+    ("UMA_AV_LOS_HEIGHT_M", UMA_AV_LOS_HEIGHT_M),
+    ("PI", std::f64::consts::PI),
 ];
 
 /// The `const` block prepended to every module: `UAVS` = `uavs` and `UAV_CELLS` (its

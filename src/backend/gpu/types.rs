@@ -167,11 +167,14 @@ pub struct LinkParams {
     /// Mechanical tilt (profile `38901` option).
     pub mechanical: u32,
     pub n: u32,
-    pub _pad: u32,
+    /// `shaders::ACCESS_36777` or `shaders::ACCESS_A2G`.
+    pub uav_access: u32,
     pub fc_ghz: f32,
     pub max_gain_dbi: f32,
     pub beamwidth_deg: f32,
     pub max_attenuation_db: f32,
+    /// The a2g environment's (a, b, η_LOS, η_NLOS) (`A2gEnvironment::params`).
+    pub a2g: [f32; 4],
 }
 
 /// One link: transmitter sector at `from`, receiver at `to`.
@@ -182,6 +185,8 @@ pub struct GpuLinkQuery {
     pub azimuth_deg: f32,
     pub to: [f32; 3],
     pub downtilt_deg: f32,
+    /// `shaders::LINK_GROUND`, `LINK_ACCESS` or `LINK_BACKHAUL`.
+    pub kind: u32,
 }
 
 /// `LinkLoss` of one link and the sector gain towards the receiver.
