@@ -527,7 +527,7 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         field: "candidates.z_m",
-        rule: "users.height_m < every candidates.z_m < macro_bs.height_m (SPEC.md 4: the higher end of a link is its BS end)",
+        rule: "users.height_m < every candidates.z_m (SPEC.md 4.1: the UAV is the aerial end of its access links)",
     },
     Rule {
         field: "candidates.uavN",

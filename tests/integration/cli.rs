@@ -182,7 +182,7 @@ fn bad_scenarios_name_the_field_exit_non_zero_and_write_nothing() {
         ),
         ("[tdd]\ndl1 = 0.5\n", "tdd"),
         ("[propagation]\nprofile = \"itu\"\n", "profile"),
-        ("[candidates]\nz_m = [10.0, 50.0]\n", "candidates.z_m"),
+        ("[candidates]\nz_m = [10.0, 350.0]\n", "candidates.z_m"),
         ("[agents]\nlearning_rate = 0.0\n", "agents.learning_rate"),
     ];
     for (toml, field) in cases {

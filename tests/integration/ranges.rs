@@ -25,9 +25,9 @@ fn values_out_of_their_range_are_refused_with_the_range() {
             &["[10, 50] m"],
         ),
         (
-            "[candidates]\nz_m = [10.0, 23.0]\n",
+            "[candidates]\nz_m = [10.0, 301.0]\n",
             "candidates.z_m",
-            &["item 2 = 23", "[1.5, 22.5] m"],
+            &["item 2 = 301", "(1.5, 300] m"],
         ),
         (
             "[users]\nheight_m = 0.5\n",
@@ -150,7 +150,7 @@ fn values_of_the_wrong_type_name_the_key_by_its_path() {
     scenario_refused(
         "[candidates]\nz_m = [10.0, \"high\"]\n",
         "candidates.z_m[1]",
-        &["invalid type", "[1.5, 22.5] m"],
+        &["invalid type", "(1.5, 300] m"],
     );
     scenario_refused(
         "[propagation]\nshadow_fading = 1\n",
@@ -168,14 +168,9 @@ fn values_of_the_wrong_type_name_the_key_by_its_path() {
 fn rules_between_keys_are_refused_with_the_rule() {
     let cases: &[(&str, &str, &[&str])] = &[
         (
-            "[macro_bs]\nheight_m = 15.0\n",
-            "candidates.z_m",
-            &["20 m is not between", "macro_bs.height_m"],
-        ),
-        (
             "[users]\nheight_m = 12.0\n",
             "candidates.z_m",
-            &["10 m is not between", "users.height_m"],
+            &["10 m is not above", "users.height_m"],
         ),
         (
             "[candidates.uav3]\nx_m = [-428.0, 2000.0]\n",
