@@ -30,7 +30,9 @@ use crate::table::{Format, Output, PhaseTable, TableJson};
 #[command(name = "skyhaul", version, about)]
 pub struct Cli {
     /// Refuse, before any work, a command estimated to hold more memory than this: bytes, or
-    /// a size such as 512M, 8G (powers of 1024). Default: half of the machine's memory.
+    /// a size such as 512M, 8G (powers of 1024). Default: the smallest of half the machine's
+    /// memory, the address-space limit (ulimit -v) and the cgroup's memory limit, less what the
+    /// process already holds.
     #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory_limit)]
     pub memory_limit: Option<String>,
     #[command(subcommand)]
@@ -506,7 +508,7 @@ fn bench_cmd(a: BenchArgs, limit: &Limit) -> Result<()> {
     }
     let p = crate::placement::Placements::new(&s);
     let users = crate::mobility::phase_users(&s, a.phase);
-    let g = crate::phase::Phase::new(&s, a.phase, &users, false, Some(&p));
+    let g = crate::phase::Phase::try_new(&s, a.phase, &users, false, Some(&p))?;
     say!(
         "scenario {} phase {}: {} placements, {} users; 1 warm-up + {} runs",
         s.name,

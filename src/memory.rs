@@ -1,6 +1,7 @@
 //! Bounded memory: what a command will hold, estimated from the scenario and its options
 //! before any work, and refused with the estimate and the field responsible when it exceeds
-//! the limit (`--memory-limit`, default `DEFAULT_FRACTION` of the machine's memory).
+//! the limit (`--memory-limit`, default the tightest of the machine's limits,
+//! `machine_limits`).
 //!
 //! An estimate counts the large allocations whose sizes the inputs fix — the phase's users
 //! and gains, the candidates' pair sums, KPI rows, tables, training curves, networks — from
@@ -116,8 +117,8 @@ pub fn mem_total(meminfo: &str) -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// The limit: `--memory-limit` when given, else `DEFAULT_FRACTION` of `MemTotal`, else
-/// `FALLBACK_LIMIT`.
+/// The limit: `--memory-limit` when given, else the smallest of the machine's limits
+/// (`machine_limits`) less what the process already holds, else `FALLBACK_LIMIT`.
 pub fn limit(flag: Option<&str>) -> Result<Limit> {
     if let Some(f) = flag {
         return Ok(Limit {
@@ -125,23 +126,140 @@ pub fn limit(flag: Option<&str>) -> Result<Limit> {
             source: format!("--memory-limit {f}"),
         });
     }
-    let total = std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .as_deref()
-        .and_then(mem_total);
-    Ok(match total {
-        Some(t) => Limit {
-            bytes: (t as f64 * DEFAULT_FRACTION) as u64,
-            source: format!(
-                "the default, half of this machine's {} (MemTotal)",
-                human(t)
-            ),
-        },
-        None => Limit {
+    Ok(machine_limits(&read_proc)
+        .into_iter()
+        .min_by_key(|l| l.bytes)
+        .unwrap_or(Limit {
             bytes: FALLBACK_LIMIT,
             source: "the default where /proc/meminfo cannot be read".into(),
-        },
-    })
+        }))
+}
+
+/// An empty vector with room for exactly `n` values, or `Error::OutOfMemory` naming `what`
+/// when the allocator refuses: the large allocations go through here so that an estimate
+/// that was too low ends in an error, not an abort.
+pub fn try_vec<T>(n: usize, what: &str) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| Error::OutOfMemory {
+        what: what.into(),
+        bytes: sat(n as u128 * size_of::<T>() as u128),
+    })?;
+    Ok(v)
+}
+
+/// `n` copies of `x` through `try_vec`.
+pub fn try_filled<T: Clone>(n: usize, x: T, what: &str) -> Result<Vec<T>> {
+    let mut v = try_vec(n, what)?;
+    v.resize(n, x);
+    Ok(v)
+}
+
+/// A file under /proc or /sys as text, `None` where it cannot be read.
+fn read_proc(path: &str) -> Option<String> {
+    std::fs::read_to_string(path).ok()
+}
+
+/// Address space a process needs beyond its estimate under an RLIMIT_AS [bytes]: glibc
+/// reserves up to 64 MiB of arena per thread and each thread a stack, address space the
+/// estimates (of allocations) do not count.
+pub const ADDRESS_SPACE_PER_THREAD: u64 = 72 << 20;
+
+/// Every limit the machine puts on this process, each less what the process (or its
+/// cgroup) already holds: `DEFAULT_FRACTION` of `MemTotal` less VmRSS; RLIMIT_AS
+/// (/proc/self/limits) less VmSize and `ADDRESS_SPACE_PER_THREAD` per rayon thread; the
+/// cgroup's `memory.max` (v2) or `memory.limit_in_bytes` (v1), the smallest along its path,
+/// less its usage. `read` gives a file's text (a parameter so that tests can give any).
+pub fn machine_limits(read: &dyn Fn(&str) -> Option<String>) -> Vec<Limit> {
+    let status = read("/proc/self/status").unwrap_or_default();
+    let held = |key: &str| status_bytes(&status, key).unwrap_or(0);
+    let mut out = Vec::new();
+    if let Some(t) = read("/proc/meminfo").as_deref().and_then(mem_total) {
+        out.push(Limit {
+            bytes: ((t as f64 * DEFAULT_FRACTION) as u64).saturating_sub(held("VmRSS:")),
+            source: format!(
+                "the default, half of this machine's {} (MemTotal) less the {} this process holds",
+                human(t),
+                human(held("VmRSS:"))
+            ),
+        });
+    }
+    if let Some(a) = read("/proc/self/limits")
+        .as_deref()
+        .and_then(address_space_limit)
+    {
+        let threads = rayon::current_num_threads() as u64 + 1;
+        let reserve = held("VmSize:") + threads * ADDRESS_SPACE_PER_THREAD;
+        out.push(Limit {
+            bytes: a.saturating_sub(reserve),
+            source: format!(
+                "RLIMIT_AS (ulimit -v) of {} less the {} of address space this process and its {threads} threads hold",
+                human(a),
+                human(reserve)
+            ),
+        });
+    }
+    if let Some((max, used, file)) = cgroup_limit(read) {
+        out.push(Limit {
+            bytes: max.saturating_sub(used),
+            source: format!(
+                "the cgroup's {file} of {} less the {} it holds",
+                human(max),
+                human(used)
+            ),
+        });
+    }
+    out
+}
+
+/// A `Key:  123 kB` line of /proc/self/status [bytes].
+pub fn status_bytes(status: &str, key: &str) -> Option<u64> {
+    let line = status.lines().find(|l| l.starts_with(key))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The soft "Max address space" of a /proc/self/limits text [bytes]; `None` if unlimited.
+pub fn address_space_limit(limits: &str) -> Option<u64> {
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
+    line["Max address space".len()..]
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// The tightest memory limit of this process's cgroup and its ancestors, with the usage of
+/// the cgroup itself and the file's name: v2 (`0::/path` in /proc/self/cgroup,
+/// `memory.max` / `memory.current`) or v1 (the `memory` controller,
+/// `memory.limit_in_bytes` / `memory.usage_in_bytes`). "max" and v1's near-2⁶³ values mean
+/// no limit.
+pub fn cgroup_limit(read: &dyn Fn(&str) -> Option<String>) -> Option<(u64, u64, &'static str)> {
+    let cgroups = read("/proc/self/cgroup")?;
+    let (root, path, max_file, used_file) = cgroups.lines().find_map(|l| {
+        let mut f = l.splitn(3, ':');
+        let (_, ctrl, path) = (f.next()?, f.next()?, f.next()?);
+        if ctrl.split(',').any(|c| c == "memory") {
+            let v1 = ("/sys/fs/cgroup/memory", path, "memory.limit_in_bytes");
+            Some((v1.0, v1.1, v1.2, "memory.usage_in_bytes"))
+        } else if ctrl.is_empty() && l.starts_with("0::") {
+            Some(("/sys/fs/cgroup", path, "memory.max", "memory.current"))
+        } else {
+            None
+        }
+    })?;
+    let value = |dir: &str, file: &str| -> Option<u64> {
+        let t = read(&format!("{root}{dir}/{file}"))?;
+        t.trim().parse().ok().filter(|v| *v < (1u64 << 62))
+    };
+    let mut dirs = vec![path.trim_end_matches('/').to_string()];
+    while let Some((parent, _)) = dirs.last().unwrap().rsplit_once('/') {
+        dirs.push(parent.to_string());
+    }
+    let max = dirs.iter().filter_map(|d| value(d, max_file)).min()?;
+    let used = value(dirs[0].as_str(), used_file).unwrap_or(0);
+    Some((max, used, max_file))
 }
 
 impl Estimate {
@@ -485,6 +603,85 @@ mod tests {
         for bad in ["", "G", "-1G", "0", "1e400", "8X", "nan"] {
             assert!(parse_bytes(bad).is_err(), "{bad}");
         }
+    }
+
+    /// A fake /proc and /sys: `files` as (path, text).
+    fn fake(files: &'static [(&'static str, &'static str)]) -> impl Fn(&str) -> Option<String> {
+        move |p: &str| {
+            files
+                .iter()
+                .find(|(f, _)| *f == p)
+                .map(|(_, t)| t.to_string())
+        }
+    }
+
+    const STATUS: (&str, &str) = (
+        "/proc/self/status",
+        "Name: skyhaul\nVmSize:   102400 kB\nVmRSS:     10240 kB\n",
+    );
+
+    const LIMITS: &str = "Limit                     Soft Limit           Hard Limit           Units\nMax address space         4294967296           unlimited            bytes\n";
+
+    #[test]
+    fn the_tightest_machine_limit_applies_less_what_is_held() {
+        const FILES: &[(&str, &str)] = &[
+            ("/proc/meminfo", "MemTotal:  16777216 kB\n"),
+            STATUS,
+            ("/proc/self/limits", LIMITS),
+            ("/proc/self/cgroup", "0::/jobs/42\n"),
+            ("/sys/fs/cgroup/jobs/42/memory.max", "max\n"),
+            ("/sys/fs/cgroup/jobs/memory.max", "2147483648\n"),
+            ("/sys/fs/cgroup/jobs/42/memory.current", "104857600\n"),
+        ];
+        let read = fake(FILES);
+        let got = machine_limits(&read);
+        assert_eq!(got.len(), 3);
+        // Half of 16 GiB less 10 MiB resident.
+        assert_eq!(got[0].bytes, (8 << 30) - (10 << 20));
+        // 4 GiB less 100 MiB of address space and the threads' reserve.
+        let threads = rayon::current_num_threads() as u64 + 1;
+        let as_ = (4u64 << 30) - (100 << 20) - threads * ADDRESS_SPACE_PER_THREAD;
+        assert_eq!(got[1].bytes, as_);
+        assert!(got[1].source.contains("RLIMIT_AS"), "{}", got[1].source);
+        // The parent's 2 GiB (the job's own is "max") less the job's 100 MiB.
+        assert_eq!(got[2].bytes, (2 << 30) - (100 << 20));
+        assert!(got[2].source.contains("memory.max"), "{}", got[2].source);
+    }
+
+    #[test]
+    fn cgroup_v1_and_unlimited_values() {
+        let read = fake(&[
+            ("/proc/self/cgroup", "5:cpu:/\n4:memory:/batch\n0::/\n"),
+            (
+                "/sys/fs/cgroup/memory/batch/memory.limit_in_bytes",
+                "1073741824\n",
+            ),
+            (
+                "/sys/fs/cgroup/memory/batch/memory.usage_in_bytes",
+                "1048576\n",
+            ),
+            (
+                "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                "9223372036854771712\n",
+            ),
+        ]);
+        assert_eq!(
+            cgroup_limit(&read),
+            Some((1 << 30, 1 << 20, "memory.limit_in_bytes"))
+        );
+        // No limit anywhere: nothing; unlimited RLIMIT_AS: nothing.
+        let none = fake(&[
+            ("/proc/self/cgroup", "0::/\n"),
+            ("/sys/fs/cgroup/memory.max", "max\n"),
+        ]);
+        assert_eq!(cgroup_limit(&none), None);
+        assert_eq!(
+            address_space_limit(
+                "Max address space         unlimited            unlimited            bytes\n"
+            ),
+            None
+        );
+        assert_eq!(status_bytes(STATUS.1, "VmRSS:"), Some(10 << 20));
     }
 
     #[test]

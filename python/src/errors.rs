@@ -11,7 +11,8 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use pyo3::exceptions::{
-    PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError,
+    PyFileNotFoundError, PyKeyboardInterrupt, PyMemoryError, PyOSError, PyRuntimeError,
+    PyValueError,
 };
 use pyo3::PyErr;
 use pyo3::PyResult;
@@ -35,6 +36,7 @@ pub fn to_py(e: Error) -> PyErr {
         }
         Error::Io { .. } | Error::Output { .. } => PyOSError::new_err(msg),
         Error::Gpu(_) => PyRuntimeError::new_err(msg),
+        Error::OutOfMemory { .. } => PyMemoryError::new_err(msg),
         Error::Interrupted { .. } => PyKeyboardInterrupt::new_err(msg),
         _ => PyValueError::new_err(msg),
     }

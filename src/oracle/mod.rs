@@ -175,7 +175,7 @@ pub fn evaluate_placements(
     check_phase(s, phase)?;
     let placements = Placements::new(s);
     let users = phase_users(s, phase);
-    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let ph = Phase::try_new(s, phase, &users, false, Some(&placements))?;
     let mut sorted = indices.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
@@ -264,7 +264,7 @@ pub fn build_phase(
     let placements = Placements::new(s);
     let users = phase_users(s, phase);
     let t0 = Instant::now();
-    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let ph = Phase::try_new(s, phase, &users, false, Some(&placements))?;
     let (kpis, ran, fallback) = with_fallback(backend, fallback_to_cpu, &mut |b| {
         b.evaluate_all(&ph, &placements, progress)
     })?;

@@ -92,7 +92,7 @@ pub fn stream_phase(
     let n = placements.len();
     let users = phase_users(s, phase);
     let t0 = Instant::now();
-    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let ph = Phase::try_new(s, phase, &users, false, Some(&placements))?;
     let mut attempt = |b: &dyn Evaluator| -> Result<(KpiStore, ColumnBounds)> {
         let mut store = KpiStore::new(n, placements.uavs(), opts.keep_bytes, dir)?;
         let mut bounds = ColumnBounds::new(placements.uavs());
@@ -180,7 +180,7 @@ pub fn shard_phase(
     let range = slice(shard, shards, n);
     let users = phase_users(s, phase);
     let t0 = Instant::now();
-    let ph = Phase::new(s, phase, &users, false, Some(&placements));
+    let ph = Phase::try_new(s, phase, &users, false, Some(&placements))?;
     let name = shard_name(phase, shard, shards);
     let rows_path = dir.join(format!("{name}.kpis"));
     let mut attempt = |b: &dyn Evaluator| -> Result<(ColumnBounds, String)> {
@@ -254,6 +254,6 @@ pub fn merged_spread(
     }
     check_phase(&s, phase)?;
     let placements = Placements::new(&s);
-    let ph = Phase::new(&s, phase, &phase_users(&s, phase), false, Some(&placements));
+    let ph = Phase::try_new(&s, phase, &phase_users(&s, phase), false, Some(&placements))?;
     Ok(super::traffic_spread(&s, &ph, &placements, opt, norm))
 }

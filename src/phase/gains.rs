@@ -9,7 +9,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::antenna::{sector_gain_dbi, Sector};
+use crate::error::Result;
 use crate::layout::{macro_cells, SECTORS, SITES};
+use crate::memory::{try_filled, try_vec};
 use crate::mobility::{McGroups, User};
 use crate::placement::{Candidate, Placements};
 use crate::propagation::{link_loss, shadow_sigma_db, shadow_sigmas_db, LinkKind, PathModel};
@@ -212,9 +214,12 @@ pub fn ul_power_mw(s: &Scenario, p_max_dbm: f64, g: f64) -> f64 {
     dbm_to_mw(p_max_dbm.min(s.power_control.p0_dbm + s.power_control.alpha * cl_db))
 }
 
+/// Candidates whose rows are built in parallel at a time: their rows are moved into the
+/// phase's arrays before the next ones are built, so the copy in flight stays small.
+const CANDIDATE_CHUNK: usize = 512;
+
 impl PhaseGains {
-    /// The gains of `users` with the macro cells on air (`centre_on` for the "7 macro" case)
-    /// and, if given, the UAV candidates of `placements`.
+    /// `try_new` for gains that fit (tests and small cases): panics where it would fail.
     pub fn new(
         s: &Scenario,
         phase: usize,
@@ -222,6 +227,20 @@ impl PhaseGains {
         centre_on: bool,
         placements: Option<&Placements>,
     ) -> Self {
+        Self::try_new(s, phase, users, centre_on, placements).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The gains of `users` with the macro cells on air (`centre_on` for the "7 macro" case)
+    /// and, if given, the UAV candidates of `placements`. The per-candidate arrays are
+    /// reserved at their final sizes first: an allocation refused by the machine is an
+    /// `Error::OutOfMemory`, not an abort.
+    pub fn try_new(
+        s: &Scenario,
+        phase: usize,
+        users: &[User],
+        centre_on: bool,
+        placements: Option<&Placements>,
+    ) -> Result<Self> {
         let mech = s.mechanical_tilt();
         let cells = macro_cells(s, centre_on);
         let n_users = users.len();
@@ -276,30 +295,56 @@ impl PhaseGains {
             g_bh: Vec::new(),
         };
         g.fill_macro_users(s);
-        let rows: Vec<CandidateRows> = (0..cands.len())
-            .into_par_iter()
-            .map(|k| g.candidate_rows(s, phase, k, &cands[k], users, &cells, mech))
-            .collect();
-        for r in rows {
-            g.push_candidate(r);
+        g.reserve_candidates()?;
+        for first in (0..cands.len()).step_by(CANDIDATE_CHUNK) {
+            let ks = first..(first + CANDIDATE_CHUNK).min(cands.len());
+            let rows: Vec<CandidateRows> = ks
+                .into_par_iter()
+                .map(|k| g.candidate_rows(s, phase, k, &cands[k], users, &cells, mech))
+                .collect();
+            for r in rows {
+                g.push_candidate(r);
+            }
         }
-        g.derive_user_rows();
-        g
+        g.try_derive_user_rows()?;
+        Ok(g)
+    }
+
+    /// Reserves the per-candidate arrays at their final sizes.
+    fn reserve_candidates(&mut self) -> Result<()> {
+        let (nk, n, nc) = (self.n_cand, self.n_users, self.n_macro());
+        let what = "the phase's UAV gains (candidates × users)";
+        self.g_au = try_vec(nk * SECTORS * n, what)?;
+        self.best_sector = try_vec(nk * n, what)?;
+        self.p_ul_uav_mw = try_vec(nk * n, what)?;
+        self.rsrp_uav_mw = try_vec(nk * n, what)?;
+        self.ul_sector_macro_mw = try_vec(nk * SECTORS, what)?;
+        self.donor = try_vec(nk, what)?;
+        self.p_bh_ul_mw = try_vec(nk, what)?;
+        self.g_bh = try_vec(nk * nc, what)?;
+        Ok(())
+    }
+
+    /// `try_derive_user_rows` for gains built by hand: panics where it would fail.
+    pub fn derive_user_rows(&mut self) {
+        self.try_derive_user_rows()
+            .unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// Fills the by-user copies `g_um` and `g_ua` from `g_mu` and `g_au`, `n_best_macro` and
-    /// `g_best_sector` (also for gains built by hand).
-    pub fn derive_user_rows(&mut self) {
+    /// `g_best_sector`.
+    pub fn try_derive_user_rows(&mut self) -> Result<()> {
         let (n, nc) = (self.n_users, self.n_macro());
         assert!(nc <= MACRO_ROW, "{nc} macro cells exceed MACRO_ROW");
-        self.g_um = vec![0.0; n * MACRO_ROW];
+        self.g_um = try_filled(n * MACRO_ROW, 0.0, "the users' macro gains")?;
         for (c, row) in self.g_mu.chunks_exact(n.max(1)).enumerate().take(nc) {
             for (u, g) in row.iter().enumerate() {
                 self.g_um[u * MACRO_ROW + c] = *g;
             }
         }
         let (nk, g_au) = (self.n_cand, &self.g_au);
-        self.g_ua = vec![0.0; n * nk * UAV_ROW];
+        let what = "the phase's UAV gains by user (users × candidates)";
+        self.g_ua = try_filled(n * nk * UAV_ROW, 0.0, what)?;
         if nk > 0 {
             // A user's row per task: the writes stay in one row, the reads stride.
             let rows = self.g_ua.par_chunks_mut(nk * UAV_ROW).enumerate();
@@ -315,9 +360,12 @@ impl PhaseGains {
         for &b in &self.best_macro {
             self.n_best_macro[b as usize] += 1;
         }
-        self.g_best_sector = (0..self.n_cand * n)
-            .map(|ku| self.g_au(ku / n, self.best_sector[ku] as usize, ku % n))
-            .collect();
+        let mut best = try_vec(self.n_cand * n, "the best sectors' gains")?;
+        best.extend(
+            (0..self.n_cand * n).map(|ku| self.g_au(ku / n, self.best_sector[ku] as usize, ku % n)),
+        );
+        self.g_best_sector = best;
+        Ok(())
     }
 
     /// Number of macro cells on air.

@@ -15,6 +15,7 @@ pub use arrivals::PhaseTraffic;
 pub use cand_sums::CandidateSums;
 pub use gains::PhaseGains;
 
+use crate::error::Result;
 use crate::mobility::User;
 use crate::placement::Placements;
 use crate::scenario::Scenario;
@@ -35,6 +36,7 @@ pub struct Phase {
 impl Phase {
     /// The phase of `users` with the macro cells on air (`centre_on` for the "7 macro" case)
     /// and, if given, the UAV candidates of `placements`.
+    /// Panics where `try_new` would fail (tests and small cases).
     pub fn new(
         s: &Scenario,
         phase: usize,
@@ -42,13 +44,25 @@ impl Phase {
         centre_on: bool,
         placements: Option<&Placements>,
     ) -> Self {
-        let ph = Phase::from_gains(PhaseGains::new(s, phase, users, centre_on, placements));
+        Phase::try_new(s, phase, users, centre_on, placements).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// `new`, with an allocation the machine refuses as `Error::OutOfMemory`.
+    pub fn try_new(
+        s: &Scenario,
+        phase: usize,
+        users: &[User],
+        centre_on: bool,
+        placements: Option<&Placements>,
+    ) -> Result<Self> {
+        let gains = PhaseGains::try_new(s, phase, users, centre_on, placements)?;
+        let ph = Phase::from_gains(gains);
         let mut seqs = PhaseTraffic::sequences(s, phase, users.len()).into_iter();
-        Phase {
+        Ok(Phase {
             traffic: seqs.next(),
             more_traffic: seqs.collect(),
             ..ph
-        }
+        })
     }
 
     /// Every arrival sequence of the phase, the first one first; none for full buffer.

@@ -10,6 +10,7 @@ mod design;
 mod fuzz_corpus;
 mod golden;
 mod hostile;
+mod limits;
 mod presets;
 mod properties;
 mod ranges;
