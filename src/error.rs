@@ -50,8 +50,8 @@ pub enum Error {
     },
     /// An allocation the machine refused (an address-space or cgroup limit the estimate did
     /// not foresee): the size and what it was for, instead of an abort.
-    #[error("cannot allocate {} for {what}: out of memory under this process's limits; run it with less (fewer users or candidates) or where more memory is available", crate::memory::human(*bytes))]
-    OutOfMemory { what: String, bytes: u64 },
+    #[error("cannot allocate {size} for {what}: out of memory under this process's limits; run it with less (fewer users or candidates) or where more memory is available")]
+    OutOfMemory { what: String, size: String },
     /// SIGINT, SIGTERM or SIGHUP arrived (`interrupt`); nothing was renamed into place.
     #[error(
         "interrupted by {signal}: stopped; temporary files removed, the outputs left as they were"

@@ -32,6 +32,7 @@
 //! ```
 
 // Inputs: the scenario and what it places.
+pub mod bytes;
 pub mod error;
 pub mod layout;
 pub mod mobility;

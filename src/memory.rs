@@ -9,6 +9,7 @@
 //! a candidate can take, their pairwise overlaps, buffers of a few MB) are left out, so an
 //! estimate is a lower bound of the peak. Units: bytes.
 
+pub use crate::bytes::human;
 use crate::error::{Error, Result};
 use crate::kpi::PlacementKpis;
 use crate::layout::{MAX_MACRO, PAPER_UAVS as UAVS, SECTORS};
@@ -60,24 +61,6 @@ fn part(field: &str, what: String, bytes: u128) -> Part {
         field: field.into(),
         what,
         bytes: sat(bytes),
-    }
-}
-
-/// `b` bytes in binary units, three significant digits: "1.50 GiB".
-pub fn human(b: u64) -> String {
-    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
-    let mut v = b as f64;
-    let mut u = 0;
-    while v >= 1024.0 && u + 1 < UNITS.len() {
-        v /= 1024.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{b} B")
-    } else {
-        format!("{v:.3} {}", UNITS[u])
-            .replace(".000 ", " ")
-            .to_string()
     }
 }
 
@@ -133,25 +116,6 @@ pub fn limit(flag: Option<&str>) -> Result<Limit> {
             bytes: FALLBACK_LIMIT,
             source: "the default where /proc/meminfo cannot be read".into(),
         }))
-}
-
-/// An empty vector with room for exactly `n` values, or `Error::OutOfMemory` naming `what`
-/// when the allocator refuses: the large allocations go through here so that an estimate
-/// that was too low ends in an error, not an abort.
-pub fn try_vec<T>(n: usize, what: &str) -> Result<Vec<T>> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(n).map_err(|_| Error::OutOfMemory {
-        what: what.into(),
-        bytes: sat(n as u128 * size_of::<T>() as u128),
-    })?;
-    Ok(v)
-}
-
-/// `n` copies of `x` through `try_vec`.
-pub fn try_filled<T: Clone>(n: usize, x: T, what: &str) -> Result<Vec<T>> {
-    let mut v = try_vec(n, what)?;
-    v.resize(n, x);
-    Ok(v)
 }
 
 /// A file under /proc or /sys as text, `None` where it cannot be read.

@@ -9,9 +9,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::antenna::{sector_gain_dbi, Sector};
+use crate::bytes::{try_filled, try_vec};
 use crate::error::Result;
 use crate::layout::{macro_cells, SECTORS, SITES};
-use crate::memory::{try_filled, try_vec};
 use crate::mobility::{McGroups, User};
 use crate::placement::{Candidate, Placements};
 use crate::propagation::{link_loss, shadow_sigma_db, shadow_sigmas_db, LinkKind, PathModel};
