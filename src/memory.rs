@@ -438,6 +438,16 @@ pub fn tables_in_memory(s: &Scenario, phases: usize) -> Part {
     )
 }
 
+/// What a table built in memory holds (Python's `build_table`): the phase and its rows.
+pub fn in_memory_table(s: &Scenario) -> Estimate {
+    let mut parts = phase(s);
+    parts.push(tables_in_memory(s, 1));
+    Estimate {
+        command: "build_table".into(),
+        parts,
+    }
+}
+
 /// Parameters of a fully connected network of layer widths `sizes` (weights and biases).
 pub fn network_params(sizes: &[usize]) -> u128 {
     sizes

@@ -274,6 +274,11 @@ pub fn build_table(
     let t = py.allow_threads(move || {
         guard(|| {
             check_phase(&s, p).map_err(to_py)?;
+            // The CLI's estimate against the machine's limits, before any work.
+            let limit = skyhaul::memory::limit(None).map_err(to_py)?;
+            skyhaul::memory::in_memory_table(&s)
+                .check(&limit)
+                .map_err(to_py)?;
             let ev = select_for(choice, &s).map_err(to_py)?;
             build_phase(&s, p, ev.as_ref(), choice == BackendChoice::Auto, &|_| {}).map_err(to_py)
         })
