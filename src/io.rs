@@ -98,6 +98,45 @@ pub fn check_output_dir(dir: &Path, what: &str, files: &[PathBuf]) -> Result<()>
     Ok(())
 }
 
+/// Opens `path` for reading when it is a regular file (or a symlink to one): a folder, FIFO,
+/// socket or device is refused by name before anything is opened, since opening a FIFO
+/// blocks until a writer comes and a device may never end. The open itself does not block
+/// and the opened file is checked again, so a file swapped for a FIFO in between cannot hang
+/// the read either. `what` names the file's role ("scenario", "shard rows", an option).
+pub fn open_regular(path: &Path, what: &str) -> Result<std::fs::File> {
+    let io_err = |e| Error::io(format!("reading {what} {}", path.display()), e);
+    // An I/O error (Python's OSError), as for any file that cannot be read.
+    let not_regular = |t: FileType| {
+        let problem = format!("is {}; only a regular file is read here", kind(t));
+        io_err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            problem,
+        ))
+    };
+    let m = std::fs::metadata(path).map_err(io_err)?;
+    if !m.is_file() {
+        return Err(not_regular(m.file_type()));
+    }
+    let mut o = std::fs::OpenOptions::new();
+    o.read(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut o, libc::O_NONBLOCK);
+    let f = o.open(path).map_err(io_err)?;
+    let t = f.metadata().map_err(io_err)?.file_type();
+    if !t.is_file() {
+        return Err(not_regular(t));
+    }
+    Ok(f)
+}
+
+/// The text of regular file `path` (`open_regular`).
+pub fn read_regular_to_string(path: &Path, what: &str) -> Result<String> {
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut open_regular(path, what)?, &mut text)
+        .map_err(|e| Error::io(format!("reading {what} {}", path.display()), e))?;
+    Ok(text)
+}
+
 /// Opens input file `path` (`what`: the option that named it) for reading, refusing what
 /// cannot be a file of rows: a folder, a device (`/dev/zero` would be read forever), a
 /// socket. A FIFO is accepted (`--input <(…)`). Lines longer than `max_line` bytes fail the

@@ -42,3 +42,21 @@ def test_build_table_under_an_address_space_limit_raises_and_the_interpreter_liv
     assert r.returncode == 3, (r.returncode, r.stdout, r.stderr)
     assert r.stdout.startswith("ValueError"), r.stdout
     assert "RLIMIT_AS" in r.stdout and "users.count" in r.stdout, r.stdout
+
+
+def test_a_fifo_is_refused_at_once_where_a_file_is_read(tmp_path):
+    import skyhaul
+
+    fifo = tmp_path / "scenario.toml"
+    os.mkfifo(fifo)
+    # No writer ever opens it: reading it would wait forever.
+    for call in (
+        lambda: skyhaul.Scenario.from_toml(fifo),
+        lambda: skyhaul.Scenario.from_toml(str(fifo)),
+    ):
+        try:
+            call()
+        except OSError as e:
+            assert "is a FIFO" in str(e) and "only a regular file" in str(e), e
+        else:
+            raise AssertionError("a FIFO scenario was accepted")

@@ -67,8 +67,7 @@ impl Scenario {
 
     /// Reads and validates a TOML scenario file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::io(format!("reading scenario {}", path.display()), e))?;
+        let text = crate::io::read_regular_to_string(path, "scenario")?;
         Scenario::from_toml(&text).map_err(|e| e.in_file(path))
     }
 

@@ -333,7 +333,7 @@ pub fn write_meta(dir: &Path, json: &TableJson) -> Result<()> {
 /// SHA-256 (hex) of a file, read in blocks.
 pub fn file_sha256(path: &Path) -> Result<String> {
     let what = || format!("reading {}", path.display());
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(what(), e))?;
+    let mut f = crate::io::open_regular(path, "table")?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 20];
     loop {
@@ -397,8 +397,7 @@ impl PhaseTable {
     /// row and the bounds (`verify::check_table`).
     pub fn read_any(dir: &Path, p: usize, expected_hash: Option<&str>) -> Result<(Self, FileMeta)> {
         let jp = json_path(dir, p);
-        let text = std::fs::read_to_string(&jp)
-            .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
+        let text = crate::io::read_regular_to_string(&jp, "table JSON")?;
         let TableJson { meta, file } =
             serde_json::from_str(&text).map_err(|e| Error::table(&jp, e.to_string()))?;
         if let Some(h) = expected_hash {
@@ -444,15 +443,11 @@ impl PhaseTable {
         }
         let rows = match data.format {
             Format::Csv => {
-                let mut rd =
-                    csv::Reader::from_path(&dp).map_err(|e| Error::table(&dp, e.to_string()))?;
+                let f = std::io::BufReader::new(crate::io::open_regular(&dp, "table")?);
+                let mut rd = csv::Reader::from_reader(f);
                 columns::read_rows(&mut rd)
             }
-            Format::Parquet => {
-                let f = std::fs::File::open(&dp)
-                    .map_err(|e| Error::io(format!("reading {}", dp.display()), e))?;
-                parquet_file::read_rows(f)
-            }
+            Format::Parquet => parquet_file::read_rows(crate::io::open_regular(&dp, "table")?),
         }
         .map_err(|e| Error::table(&dp, e))?;
         verify::check_table(&meta, &file, &data, &rows).map_err(|e| Error::table(&dp, e))?;

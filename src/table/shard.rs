@@ -141,8 +141,7 @@ fn shard_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 }
 
 fn read_shard(json: &Path) -> Result<Shard> {
-    let text = std::fs::read_to_string(json)
-        .map_err(|e| Error::io(format!("reading {}", json.display()), e))?;
+    let text = crate::io::read_regular_to_string(json, "shard JSON")?;
     let meta: ShardMeta = serde_json::from_str(&text)
         .map_err(|e| Error::table(json, format!("not a skyhaul table shard: {e}")))?;
     if meta.kind != SHARD_KIND {
@@ -215,7 +214,7 @@ pub fn check_shard(
     }
     let path = s.rows_path();
     let what = || format!("reading {}", path.display());
-    let f = File::open(&path).map_err(|e| Error::io(what(), e))?;
+    let f = crate::io::open_regular(&path, "shard rows")?;
     let rows = m.end - m.start;
     let len = f.metadata().map_err(|e| Error::io(what(), e))?.len();
     let record = m.record_bytes;
@@ -342,7 +341,7 @@ impl ShardRows<'_> {
         let s = &self.shards[self.at];
         let path = s.rows_path();
         let what = || format!("reading {}", path.display());
-        let f = File::open(&path).map_err(|e| Error::io(what(), e))?;
+        let f = crate::io::open_regular(&path, "shard rows")?;
         let rows = s.meta.end - s.meta.start;
         let len = f.metadata().map_err(|e| Error::io(what(), e))?.len();
         let record = s.meta.record_bytes;

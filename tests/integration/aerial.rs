@@ -32,7 +32,7 @@ fn assert_loss(l: &LinkLoss, want: [f64; 4], ctx: &str) {
 // Expected values evaluated separately (Python's math module, straight from the formulas of
 // SPEC.md 4.1 at fc = 3.5 GHz), columns p_los, pl_los_db, pl_nlos_db, pl_db: the UAV at
 // (0, 0, h), the user at (d2D, 0, 1.5). Heights on both sides of 22.5 m and of 100 m; d2D
-// inside and beyond d1 (18 m up to h = 40 m, 82 m at 99 m).
+// inside and beyond d1 (18 m up to h = 40 m, 218 m at 99 m).
 const UMA_AV_ACCESS: [(f64, f64, [f64; 4]); 7] = [
     (
         22.6,

@@ -853,3 +853,77 @@ fn an_interrupted_reproduce_rerun_leaves_the_previous_run_whole() {
 fn snapshot_of_text(text: &str) -> String {
     format!("file {:x}", Sha256::digest(text.as_bytes()))
 }
+
+#[test]
+fn a_fifo_where_a_regular_file_is_read_is_refused_at_once_by_name() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    write(d, "small.toml", SMALL);
+    let shard = [
+        "table",
+        "--scenario",
+        "small.toml",
+        "--backend",
+        "cpu",
+        "--shard",
+        "0/1",
+        "--out",
+        "sh",
+    ];
+    ok(&skyhaul(&shard, d));
+    ok(&skyhaul(
+        &[
+            "table",
+            "--scenario",
+            "small.toml",
+            "--backend",
+            "cpu",
+            "--out",
+            "tables",
+        ],
+        d,
+    ));
+    // The shard's rows, a table's CSV and a scenario, each swapped for a FIFO no one writes:
+    // opening one for reading would wait for a writer forever.
+    let rows = std::fs::read_dir(d.join("sh"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "kpis"))
+        .expect("a shard rows file");
+    std::fs::remove_file(&rows).unwrap();
+    mkfifo(&rows);
+    std::fs::remove_file(d.join("tables/phase0.csv")).unwrap();
+    mkfifo(&d.join("tables/phase0.csv"));
+    mkfifo(&d.join("fifo.toml"));
+    let before = snapshot(d);
+    let rows_name = rows.file_name().unwrap().to_string_lossy().into_owned();
+    let cases: [(&[&str], String); 3] = [
+        (
+            &["merge", "sh", "--out", "merged"],
+            format!("shard rows sh/{rows_name}: is a FIFO"),
+        ),
+        (
+            &["scenario", "check", "fifo.toml"],
+            "scenario fifo.toml: is a FIFO".into(),
+        ),
+        (
+            &[
+                "train",
+                "--scenario",
+                "small.toml",
+                "--tables",
+                "tables",
+                "--seeds",
+                "1",
+                "--out",
+                "r",
+            ],
+            "table tables/phase0.csv: is a FIFO".into(),
+        ),
+    ];
+    for (args, needle) in cases {
+        let r = run(args, d);
+        refused(&r, &[&needle, "only a regular file is read"]);
+        assert_eq!(snapshot(d), before, "{args:?} changed the folder");
+    }
+}
