@@ -95,10 +95,12 @@ pub struct LinksArgs {
     /// Path-loss profile: paper or 38901.
     #[arg(long, default_value = "paper")]
     pub profile: String,
-    /// Scenario giving carrier and antenna settings.
+    /// Scenario giving carrier, antenna and UAV access model settings.
     #[arg(long, default_value = "paper")]
     pub scenario: String,
-    /// Input CSV: bs_x,bs_y,bs_h,ut_x,ut_y,ut_h[,az_deg,downtilt_deg].
+    /// Input CSV: bs_x,bs_y,bs_h,ut_x,ut_y,ut_h[,az_deg,downtilt_deg][,uav_end]; uav_end is
+    /// bs (the bs_* end is a UAV serving the ut_* end), ut (the ut_* end is a UAV on its
+    /// backhaul) or empty (a ground link).
     #[arg(long)]
     pub input: PathBuf,
     /// Output CSV.

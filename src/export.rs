@@ -185,7 +185,7 @@ fn link_kind(cell: &str, bs: DVec3, ut: DVec3) -> std::result::Result<LinkKind, 
     }
     if kind == LinkKind::Access && uav <= other {
         return Err(format!(
-            "`bs_h` = {uav} is not above `ut_h` = {other}: the UAV of an access link (uav_end = bs) is above its user"
+            "`bs_h` = {uav} is not above `ut_h` = {other}: the UAV of an access link (uav_end = bs) is above its user: valid ({other}, {MAX_UAV_HEIGHT_M}] m"
         ));
     }
     Ok(kind)

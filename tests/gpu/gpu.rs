@@ -31,6 +31,7 @@ tests! {
     Adapter parity_paper_phase0,
     Adapter parity_one_two_and_four_uavs_downtilt_axes_and_point_lists,
     Adapter parity_other_heights_and_a_later_phase,
+    Adapter parity_heights_above_22_5_m_under_both_access_models,
     Adapter parity_38901_with_shadow_fading_and_truncated_shannon,
     Adapter parity_donor_without_own_users,
     Adapter parity_region_without_mc_users,
@@ -755,6 +756,38 @@ fn parity_other_heights_and_a_later_phase() {
     ))
     .expect("scenario");
     assert_parity("heights 12/17/22 m, phase 3", &run_both(s, 3, &ev));
+}
+
+fn parity_heights_above_22_5_m_under_both_access_models() {
+    let ev = crate::gpu();
+    // SPEC.md 4.1: four heights on both sides of 22.5 m and of 100 m (4 · 4 · 4 candidates
+    // per UAV, 4096 placements), TR 36.777 UMa-AV and the a2g model on the access links;
+    // under 38901 with shadow fading UMa-AV's height-dependent σ_LOS too.
+    let z = "[candidates]\nz_m = [10.0, 20.0, 50.0, 150.0]\n";
+    let cases = [
+        ("heights 10/20/50/150 m, UMa-AV", String::new(), 0),
+        (
+            "heights 10/20/50/150 m, a2g urban, phase 1",
+            "[propagation]\nuav_access = \"a2g\"\n".to_string(),
+            1,
+        ),
+        (
+            "heights 10/20/50/150 m, a2g dense urban, 38901 + shadow fading",
+            "[propagation]\nprofile = \"38901\"\nshadow_fading = true\nuav_access = \"a2g\"\na2g_environment = \"dense_urban\"\n".to_string(),
+            0,
+        ),
+        (
+            "heights 10/20/50/150 m, UMa-AV, 38901 + shadow fading, phase 2",
+            "[propagation]\nprofile = \"38901\"\nshadow_fading = true\n".to_string(),
+            2,
+        ),
+    ];
+    for (label, extra, phase) in cases {
+        let s = Scenario::from_toml(&format!("{extra}{z}{SMALL_GRID}")).expect("scenario");
+        let r = run_both(s, phase, &ev);
+        assert_eq!(r.cpu.len(), 4096, "{label}");
+        assert_parity(label, &r);
+    }
 }
 
 fn parity_38901_with_shadow_fading_and_truncated_shannon() {

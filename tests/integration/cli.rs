@@ -256,6 +256,92 @@ fn bad_links_input_names_the_column() {
 }
 
 #[test]
+fn bad_uav_end_rows_are_refused_with_the_row_column_and_range() {
+    // SPEC.md 4.1: a UAV above 300 m, or an access UAV at or below its user, is refused
+    // with the range; an unknown `uav_end` with the values it takes. A good row first, so
+    // that a refusal after rows were read still writes nothing.
+    let head = "bs_x,bs_y,bs_h,ut_x,ut_y,ut_h,uav_end";
+    let good = "0,0,32,200,0,150,ut";
+    let cases: [(String, &[&str]); 6] = [
+        (
+            format!("{head}\n{good}\n0,0,32,200,0,1.5,uav\n"),
+            &[
+                "row 2 (line 3)",
+                "`uav_end` = \"uav\"",
+                "valid bs, ut or empty",
+            ],
+        ),
+        (
+            format!("{head}\n{good}\n0,0,32,200,0,1.5,BS\n"),
+            &[
+                "row 2 (line 3)",
+                "`uav_end` = \"BS\"",
+                "valid bs, ut or empty",
+            ],
+        ),
+        (
+            format!("{head}\n{good}\n0,0,32,200,0,300.5,ut\n"),
+            &[
+                "row 2 (line 3)",
+                "`ut_h` = 300.5 is above the UAVs' 300 m (uav_end = ut)",
+                "valid (0, 300] m",
+            ],
+        ),
+        (
+            format!("uav_end,bs_x,bs_y,bs_h,ut_x,ut_y,ut_h\nbs,0,0,301,200,0,1.5\n"),
+            &[
+                "row 1 (line 2)",
+                "`bs_h` = 301 is above the UAVs' 300 m (uav_end = bs)",
+                "valid (0, 300] m",
+            ],
+        ),
+        (
+            format!("{head}\n{good}\n0,0,1,200,0,1.5,bs\n"),
+            &[
+                "row 2 (line 3)",
+                "`bs_h` = 1 is not above `ut_h` = 1.5",
+                "valid (1.5, 300] m",
+            ],
+        ),
+        (
+            format!("{head}\n{good}\n0,0,40,200,0,40,bs\n"),
+            &["`bs_h` = 40 is not above `ut_h` = 40", "valid (40, 300] m"],
+        ),
+    ];
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    write(d, "earlier.csv", "kept");
+    for (input, needles) in cases {
+        write(d, "in.csv", &input);
+        for out in ["new.csv", "earlier.csv"] {
+            let r = skyhaul(&["links", "--input", "in.csv", "--out", out], d);
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(1), "{input:?}: {err}");
+            assert!(r.stdout.is_empty(), "{input:?}: printed to stdout");
+            for n in [&["in.csv: links input: "][..], needles].concat() {
+                assert!(err.contains(n), "{input:?}: no {n:?} in {err}");
+            }
+            assert!(!d.join("new.csv").exists(), "{input:?}: wrote new.csv");
+            assert_eq!(std::fs::read(d.join("earlier.csv")).unwrap(), b"kept");
+        }
+    }
+    // The edges themselves are accepted: 300 m, and an access UAV a hair above its user.
+    write(
+        d,
+        "in.csv",
+        &format!("{head}\n0,0,32,200,0,300,ut\n0,0,300,200,0,1.5,bs\n0,0,1.51,200,0,1.5,bs\n"),
+    );
+    let printed = ok(&skyhaul(
+        &["links", "--input", "in.csv", "--out", "new.csv"],
+        d,
+    ));
+    assert!(printed.contains("(3 links)"), "{printed}");
+    let mut files = files_in(d);
+    files.sort();
+    assert_eq!(files, ["earlier.csv", "in.csv", "new.csv"]);
+}
+
+#[test]
 fn bench_prints_placements_per_second() {
     let t = tempfile::tempdir().unwrap();
     write(t.path(), "small.toml", SMALL);

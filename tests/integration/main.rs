@@ -9,6 +9,7 @@ mod degenerate;
 mod design;
 mod fuzz_corpus;
 mod golden;
+mod heights;
 mod hostile;
 mod limits;
 mod presets;
