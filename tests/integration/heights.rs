@@ -108,6 +108,8 @@ fn tables_over_four_heights_are_one_table_however_they_are_built() {
         // the four heights.
         let t0 = csv_rows(&d.join(&cli).join("phase0.csv"));
         assert_eq!(t0.1.len(), PLACEMENTS, "{name}");
+        let distinct: BTreeSet<&[String]> = t0.1.iter().map(|r| &r[1..10]).collect();
+        assert_eq!(distinct.len(), PLACEMENTS, "{name}: a placement twice");
         let xy = column(&t0, "uav3_x").into_iter().zip(column(&t0, "uav3_y"));
         assert_eq!(xy.filter(|(x, y)| *y == "514" && *x != "85").count(), 0);
         for k in 1..=3 {
