@@ -452,15 +452,19 @@ fn shard_cmd(
 fn merge_cmd(a: MergeArgs, limit: &Limit) -> Result<()> {
     let format = a.format.clone();
     output_of(&format, a.top, 1)?;
-    let out_of = |rows: usize| output_of(&format, a.top, rows).expect("checked above");
-    if let Some(k) = a.top {
-        let part = memory::table_output(Output::Top(k, Format::Csv));
-        let e = memory::Estimate {
-            command: "merge".into(),
-            parts: vec![part],
-        };
-        e.check(limit)?;
-    }
+    // The K best of a phase's rows hold min(K, rows) of them, as `table --top` counts.
+    let out_of = |rows: usize| -> crate::error::Result<Output> {
+        let out = output_of(&format, a.top, rows).expect("checked above");
+        if let Some(k) = a.top {
+            let part = memory::table_output(Output::Top(k.min(rows), Format::Csv));
+            let e = memory::Estimate {
+                command: "merge".into(),
+                parts: vec![part],
+            };
+            e.check(limit)?;
+        }
+        Ok(out)
+    };
     let spread = &crate::oracle::stream::merged_spread;
     let metas = crate::table::shard::merge(&a.shards, &a.out, out_of, spread)?;
     for m in &metas {

@@ -148,6 +148,14 @@ fn read_shard(json: &Path) -> Result<Shard> {
         return Err(Error::table(json, "not a skyhaul table shard"));
     }
     let bad = |p: String| Err(Error::table(json, p));
+    // Another version may evaluate differently: its rows are not this version's table.
+    let ours = env!("CARGO_PKG_VERSION");
+    if meta.skyhaul_version != ours {
+        return bad(format!(
+            "written by skyhaul {}, this is {ours}: recompute the shard with this version",
+            meta.skyhaul_version
+        ));
+    }
     let uavs = meta.uavs;
     let known = (1..=MAX_UAVS).contains(&uavs) && meta.positions.per_uav.len() == uavs;
     if !known || meta.record_bytes != record_len(uavs) || !meta.bounds.well_formed(uavs) {
@@ -332,6 +340,8 @@ struct ShardRows<'a> {
     reader: Option<RecordReader<HashingReader<BufReader<File>>>>,
     bounds: ColumnBounds,
     recorded: ColumnBounds,
+    /// The bounds of the rows of the shard being read, against those its JSON records.
+    shard_bounds: ColumnBounds,
     index: usize,
     failed: bool,
 }
@@ -356,6 +366,7 @@ impl ShardRows<'_> {
             hash: Sha256::new(),
         };
         self.reader = Some(RecordReader::new(r, rows, s.meta.uavs));
+        self.shard_bounds = ColumnBounds::new(s.meta.uavs);
         Ok(())
     }
 
@@ -372,6 +383,12 @@ impl ShardRows<'_> {
                     &s.meta.sha256[..s.meta.sha256.len().min(12)],
                     s.json.display()
                 ),
+            ));
+        }
+        if self.shard_bounds != s.meta.bounds {
+            return Err(Error::table(
+                &s.json,
+                "the column bounds it records are not those of its rows file: the JSON was changed",
             ));
         }
         self.at += 1;
@@ -405,6 +422,7 @@ impl ShardRows<'_> {
                         )));
                     }
                     self.bounds.update(std::slice::from_ref(&k));
+                    self.shard_bounds.update(std::slice::from_ref(&k));
                     self.index += 1;
                     return Some(Ok(k));
                 }
@@ -441,7 +459,7 @@ impl Iterator for ShardRows<'_> {
 pub fn merge(
     paths: &[PathBuf],
     out: &Path,
-    output: impl Fn(usize) -> Output,
+    output: impl Fn(usize) -> Result<Output>,
     spread: SpreadFn,
 ) -> Result<Vec<TableJson>> {
     let shards = shard_files(paths)?
@@ -449,12 +467,17 @@ pub fn merge(
         .map(|p| read_shard(p))
         .collect::<Result<Vec<_>>>()?;
     let by_phase = group(shards)?;
+    // Every phase's output (and its memory) is checked before any is written.
+    let outputs = by_phase
+        .iter()
+        .map(|(_, list)| output(list[0].meta.placements))
+        .collect::<Result<Vec<_>>>()?;
     // A merge refused half-way (a shard's file not matching its JSON) leaves no folder it
     // created behind.
     let existed = out.exists();
     let mut written = Vec::new();
-    for (phase, list) in &by_phase {
-        match merge_phase(*phase, list, out, output(list[0].meta.placements), spread) {
+    for ((phase, list), output) in by_phase.iter().zip(outputs) {
+        match merge_phase(*phase, list, out, output, spread) {
             Ok(j) => written.push(j),
             Err(e) => {
                 if !existed && written.is_empty() {
@@ -486,6 +509,7 @@ fn merge_phase(
         reader: None,
         bounds: ColumnBounds::new(m0.uavs),
         recorded: bounds.clone(),
+        shard_bounds: ColumnBounds::new(m0.uavs),
         index: 0,
         failed: false,
     };

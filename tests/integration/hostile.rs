@@ -927,3 +927,78 @@ fn a_fifo_where_a_regular_file_is_read_is_refused_at_once_by_name() {
         assert_eq!(snapshot(d), before, "{args:?} changed the folder");
     }
 }
+
+/// SMALL's two shards in `d/sh`, with the paths of shard 0's JSON.
+fn small_shards(d: &Path) -> PathBuf {
+    write(d, "small.toml", SMALL);
+    for i in 0..2 {
+        let spec = format!("{i}/2");
+        let args = [
+            "table",
+            "--scenario",
+            "small.toml",
+            "--backend",
+            "cpu",
+            "--shard",
+            &spec,
+            "--out",
+            "sh",
+        ];
+        ok(&skyhaul(&args, d));
+    }
+    d.join("sh/phase0-shard0-of-2.json")
+}
+
+/// Shard JSON `p` with `edit` applied to its value.
+fn edit_json(p: &Path, edit: impl Fn(&mut serde_json::Value)) {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    edit(&mut v);
+    std::fs::write(p, serde_json::to_string(&v).unwrap()).unwrap();
+}
+
+#[test]
+fn merge_top_estimates_with_the_rows_there_are() {
+    let t = tempfile::tempdir().unwrap();
+    small_shards(t.path());
+    // 10¹² best rows of a 512-row table are its 512 rows: no memory refusal.
+    let printed = ok(&skyhaul(
+        &["merge", "sh", "--top", "1000000000000", "--out", "m"],
+        t.path(),
+    ));
+    assert!(printed.contains("wrote m/phase0"), "{printed}");
+    let rows = std::fs::read_to_string(t.path().join("m/phase0-top.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 1 + 512);
+}
+
+#[test]
+fn merge_refuses_shards_of_another_version_or_with_tampered_bounds_naming_the_shard() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let json = small_shards(d);
+    let original = std::fs::read_to_string(&json).unwrap();
+    edit_json(&json, |v| v["skyhaul_version"] = "0.0.1".into());
+    let r = run(&["merge", "sh", "--out", "m"], d);
+    let ours = env!("CARGO_PKG_VERSION");
+    refused(
+        &r,
+        &[
+            "sh/phase0-shard0-of-2.json",
+            "written by skyhaul 0.0.1",
+            ours,
+        ],
+    );
+    assert!(!d.join("m").exists());
+    std::fs::write(&json, &original).unwrap();
+    // A bound moved: the rows file's hash still matches, the JSON's claim does not.
+    edit_json(&json, |v| {
+        let x = v["bounds"]["min"][2].as_f64().unwrap();
+        v["bounds"]["min"][2] = (x * 0.5).into();
+    });
+    let r = run(&["merge", "sh", "--out", "m"], d);
+    refused(
+        &r,
+        &["sh/phase0-shard0-of-2.json", "column bounds it records"],
+    );
+    assert!(!d.join("m").exists());
+}

@@ -97,8 +97,8 @@ fn shards_merge_into_exactly_the_single_run() {
             shards(&s, n, &sh);
             let merged = t.path().join(format!("merged-{n}-{out:?}"));
             let spread = &skyhaul::oracle::stream::merged_spread;
-            let m =
-                table::shard::merge(std::slice::from_ref(&sh), &merged, |_| out, spread).unwrap();
+            let m = table::shard::merge(std::slice::from_ref(&sh), &merged, |_| Ok(out), spread)
+                .unwrap();
             assert_eq!(m.len(), 1);
             assert_eq!(
                 read(&merged.join(&name)),
