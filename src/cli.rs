@@ -403,6 +403,22 @@ fn shard_cmd(
     choice: BackendChoice,
     out: &std::path::Path,
 ) -> Result<()> {
+    // A run that fails or is interrupted leaves no folder it created empty behind.
+    let existed = out.exists();
+    let r = shard_phases(s, phases, shard, choice, out);
+    if r.is_err() && !existed && std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none()) {
+        let _ = std::fs::remove_dir(out);
+    }
+    r
+}
+
+fn shard_phases(
+    s: &Scenario,
+    phases: &[usize],
+    shard: (usize, usize),
+    choice: BackendChoice,
+    out: &std::path::Path,
+) -> Result<()> {
     let backend = backend::select_for(choice, s)?;
     let auto = choice == BackendChoice::Auto;
     let n = crate::placement::Placements::new(s).len();

@@ -46,6 +46,8 @@ enum At {
     /// Once a file of this name is in one of skyhaul's staging folders under the run's
     /// folder: the run has written it and goes on with the next.
     Staged(&'static str),
+    /// Once this path exists under the run's folder.
+    Exists(&'static str),
 }
 
 /// Runs skyhaul with `args` in `dir` and `env` (None: removed), with its data memory capped
@@ -93,6 +95,7 @@ fn measured(
             let due = match at {
                 At::Seconds(s) => last.elapsed().as_secs_f64() >= s,
                 At::Staged(name) => staged(dir, name),
+                At::Exists(path) => dir.join(path).exists(),
             };
             if due {
                 // SAFETY: a plain kill(2) of our own child.
@@ -1001,4 +1004,27 @@ fn merge_refuses_shards_of_another_version_or_with_tampered_bounds_naming_the_sh
         &["sh/phase0-shard0-of-2.json", "column bounds it records"],
     );
     assert!(!d.join("m").exists());
+}
+
+#[test]
+fn an_interrupted_shard_run_leaves_no_folder_it_created() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    // The paper's six phases: seconds of work, interrupted as soon as the folder is made
+    // (before phase 0's shard is whole: a whole shard would stay, a run can resume from it).
+    let args = [
+        "table",
+        "--all-phases",
+        "--backend",
+        "cpu",
+        "--shard",
+        "0/1",
+        "--out",
+        "new",
+    ];
+    let r = measured(&args, d, &[], &[(At::Exists("new"), libc::SIGINT)], None);
+    let code = Some(128 + libc::SIGINT);
+    assert_eq!(r.code, code, "not interrupted:\n{}\n{}", r.stdout, r.stderr);
+    assert!(!d.join("new").exists(), "the run left new/ behind");
+    assert!(temporaries(d).is_empty(), "{:?}", temporaries(d));
 }
