@@ -254,6 +254,21 @@ class _Setup:
         return spaces.Box(low=low, high=high, dtype=np.float64)
 
 
+def _check_options(options: Optional[dict]) -> None:
+    """``reset``'s ``options``: other keys are ignored, as Gymnasium and PettingZoo expect of
+    an environment, but ``start``, which a user may take for the constructor's, is refused
+    rather than silently ignored."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise TypeError(f"options: {type(options).__name__}, expected a dict or None")
+    if "start" in options:
+        raise ValueError(
+            f"options: start = {options['start']!r} is not read by reset: the start placement is "
+            "the constructor's `start=` (a placement index, candidate indices or \"random\")"
+        )
+
+
 def _seed_of(seed: Optional[int], rng: np.random.Generator) -> int:
     if seed is None:
         return int(rng.integers(0, 2**63 - 1))
@@ -296,6 +311,7 @@ class PlacementEnv(gym.Env):
         self._ready = False
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        _check_options(options)
         if seed is not None:
             _seed_of(seed, self.np_random)  # a ValueError for a seed Gymnasium would refuse
         super().reset(seed=seed)
@@ -377,6 +393,7 @@ class SkyhaulParallelEnv(ParallelEnv):
         return self
 
     def reset(self, seed: Optional[int] = None, options: Optional[dict] = None):
+        _check_options(options)
         if seed is not None:
             self._np_random = np.random.default_rng(_seed_of(seed, np.random.default_rng()))
         s = None if (seed is None and self._seeded) else _seed_of(seed, self._np_random)
@@ -489,6 +506,7 @@ class VectorPlacementEnv(gym.vector.VectorEnv):
         self._np_random_v = np.random.default_rng()
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        _check_options(options)
         if seed is not None:
             self._np_random_v = np.random.default_rng(_seed_of(seed, np.random.default_rng()))
         s = None if (seed is None and self._ready) else _seed_of(seed, self._np_random_v)

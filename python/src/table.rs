@@ -470,7 +470,7 @@ pub fn merge_shards(
     };
     let tables = py.allow_threads(move || {
         guard(|| {
-            let output = |rows| Output::choose(format, None, rows);
+            let output = |rows| Ok(Output::choose(format, None, rows));
             let spread = &skyhaul::oracle::stream::merged_spread;
             let metas = merge(&paths, &out, output, spread).map_err(to_py)?;
             metas

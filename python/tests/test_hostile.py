@@ -86,6 +86,19 @@ def test_bad_options_are_refused(small, small_tables, kwargs):
         refused(envs.parallel_env, **opts)
 
 
+def test_a_start_in_reset_options_is_refused_not_ignored(small, small_tables):
+    opts = dict(scenario=small, tables=small_tables, schedule=[0, 1], episode_length=5)
+    for e in (envs.PlacementEnv(**opts), envs.parallel_env(**opts), envs.VectorPlacementEnv(num_envs=2, **opts)):
+        for start in (10**12, 0):
+            err = refused(e.reset, seed=1, options={"start": start})
+            assert "not read by reset" in str(err) and "start=" in str(err), err
+        refused(e.reset, seed=1, options=[("start", 0)])
+        # None, an empty dict and keys the environment does not know are what Gymnasium's and
+        # PettingZoo's API tests pass: accepted.
+        for fine in (None, {}, {"options": 1}):
+            e.reset(seed=1, options=fine)
+
+
 def test_bad_seeds_are_refused(env):
     for seed in (-1, 1.5, "x"):
         refused(env.reset, seed=seed)
