@@ -62,6 +62,45 @@ pub enum Command {
     Train(TrainArgs),
     /// Build every table, train every method and write figures and a report.
     Reproduce(ReproduceArgs),
+    /// Studies that take several tables of a scenario to answer.
+    #[command(subcommand)]
+    Study(StudyCmd),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCmd {
+    /// The best placement at each common UAV height beside the mixed-height Opt, per access
+    /// model and phase, and the paper's claim that the UAVs stay low.
+    Heights(HeightsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct HeightsArgs {
+    /// `paper` or a TOML file.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// auto, gpu or cpu.
+    #[arg(long, default_value = "auto")]
+    pub backend: String,
+    /// The UAV access models to study, comma-separated: 36777, a2g (SPEC.md 4.1).
+    #[arg(long, default_value = "36777,a2g")]
+    pub access: String,
+    /// The environment of the a2g model: suburban, urban, dense_urban or highrise_urban.
+    #[arg(long, default_value = "urban")]
+    pub a2g_environment: String,
+    /// One phase instead of every phase of the scenario.
+    #[arg(long)]
+    pub phase: Option<usize>,
+    /// The downtilts every UAV tries on the common-height sub-grids [deg], comma-separated,
+    /// or `none`.
+    #[arg(long, default_value = "5,15,30,60")]
+    pub tilt_deg: String,
+    /// The downtilt axis in every phase studied, not only the first.
+    #[arg(long)]
+    pub tilt_all_phases: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -184,6 +223,7 @@ pub fn run() -> Result<()> {
         Command::Bench(a) => bench_cmd(a, &limit),
         Command::Train(a) => train_cmd(a, &limit),
         Command::Reproduce(a) => reproduce_cmd(a, &limit),
+        Command::Study(StudyCmd::Heights(a)) => heights_cmd(a, &limit),
     }
 }
 
@@ -679,5 +719,33 @@ fn reproduce_cmd(a: ReproduceArgs, limit: &Limit) -> Result<()> {
     memory::reproduce(&s, methods * presets, a.seeds).check(limit)?;
     let summary = crate::reproduce::reproduce(&opts)?;
     say!("{}", summary.to_string().trim_end());
+    Ok(())
+}
+
+fn heights_cmd(a: HeightsArgs, limit: &Limit) -> Result<()> {
+    use crate::study::heights::{self as h, HeightsOptions};
+    let s = load_scenario(&a.scenario)?;
+    let phases: Vec<usize> = match a.phase {
+        Some(p) => vec![p],
+        None => (0..s.phases.count).collect(),
+    };
+    let tilts = h::parse_tilts(&a.tilt_deg)?;
+    let mut opts = HeightsOptions {
+        scenario: a.scenario,
+        access: h::parse_access(&a.access, &a.a2g_environment)?,
+        phases,
+        tilts,
+        tilt_all_phases: a.tilt_all_phases,
+        backend: parse_backend(&a.backend)?,
+        out: a.out,
+        keep_bytes: 0,
+    };
+    crate::study::check_heights(&s, &opts)?;
+    let output = Output::Top(h::TABLE_TOP, Format::Csv);
+    let subs = h::tilt_subgrids(&s, &opts.tilts)?;
+    memory::study_heights(&s, output, CHUNK_ROWS, &subs).check(limit)?;
+    opts.keep_bytes = memory::keep_budget(&s, output, CHUNK_ROWS, limit);
+    let study = crate::study::heights(&s, &opts)?;
+    say!("{}", study.to_string().trim_end());
     Ok(())
 }

@@ -64,6 +64,7 @@ pub mod agents;
 pub mod plots;
 pub mod reproduce;
 pub mod stats;
+pub mod study;
 
 // Around it all: files, interrupts, progress, the command line.
 pub mod cli;

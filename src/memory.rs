@@ -339,6 +339,26 @@ pub fn table(s: &Scenario, out: Output, chunk: usize, keep: bool) -> Estimate {
     }
 }
 
+/// `skyhaul study heights`: one table at a time as `table --top` makes it (`out`), or, when
+/// it holds more, one of the common-height sub-grids `sub` (each with the downtilt axis) at
+/// a time, its gains and a chunk of its KPI rows: the study builds one after the other and
+/// keeps only their best rows.
+pub fn study_heights(s: &Scenario, out: Output, chunk: usize, sub: &[Scenario]) -> Estimate {
+    let mut parts = table(s, out, chunk, false).parts;
+    for g in sub {
+        let mut p = phase(g);
+        p.push(table_rows(placements(g), chunk, false));
+        let total: u128 = p.iter().map(|x| x.bytes as u128).sum();
+        if total > parts.iter().map(|x| x.bytes as u128).sum() {
+            parts = p;
+        }
+    }
+    Estimate {
+        command: "study heights".into(),
+        parts,
+    }
+}
+
 /// The budget pass 1 may keep KPI rows in: the limit less the rest of `table`'s estimate.
 pub fn keep_budget(s: &Scenario, out: Output, chunk: usize, limit: &Limit) -> u64 {
     let rest = table(s, out, chunk, false).total();

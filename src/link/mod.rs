@@ -131,13 +131,57 @@ fn evaluate_sized<const J: usize, const L: usize>(
     associate_all(g, cand, &mut sc.assoc, reuse);
     sc.pair_of = pair;
     let (load, q, ui) = cells_and_ul::<J, L>(ph, cand, sc);
-    let mut bh = [Backhaul::default(); MAX_UAVS];
-    for (m, &k) in cand.iter().enumerate() {
-        bh[m] = backhaul(g, &load, &ui, m, k);
-    }
+    let bh = backhaul_all(g, cand, &load, &ui);
     user_sinrs(g, cand, &q, &load, &ui, sc);
     user_rates(g, &q, &load, &bh, sc);
     placement_kpis(g, cand, &bh, sc)
+}
+
+/// Every UAV's backhaul (`rates::backhaul`) under the cell loads `load` and UL interference
+/// `ui` of placement `cand`; UAV slots past `cand.len()` stay default.
+#[inline(always)]
+fn backhaul_all<const J: usize>(
+    g: &PhaseGains,
+    cand: &[usize],
+    load: &Load<J>,
+    ui: &UlInterference<J>,
+) -> [Backhaul; MAX_UAVS] {
+    let mut bh = [Backhaul::default(); MAX_UAVS];
+    for (m, &k) in cand.iter().enumerate() {
+        bh[m] = backhaul(g, load, ui, m, k);
+    }
+    bh
+}
+
+/// Each UAV's DL1 and UL1 backhaul of placement `cand` (global candidate indices, one per
+/// UAV): its SINRs [linear] and rates [bit/s] (SPEC.md 7; 0 for a UAV without users). The
+/// steps of `evaluate` up to the backhaul, from a fresh association, so the rates are the
+/// placement's `bh_dl`, `bh_ul` columns (× 10⁶) and the SINRs the ones its drops were
+/// decided on. For the few placements a study reports: a table's columns carry the rates
+/// only.
+pub fn backhauls(ph: &Phase, cand: &[usize], sc: &mut Scratch) -> PerUav<Backhaul> {
+    // Nothing of an earlier placement in `sc` is reused, and nothing of this one is left
+    // for the next.
+    sc.pair_of = None;
+    sc.pair_dl_of = None;
+    let bh = if cand.len() <= PAPER_UAVS {
+        backhauls_sized::<{ PAPER_UAVS * SECTORS }, { PAPER_UAVS * UAV_ROW }>(ph, cand, sc)
+    } else {
+        backhauls_sized::<UAV_CELLS, UAV_LANES>(ph, cand, sc)
+    };
+    sc.pair_of = None;
+    PerUav::from_fn(cand.len(), |m| bh[m])
+}
+
+/// `backhauls` with `J` UAV cells and `L` sector lanes (as `evaluate_sized`).
+fn backhauls_sized<const J: usize, const L: usize>(
+    ph: &Phase,
+    cand: &[usize],
+    sc: &mut Scratch,
+) -> [Backhaul; MAX_UAVS] {
+    associate_all(&ph.gains, cand, &mut sc.assoc, false);
+    let (load, _, ui) = cells_and_ul::<J, L>(ph, cand, sc);
+    backhaul_all(&ph.gains, cand, &load, &ui)
 }
 
 /// Cell loads, the cells on air and UL interference of the association in `sc`: from the
@@ -236,6 +280,35 @@ mod tests {
             );
             assert_eq!(w, n, "placement {i}");
         }
+    }
+
+    #[test]
+    fn backhauls_are_the_rates_of_the_placement() {
+        // The backhaul rates of `backhauls` are the placement's `bh_dl`, `bh_ul` columns bit
+        // for bit, and a UAV without users has neither SINR nor rate; the paper's three
+        // UAVs and four (the rows sized for `MAX_UAVS`), on one scratch used by both.
+        let four =
+            "[candidates]\nuavs = 4\n[candidates.uav4]\nx_m = [85.0, 171.0]\ny_m = [171.0]\n";
+        let mut idle = 0;
+        for s in [Scenario::paper(), Scenario::from_toml(four).unwrap()] {
+            let p = Placements::new(&s);
+            let ph = Phase::new(&s, 0, &phase_users(&s, 0), false, Some(&p));
+            let mut sc = Scratch::default();
+            for i in (0..p.len()).step_by(997) {
+                let cand = global_candidates(&p, i);
+                let k = evaluate(&ph, &cand, &mut sc);
+                let bh = backhauls(&ph, &cand, &mut sc);
+                assert_eq!(bh.len(), cand.len());
+                for (m, b) in bh.iter().enumerate() {
+                    assert_eq!(b.rate_dl / 1e6, k.bh_dl[m], "placement {i}, UAV {m}");
+                    assert_eq!(b.rate_ul / 1e6, k.bh_ul[m], "placement {i}, UAV {m}");
+                    assert_eq!(b.sinr_dl > 0.0, b.rate_dl > 0.0, "placement {i}");
+                    idle += (b.sinr_dl == 0.0) as usize;
+                }
+            }
+        }
+        // The check of a UAV without users ran at least once.
+        assert!(idle > 0);
     }
 
     #[test]

@@ -10,6 +10,9 @@
 //! Peak memory: the phase's gains, one chunk of KPIs, the writer's buffers (and with
 //! `--top K`, K rows), plus the store when it is kept in memory. A shard (`shard_phase`) is
 //! pass 1 over its slice, its rows written to the shard's file instead of a store.
+//! `stream_phase_watched` shows pass 2's rows to its caller as they go by; `best_under` is
+//! pass 1 alone, each chunk scored under another table's bounds and dropped (the best of
+//! placements that table does not hold).
 
 use std::ops::Range;
 use std::path::Path;
@@ -22,11 +25,13 @@ use crate::kpi::PlacementKpis;
 use crate::mobility::phase_users;
 use crate::phase::Phase;
 use crate::placement::Placements;
+use crate::reward::Normalisation;
+use crate::scenario::RewardWeights;
 use crate::scenario::Scenario;
 use crate::table::kpis::{encode, record_len, ColumnBounds, KpiStore};
 use crate::table::shard::{shard_name, slice, ShardMeta, SHARD_KIND};
 use crate::table::sink::{write_hashed, write_rows, HistogramSpec, Output};
-use crate::table::{peak_rss_bytes, row_of, write_meta, FileMeta, Positions, TableJson};
+use crate::table::{peak_rss_bytes, row_of, write_meta, FileMeta, Positions, TableJson, TableRow};
 
 /// Placements per evaluation chunk: 2¹⁸ rows of KPIs are 71 MB, and a chunk is hundreds of
 /// the CPU backend's rayon tasks, so the threads finish a chunk nearly together.
@@ -87,6 +92,34 @@ pub fn stream_phase(
     dir: &Path,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<TableJson> {
+    let mut ignore = |_: &TableRow| {};
+    stream_phase_watched(
+        s,
+        phase,
+        backend,
+        fallback_to_cpu,
+        opts,
+        dir,
+        progress,
+        &mut ignore,
+    )
+}
+
+/// `stream_phase`, with `watch` shown every row of pass 2 in index order, reward and local
+/// metrics under the table's final bounds: what a caller needs to find the best row of a
+/// subset of the placements (a height, a region of the grid) with the table's own
+/// normalisation, without holding the rows or making the table again.
+#[allow(clippy::too_many_arguments)]
+pub fn stream_phase_watched(
+    s: &Scenario,
+    phase: usize,
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    opts: &StreamOptions,
+    dir: &Path,
+    progress: &(dyn Fn(usize) + Sync),
+    watch: &mut dyn FnMut(&TableRow),
+) -> Result<TableJson> {
     check_phase(s, phase)?;
     let placements = Placements::new(s);
     let n = placements.len();
@@ -112,6 +145,9 @@ pub fn stream_phase(
         let r = kpis
             .next()?
             .map(|k| row_of(index, k, &pos, &norm, &s.reward));
+        if let Ok(r) = &r {
+            watch(r);
+        }
         index += 1;
         Some(r)
     });
@@ -132,6 +168,45 @@ pub fn stream_phase(
     let json = TableJson { meta, file };
     write_meta(dir, &json)?;
     Ok(json)
+}
+
+/// The best placement of `p` in the prepared phase `ph` under another table's bounds `norm`
+/// (eq. 9 with weights `w`): pass 1 over every placement through `backend`, each chunk of
+/// `chunk` placements scored as it comes and dropped, so memory holds one chunk. The first
+/// row of highest reward (index order, as a table's Opt), and how it was evaluated; a GPU
+/// failure under `auto` (`fallback_to_cpu`) finishes on the CPU. Its reward may exceed the
+/// range [0, ω1 + ω2 + ω3] of `norm`'s own table: these placements were not in it.
+#[allow(clippy::too_many_arguments)]
+pub fn best_under(
+    ph: &Phase,
+    p: &Placements,
+    backend: &dyn Evaluator,
+    fallback_to_cpu: bool,
+    norm: &Normalisation,
+    w: &RewardWeights,
+    chunk: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<(TableRow, Evaluated)> {
+    let t0 = Instant::now();
+    let pos = Positions::of(p);
+    let mut attempt = |b: &dyn Evaluator| -> Result<Option<TableRow>> {
+        let mut best: Option<TableRow> = None;
+        let mut index = 0;
+        pass1(b, ph, p, 0..p.len(), chunk, progress, &mut |k| {
+            for k in k {
+                let r = row_of(index, k, &pos, norm, w);
+                if best.as_ref().is_none_or(|b| r.reward > b.reward) {
+                    best = Some(r);
+                }
+                index += 1;
+            }
+            Ok(())
+        })?;
+        Ok(best)
+    };
+    let (best, ran, fallback) = with_fallback(backend, fallback_to_cpu, &mut attempt)?;
+    let best = best.ok_or_else(|| Error::Invalid("a phase without placements".into()))?;
+    Ok((best, evaluated(ran, t0, fallback)))
 }
 
 /// The tables of `phases` in order, streamed into `dir`, with one progress bar over all their

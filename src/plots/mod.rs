@@ -1,12 +1,15 @@
-//! The figures of `skyhaul reproduce`, drawn with plotters from plain data that
-//! `reproduce` computes, so that every figure's numbers are the numbers of its CSV.
+//! The figures of `skyhaul reproduce` and `skyhaul study`, drawn with plotters from plain
+//! data that those commands compute, so that every figure's numbers are the numbers of its
+//! CSV.
 //!
 //! This file holds what every figure shares: the `Figure` trait, `render`, the font,
 //! colours, legend and tick labels. Each figure family has its own file:
 //! - `map`: the scenario map (`MapData`);
 //! - `backhaul`: the backhaul rate range per candidate of Fig. 5 (`BackhaulRange`);
 //! - `curves`: reward curves with their bands, Figs. 6 and 7 (`RewardCurves`);
-//! - `bars`: grouped bars and grids of them, Figs. 8 and 9 (`GroupedBars`, `BarGrid`).
+//! - `bars`: grouped bars and grids of them, Figs. 8 and 9 (`GroupedBars`, `BarGrid`);
+//! - `heights`: lines over the common UAV height, the heights study's figure
+//!   (`HeightsFigure`).
 //!
 //! Each figure is written twice, as SVG and as PNG, both rendered in memory and written
 //! through `io::write_atomic`, so an interrupted run never leaves half an image.
@@ -27,6 +30,7 @@ use crate::layout::PAPER_UAVS as UAVS;
 pub mod backhaul;
 pub mod bars;
 pub mod curves;
+pub mod heights;
 pub mod map;
 
 /// Result of drawing on a backend `DB`.

@@ -1,12 +1,14 @@
 //! The claims of the paper's evaluation (section V), each checked against this run: how
 //! fast DecRL-AE&VAS converges, its gap to Opt in the validation phases, the methods'
 //! ranking, the UAVs' gain over 6 macro cells, the gap to the 7 macro cells before the
-//! disaster, and DecRL-AE&VAS against Opt. Each claim says how it is measured and the rule
+//! disaster, and DecRL-AE&VAS against Opt; on a scenario with heights above the paper's, the
+//! claim that the UAVs stay low (`heights`). Each claim says how it is measured and the rule
 //! of its verdict.
 
 use std::collections::BTreeMap;
 
 use super::context::Context;
+use super::heights;
 use super::report::{fmt_number, interval_text};
 use super::summary::{Claim, Measured, Verdict};
 use crate::agents::curves::{iterations_to, SeedRun};
@@ -14,16 +16,23 @@ use crate::agents::Method;
 use crate::kpi::Kpis;
 use crate::stats::finite_range;
 
-/// Every claim, in the report's order.
+/// Every claim, in the report's order; the claim on heights (`heights`) only where the
+/// scenario's heights reach above the paper's.
 pub fn claims(ctx: &Context<'_>) -> Vec<Claim> {
-    vec![
+    let mut v = vec![
         convergence(ctx),
         validation_gap(ctx),
         ranking(ctx),
         uav_gain(ctx),
         seven_macro_gap(ctx),
         rl_vs_opt(ctx),
-    ]
+    ];
+    let z = &ctx.scenario.candidates.z_m;
+    if heights::applies(z) {
+        let access = heights::scenario_access(ctx.scenario);
+        v.push(heights::claim(&heights::cases_of(ctx.tables, &access), z));
+    }
+    v
 }
 
 /// Per seed, the first iteration (1-based) at which R reaches 95 % of Opt in phase 0.

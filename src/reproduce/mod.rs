@@ -3,8 +3,9 @@
 //! the paper's evaluation (sec. V) against the measured numbers.
 //!
 //! The stages, each in its own file: tables (`oracle`), training (`agents::train`), figures
-//! (`figures`, a table of figure jobs over a shared `context::Context`), claims (`claims`),
-//! report (`report`, over the types of `summary`).
+//! (`figures`, a table of figure jobs over a shared `context::Context`), claims (`claims`,
+//! and `heights`, the claim `skyhaul study heights` shares), report (`report`, over the
+//! types of `summary`).
 //!
 //! Layout of the output folder (every file written atomically, all moved in together at the
 //! end of the run; see `reproduce`):
@@ -24,6 +25,7 @@
 mod claims;
 mod context;
 mod figures;
+pub mod heights;
 mod report;
 mod summary;
 
@@ -31,7 +33,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use figures::{map_at, FigureJob, FIGURES};
-pub use report::{claim_line, fmt_number, interval_text, number_line};
+pub use report::{claim_line, claim_markdown, fmt_number, interval_text, number_line};
 pub use summary::{Claim, Measured, PresetClaims, ReproduceSummary, StageTime, Verdict};
 
 use crate::agents::{train, write_training, Method, Training};

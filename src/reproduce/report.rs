@@ -208,20 +208,28 @@ fn claims_section(o: &mut Markdown, title: &str, claims: &[Claim], preset: Optio
     }
     for c in claims {
         o.line("");
-        o.line(&format!("### {}{heading}", c.id));
-        o.line("");
-        o.line(&format!("**Paper:** {}", c.paper));
-        o.line("");
-        o.line(&format!("**Measured:** {}", c.method));
-        o.line("");
-        o.line(&format!("**Holds:** {}", c.verdict));
-        o.line("");
-        o.line("| quantity | value | 95 % interval | unit |");
-        o.line("|---|---|---|---|");
-        for m in &c.numbers {
-            o.line(&number_line(m));
-        }
+        o.0.push_str(&claim_markdown(c, &heading));
     }
+}
+
+/// The section of one claim, titled "### <id><heading>": the paper's statement, how it is
+/// measured, the verdict and every number; each line ended by a newline.
+pub fn claim_markdown(c: &Claim, heading: &str) -> String {
+    let mut o = Markdown::default();
+    o.line(&format!("### {}{heading}", c.id));
+    o.line("");
+    o.line(&format!("**Paper:** {}", c.paper));
+    o.line("");
+    o.line(&format!("**Measured:** {}", c.method));
+    o.line("");
+    o.line(&format!("**Holds:** {}", c.verdict));
+    o.line("");
+    o.line("| quantity | value | 95 % interval | unit |");
+    o.line("|---|---|---|---|");
+    for m in &c.numbers {
+        o.line(&number_line(m));
+    }
+    o.0
 }
 
 /// Every method's final and average R / Opt per phase, with the eq.-10 ceiling beside them:

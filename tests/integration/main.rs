@@ -15,6 +15,7 @@ mod properties;
 mod ranges;
 mod readme;
 mod reproduce;
+mod study;
 mod tables;
 mod traffic;
 mod traffic_seeds;

@@ -76,7 +76,7 @@ pub fn edited(text: &str, from: &str, to: &str) -> String {
 }
 
 /// Every file under `dir` with its size, sorted: what a refused command must leave as it was.
-fn listing(dir: &Path) -> Vec<(String, u64)> {
+pub fn listing(dir: &Path) -> Vec<(String, u64)> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
