@@ -13,7 +13,7 @@
 //! Why the downtilt axis only on the common-height sub-grids, and by default only in the
 //! first phase studied: crossing it with every mixed-height placement multiplies a table by
 //! (downtilts)^UAVs, 64 for four downtilts and three UAVs (110 million placements of
-//! examples/scenarios/heights.toml, some 46 min of CPU time a table), while the common-height
+//! examples/scenarios/heights.toml, some 40 min of CPU time a table), while the common-height
 //! sub-grids with the axis, every height together, are (downtilts)^UAVs / heights^(UAVs − 1)
 //! of one table (0.79 there); docs/PERFORMANCE.md has the times.
 //!
