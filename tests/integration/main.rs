@@ -17,6 +17,7 @@ mod properties;
 mod ranges;
 mod readme;
 mod reproduce;
+mod study;
 mod tables;
 mod traffic;
 mod traffic_seeds;
